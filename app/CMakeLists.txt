@@ -1,0 +1,20 @@
+# The pettwin CLI: a thin main over a library of commands, so the commands are testable.
+add_library(pettwin_app
+  src/cli.cc
+  src/ideal_sweep.cc
+  src/output_files.cc
+  src/run_command.cc
+  src/scenario.cc
+  src/solve_command.cc
+)
+add_library(pettwin::app ALIAS pettwin_app)
+target_include_directories(pettwin_app
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_compile_definitions(pettwin_app PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+target_link_libraries(pettwin_app
+  PUBLIC pettwin::estimator
+  PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
+
+add_executable(pettwin main.cc)
+target_link_libraries(pettwin PRIVATE pettwin::app pettwin::warnings)

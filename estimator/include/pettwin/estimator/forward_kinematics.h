@@ -1,0 +1,108 @@
+#pragma once
+
+#include <string_view>
+
+#include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/estimator/types.h"
+
+namespace pettwin::estimator {
+
+enum class FkStatus {
+  kConverged,          // residual or pose step below the tolerance
+  kMaxIterations,      // iteration cap reached first
+  kWrongStringCount,   // lengths vector does not match the rig
+  kNonFiniteInput,     // a length or the initial guess is NaN or infinite
+  kImpossibleLengths,  // no pose fits: a length <= 0 or a pair that violates the triangle bounds
+  kSingular,           // the Jacobian lost rank on the way
+  kDiverged,           // the iterate ran away from any reachable pose
+};
+
+std::string_view ToString(FkStatus status);
+
+// What a solve did; the per-sample path never throws.
+struct FkSummary {
+  FkStatus status = FkStatus::kMaxIterations;
+  int iterations = 0;       // pose updates performed
+  double residual_m = 0;    // |L_measured - L(X)| at the returned pose (2-norm over strings)
+  // Frobenius-norm condition number |J|_F |J^+|_F of the inverse Jacobian the solver used, at
+  // the returned pose, with the angular columns scaled by the rig's mean helmet radius (every
+  // column in m/m). It bounds the spectral condition number from above, within a factor of six.
+  // Infinite when J lost rank, 0 when the input was rejected before any iteration.
+  double condition_number = 0;
+
+  bool converged() const { return status == FkStatus::kConverged; }
+};
+
+// Forward kinematics: centre-to-centre string lengths -> X_ring_helmet. Six strings solve
+// exactly; more are combined in least squares (same code, same API).
+class ForwardKinematics {
+ public:
+  virtual ~ForwardKinematics() = default;
+
+  // `initial_guess` is where the iteration starts: the previous sample's estimate (warm start)
+  // or NominalPose() (cold start). On return *X_ring_helmet holds the solution, or the last
+  // iterate when the status is not kConverged (the initial guess if the input was rejected).
+  virtual FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
+                          Eigen::Isometry3d* X_ring_helmet) const = 0;
+
+  const RigGeometry& rig() const { return rig_; }
+
+  // The helmet at its nominal pose: axes aligned with the ring, origins together.
+  static Eigen::Isometry3d NominalPose() { return Eigen::Isometry3d::Identity(); }
+
+ protected:
+  explicit ForwardKinematics(RigGeometry rig);
+
+  // kConverged when the input can be solved, otherwise why not.
+  FkStatus CheckInput(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess) const;
+
+  // Condition number as FkSummary documents it, of an inverse Jacobian whose last three columns
+  // are angular.
+  double ConditionNumber(const InverseJacobian& jacobian) const;
+
+  double mean_helmet_radius_m() const { return mean_helmet_radius_m_; }
+
+ private:
+  RigGeometry rig_;
+  double mean_helmet_radius_m_ = 0;
+  // Triangle bounds for every pair (i, j), i < j, in pair order.
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStrings*(kMaxStrings - 1) / 2, 1> pair_min_sum_m_;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStrings*(kMaxStrings - 1) / 2, 1> pair_max_diff_m_;
+};
+
+// The production solver: Gauss-Newton on the analytic inverse Jacobian, pose updated by a
+// rotation-vector increment (no Euler singularity), least squares for more than six strings.
+struct ProductionFkOptions {
+  double tolerance_m = 1e-9;  // on the length residual and on the pose step
+  int max_iterations = 30;
+};
+
+class ProductionFk final : public ForwardKinematics {
+ public:
+  explicit ProductionFk(RigGeometry rig, ProductionFkOptions options = {});
+  FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
+                  Eigen::Isometry3d* X_ring_helmet) const override;
+
+ private:
+  ProductionFkOptions options_;
+};
+
+// The published method, kept as the reference baseline: Newton on the ZYX Euler pose with a
+// numerically computed inverse Jacobian and its SVD pseudo-inverse.
+struct PublishedFkOptions {
+  double tolerance_m = 1e-5;  // stop when |L_measured - L| < 0.01 mm
+  int max_iterations = 50;
+  double difference_step = 1e-7;  // central-difference step [m or rad]
+};
+
+class PublishedFk final : public ForwardKinematics {
+ public:
+  explicit PublishedFk(RigGeometry rig, PublishedFkOptions options = {});
+  FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
+                  Eigen::Isometry3d* X_ring_helmet) const override;
+
+ private:
+  PublishedFkOptions options_;
+};
+
+}  // namespace pettwin::estimator

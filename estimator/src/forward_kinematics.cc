@@ -1,0 +1,237 @@
+#include "pettwin/estimator/forward_kinematics.h"
+
+#include <Eigen/Cholesky>
+#include <Eigen/LU>
+#include <Eigen/SVD>
+#include <limits>
+#include <cmath>
+
+#include "pettwin/estimator/inverse_kinematics.h"
+#include "pettwin/estimator/pose.h"
+
+namespace pettwin::estimator {
+namespace {
+
+// A pose step larger than this left the workspace of any string rig the size of a head.
+constexpr double kDivergedStepM = 0.5;
+// Beyond this condition number a pose is not determined by the lengths to double precision.
+constexpr double kSingularConditionNumber = 1e12;
+// Step halvings tried before a step that does not lower the residual is taken anyway.
+constexpr int kMaxHalvings = 8;
+
+// A converged pose that the lengths do not determine is no answer.
+void RejectIllConditioned(FkSummary* summary) {
+  if (summary->converged() && !(summary->condition_number < kSingularConditionNumber)) {
+    summary->status = FkStatus::kSingular;
+  }
+}
+
+Vector6d ToVector(const PoseXyzZyx& pose) {
+  Vector6d q;
+  q << pose.p, pose.roll, pose.pitch, pose.yaw;
+  return q;
+}
+
+PoseXyzZyx FromVector(const Vector6d& q) {
+  PoseXyzZyx pose;
+  pose.p = q.head<3>();
+  pose.roll = q[3];
+  pose.pitch = q[4];
+  pose.yaw = q[5];
+  return pose;
+}
+
+}  // namespace
+
+std::string_view ToString(FkStatus status) {
+  switch (status) {
+    case FkStatus::kConverged: return "converged";
+    case FkStatus::kMaxIterations: return "max_iterations";
+    case FkStatus::kWrongStringCount: return "wrong_string_count";
+    case FkStatus::kNonFiniteInput: return "non_finite_input";
+    case FkStatus::kImpossibleLengths: return "impossible_lengths";
+    case FkStatus::kSingular: return "singular";
+    case FkStatus::kDiverged: return "diverged";
+  }
+  return "unknown";
+}
+
+ForwardKinematics::ForwardKinematics(RigGeometry rig) : rig_(std::move(rig)) {
+  const int n = rig_.string_count();
+  for (const auto& s : rig_.strings) mean_helmet_radius_m_ += s.p_helmet_H.norm() / n;
+  const int pairs = n * (n - 1) / 2;
+  pair_min_sum_m_.resize(pairs);
+  pair_max_diff_m_.resize(pairs);
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j, ++k) {
+      // |(P_i - B_i) - (P_j - B_j)| is at least ||B_i - B_j| - |H_i - H_j|| and at most their
+      // sum, and the two string vectors have lengths L_i and L_j.
+      const double base = (rig_.strings[i].p_ring_B - rig_.strings[j].p_ring_B).norm();
+      const double helmet = (rig_.strings[i].p_helmet_H - rig_.strings[j].p_helmet_H).norm();
+      pair_min_sum_m_[k] = std::abs(base - helmet);
+      pair_max_diff_m_[k] = base + helmet;
+    }
+  }
+}
+
+FkStatus ForwardKinematics::CheckInput(const StringVector& lengths_m,
+                                       const Eigen::Isometry3d& initial_guess) const {
+  const int n = rig_.string_count();
+  if (lengths_m.size() != n) return FkStatus::kWrongStringCount;
+  if (!lengths_m.allFinite() || !initial_guess.matrix().allFinite()) {
+    return FkStatus::kNonFiniteInput;
+  }
+  if ((lengths_m.array() <= 0.0).any()) return FkStatus::kImpossibleLengths;
+  int k = 0;
+  for (int i = 0; i < n; ++i) {
+    for (int j = i + 1; j < n; ++j, ++k) {
+      if (lengths_m[i] + lengths_m[j] < pair_min_sum_m_[k] ||
+          std::abs(lengths_m[i] - lengths_m[j]) > pair_max_diff_m_[k]) {
+        return FkStatus::kImpossibleLengths;
+      }
+    }
+  }
+  return FkStatus::kConverged;
+}
+
+double ForwardKinematics::ConditionNumber(const InverseJacobian& jacobian) const {
+  InverseJacobian scaled = jacobian;
+  scaled.rightCols<3>() /= mean_helmet_radius_m_;
+  // kappa_F(J) = |J|_F |J^+|_F with |J^+|_F^2 = trace((J^T J)^-1) = |L^-1|_F^2 for the
+  // Cholesky factor L: a few hundred flops instead of an SVD, so every sample can afford it.
+  const Eigen::Matrix<double, 6, 6> JtJ = scaled.transpose() * scaled;
+  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(JtJ);
+  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  Eigen::Matrix<double, 6, 6> L_inverse = Eigen::Matrix<double, 6, 6>::Identity();
+  llt.matrixL().solveInPlace(L_inverse);
+  const double kappa = std::sqrt(JtJ.trace() * L_inverse.squaredNorm());
+  return std::isfinite(kappa) ? kappa : std::numeric_limits<double>::infinity();
+}
+
+ProductionFk::ProductionFk(RigGeometry rig, ProductionFkOptions options)
+    : ForwardKinematics(std::move(rig)), options_(options) {}
+
+FkSummary ProductionFk::Solve(const StringVector& lengths_m,
+                              const Eigen::Isometry3d& initial_guess,
+                              Eigen::Isometry3d* X_ring_helmet) const {
+  FkSummary summary;
+  *X_ring_helmet = initial_guess;
+  summary.status = CheckInput(lengths_m, initial_guess);
+  if (summary.status != FkStatus::kConverged) return summary;
+
+  const bool square = rig().string_count() == 6;
+  const double radius = mean_helmet_radius_m();
+  StringVector lengths;
+  InverseJacobian J;
+  StringLengthsAndJacobian(rig(), *X_ring_helmet, &lengths, &J);
+  StringVector residual = lengths_m - lengths;
+  summary.residual_m = residual.norm();
+  double step_m = std::numeric_limits<double>::infinity();
+  for (int iteration = 0;; ++iteration) {
+    summary.iterations = iteration;
+    if (summary.residual_m < options_.tolerance_m || step_m < options_.tolerance_m) {
+      summary.status = FkStatus::kConverged;
+      break;
+    }
+    if (iteration == options_.max_iterations) {
+      summary.status = FkStatus::kMaxIterations;
+      break;
+    }
+    Vector6d twist;
+    if (square) {
+      const Eigen::Matrix<double, 6, 6> J6 = J;
+      twist = Eigen::PartialPivLU<Eigen::Matrix<double, 6, 6>>(J6).solve(residual);
+    } else {
+      const Eigen::Matrix<double, 6, 6> JtJ = J.transpose() * J;
+      twist = JtJ.ldlt().solve(J.transpose() * residual);
+    }
+    if (!twist.allFinite()) {
+      summary.status = FkStatus::kSingular;
+      break;
+    }
+    step_m = twist.head<3>().norm() + radius * twist.tail<3>().norm();
+    if (step_m > kDivergedStepM) {
+      summary.status = FkStatus::kDiverged;
+      break;
+    }
+    // Backtracking: a full Gauss-Newton step that raises the residual is halved, so a cold start
+    // far from the solution still converges. Near the solution the full step is always taken and
+    // its evaluation serves the next iteration.
+    Eigen::Isometry3d X_try;
+    double residual_try = 0;
+    for (int halving = 0; halving <= kMaxHalvings; ++halving) {
+      X_try = ApplyTwist(*X_ring_helmet, twist);
+      StringLengthsAndJacobian(rig(), X_try, &lengths, &J);
+      residual_try = (lengths_m - lengths).norm();
+      if (residual_try < summary.residual_m || halving == kMaxHalvings) break;
+      twist *= 0.5;
+      step_m *= 0.5;
+    }
+    *X_ring_helmet = X_try;
+    residual = lengths_m - lengths;
+    summary.residual_m = residual_try;
+  }
+  summary.condition_number = ConditionNumber(J);
+  RejectIllConditioned(&summary);
+  return summary;
+}
+
+PublishedFk::PublishedFk(RigGeometry rig, PublishedFkOptions options)
+    : ForwardKinematics(std::move(rig)), options_(options) {}
+
+FkSummary PublishedFk::Solve(const StringVector& lengths_m,
+                             const Eigen::Isometry3d& initial_guess,
+                             Eigen::Isometry3d* X_ring_helmet) const {
+  FkSummary summary;
+  *X_ring_helmet = initial_guess;
+  summary.status = CheckInput(lengths_m, initial_guess);
+  if (summary.status != FkStatus::kConverged) return summary;
+
+  const int n = rig().string_count();
+  const double h = options_.difference_step;
+  Vector6d q = ToVector(ToXyzZyx(initial_guess));
+  StringVector lengths;
+  StringVector plus;
+  StringVector minus;
+  InverseJacobian J(n, 6);
+  for (int iteration = 0;; ++iteration) {
+    StringLengths(rig(), ToIsometry(FromVector(q)), &lengths);
+    for (int k = 0; k < 6; ++k) {
+      Vector6d dq = Vector6d::Zero();
+      dq[k] = h;
+      StringLengths(rig(), ToIsometry(FromVector(q + dq)), &plus);
+      StringLengths(rig(), ToIsometry(FromVector(q - dq)), &minus);
+      J.col(k) = (plus - minus) / (2 * h);
+    }
+    const StringVector residual = lengths_m - lengths;
+    summary.residual_m = residual.norm();
+    summary.iterations = iteration;
+    if (summary.residual_m < options_.tolerance_m) {
+      summary.status = FkStatus::kConverged;
+      break;
+    }
+    if (iteration == options_.max_iterations) {
+      summary.status = FkStatus::kMaxIterations;
+      break;
+    }
+    const Eigen::JacobiSVD<InverseJacobian> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const auto& sigma = svd.singularValues();
+    if (!(sigma[5] > sigma[0] * 1e-12)) {
+      summary.status = FkStatus::kSingular;
+      break;
+    }
+    const Vector6d dq = svd.solve(residual);  // the pseudo-inverse applied to the residual
+    if (dq.head<3>().norm() + mean_helmet_radius_m() * dq.tail<3>().norm() > kDivergedStepM) {
+      summary.status = FkStatus::kDiverged;
+      break;
+    }
+    q += dq;
+  }
+  *X_ring_helmet = ToIsometry(FromVector(q));
+  summary.condition_number = ConditionNumber(J);
+  RejectIllConditioned(&summary);
+  return summary;
+}
+
+}  // namespace pettwin::estimator

@@ -1,0 +1,38 @@
+#include "pettwin/estimator/inverse_kinematics.h"
+
+namespace pettwin::estimator {
+
+void StringLengths(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
+                   StringVector* lengths) {
+  const int n = rig.string_count();
+  lengths->resize(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& s = rig.strings[i];
+    (*lengths)[i] = (X_ring_helmet * s.p_helmet_H - s.p_ring_B).norm();
+  }
+}
+
+void StringLengthsAndJacobian(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
+                              StringVector* lengths, InverseJacobian* jacobian) {
+  const int n = rig.string_count();
+  lengths->resize(n);
+  jacobian->resize(n, 6);
+  const Eigen::Matrix3d& R = X_ring_helmet.linear();
+  const Eigen::Vector3d& p = X_ring_helmet.translation();
+  for (int i = 0; i < n; ++i) {
+    const auto& s = rig.strings[i];
+    const Eigen::Vector3d r = R * s.p_helmet_H;  // helmet point relative to the helmet origin
+    const Eigen::Vector3d d = p + r - s.p_ring_B;
+    const double length = d.norm();
+    (*lengths)[i] = length;
+    if (length == 0.0) {
+      jacobian->row(i).setZero();
+      continue;
+    }
+    const Eigen::Vector3d u = d / length;
+    jacobian->row(i).head<3>() = u.transpose();
+    jacobian->row(i).tail<3>() = r.cross(u).transpose();
+  }
+}
+
+}  // namespace pettwin::estimator

@@ -1,0 +1,35 @@
+# One helper registers every GoogleTest target; labels keep the fast set fast:
+#   unit      - single components
+#   scenario  - whole CLI runs end to end
+function(pettwin_add_test name label)
+  cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
+  add_executable(${name} ${ARG_SOURCES})
+  target_link_libraries(${name} PRIVATE GTest::gtest_main ${ARG_LIBS} pettwin::warnings)
+  target_compile_definitions(${name} PRIVATE
+    PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}"
+    PETTWIN_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+  gtest_discover_tests(${name} PROPERTIES LABELS ${label} DISCOVERY_TIMEOUT 60)
+endfunction()
+
+add_library(pettwin_test_support INTERFACE)
+target_include_directories(pettwin_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+
+pettwin_add_test(estimator_tests unit
+  SOURCES
+    estimator/encoder_conversion_test.cc
+    estimator/forward_kinematics_test.cc
+    estimator/homing_test.cc
+    estimator/inverse_kinematics_test.cc
+    estimator/pose_error_test.cc
+    estimator/pose_test.cc
+    estimator/rig_geometry_test.cc
+  LIBS pettwin::estimator pettwin_test_support)
+
+add_subdirectory(app)
+add_subdirectory(benchmarks)
+
+# The seam of ARCHITECTURE.md at source level: no MuJoCo or sim/ header in estimator/ or control/.
+add_test(NAME DependencyRule.EstimatorAndControlIncludeNoMujoco
+  COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
+          -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependency_rule.cmake)
+set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIES LABELS unit)

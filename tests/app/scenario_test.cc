@@ -1,0 +1,81 @@
+#include "pettwin/app/scenario.h"
+
+#include <gtest/gtest.h>
+
+#include "cli_runner.h"
+
+namespace pettwin::app {
+namespace {
+
+using testing::TempDir;
+using testing::WriteText;
+
+const std::string kHeader = "format: pettwin-scenario\nversion: 1\nkind: ideal_rig_sweep\n";
+
+std::string ErrorOf(const std::string& text, const ScenarioOverrides& overrides = {}) {
+  TempDir dir;
+  const auto path = dir.path() / "s.yaml";
+  WriteText(path, text);
+  try {
+    LoadScenario(path, overrides);
+  } catch (const ScenarioError& e) {
+    const std::string message = e.what();
+    const std::string prefix = path.string() + ": ";
+    return message.rfind(prefix, 0) == 0 ? message.substr(prefix.size()) : message;
+  }
+  return "";
+}
+
+TEST(LoadScenario, ReadsTypedValuesAndResolvesTheRigBesideTheFile) {
+  TempDir dir;
+  const auto path = dir.path() / "s.yaml";
+  WriteText(path, kHeader + "name: mine\nseed: 42\nrig: rigs/r.yaml\nrange_mm: 5\nstep_deg: 0.5\n");
+  const IdealSweepScenario s = LoadScenario(path, {{"step_mm", "0.25"}});
+  EXPECT_EQ(s.name, "mine");
+  EXPECT_EQ(s.seed, 42u);
+  EXPECT_EQ(s.rig, dir.path() / "rigs/r.yaml");
+  EXPECT_EQ(s.range_mm, 5.0);
+  EXPECT_EQ(s.step_mm, 0.25);
+  EXPECT_EQ(s.step_deg, 0.5);
+  EXPECT_EQ(s.range_deg, 10.0);  // default
+}
+
+TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
+  EXPECT_EQ(ErrorOf(kHeader + "stepmm: 1\n"), "stepmm: unknown key");
+  EXPECT_EQ(ErrorOf(kHeader + "step_mm: fast\n"), "step_mm: expected a number, got 'fast'");
+  EXPECT_EQ(ErrorOf(kHeader + "step_mm: -1\n"), "step_mm: must be positive, got '-1'");
+  EXPECT_EQ(ErrorOf(kHeader + "range_deg: .nan\n"), "range_deg: expected a number, got '.nan'");
+  EXPECT_EQ(ErrorOf(kHeader + "seed: 1.5\n"), "seed: expected a non-negative integer, got '1.5'");
+  EXPECT_EQ(ErrorOf(kHeader + "name: a/b\n"),
+            "name: must be letters, digits, '_', '-' or '.', got 'a/b'");
+  EXPECT_EQ(ErrorOf(kHeader + "range_mm: [1, 2]\n"), "range_mm: expected a single value");
+  EXPECT_EQ(ErrorOf(kHeader + "step_mm: 0.0001\n"), "step_mm: gives more than 10000 steps per axis");
+  EXPECT_EQ(ErrorOf("version: 1\nkind: ideal_rig_sweep\n"), "format: missing");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: ideal_rig_sweep\n"),
+            "version: unsupported version '3' (this build reads 1)");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: walk\n"),
+            "kind: unsupported kind 'walk' (this build runs 'ideal_rig_sweep')");
+  EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
+            "--set solver=fast: expected 'production' or 'published', got 'fast'");
+  EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
+  EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
+}
+
+TEST(LoadScenario, NamesAFileItCannotOpen) {
+  EXPECT_THROW(LoadScenario("/nonexistent/s.yaml"), ScenarioError);
+}
+
+TEST(ToYaml, RoundTripsEveryValue) {
+  IdealSweepScenario s = DefaultScenario({{"seed", "9"}, {"step_mm", "0.5"}, {"solver", "published"}});
+  TempDir dir;
+  const auto path = dir.path() / "resolved.yaml";
+  WriteText(path, ToYaml(s));
+  const IdealSweepScenario back = LoadScenario(path);
+  EXPECT_EQ(back.seed, 9u);
+  EXPECT_EQ(back.step_mm, 0.5);
+  EXPECT_EQ(back.solver, "published");
+  EXPECT_EQ(back.rig, std::filesystem::absolute(ShippedRigPath()).lexically_normal());
+}
+
+}  // namespace
+}  // namespace pettwin::app

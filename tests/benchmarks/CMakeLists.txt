@@ -1,0 +1,14 @@
+add_executable(fk_benchmark fk_benchmark.cc)
+target_link_libraries(fk_benchmark PRIVATE pettwin::estimator benchmark::benchmark pettwin::warnings)
+target_compile_definitions(fk_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+
+# A short run in the test suite proves the benchmark still builds, runs and converges; the
+# numbers that count come from a full run (docs/benchmarks.md).
+add_test(NAME Benchmark.FkRunsAndConverges
+  COMMAND fk_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.FkRunsAndConverges PROPERTIES LABELS unit
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED|did not converge")
+
+add_executable(fk_workspace_study fk_workspace_study.cc)
+target_link_libraries(fk_workspace_study PRIVATE pettwin::estimator pettwin::warnings)
+target_compile_definitions(fk_workspace_study PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")

@@ -1,0 +1,54 @@
+#include "pettwin/estimator/homing.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <limits>
+
+namespace pettwin::estimator {
+namespace {
+
+TEST(HomeChannel, ReadingAtTheLatchIsTheRecordedIndexPosition) {
+  // The FPGA powered up at an arbitrary count; the string then moved to the first index.
+  const std::int32_t latched = -12345;
+  EncoderIndexRecord record;
+  record.first_index_reading_m = 0.0123;
+  ChannelConversion conversion;
+  ASSERT_EQ(HomeChannel(latched, record, &conversion), HomingStatus::kHomed);
+  EXPECT_TRUE(conversion.homed);
+  EXPECT_NEAR(CountsToReading(latched, conversion), 0.0123, 1e-15);
+  // 4000 counts later sits the second index pulse, 66.67 mm further out.
+  EXPECT_NEAR(CountsToReading(latched + 4000, conversion), 0.0123 + 4000 / 60e3, 1e-15);
+}
+
+TEST(HomeChannel, RecoversAbsoluteLengthsOfASimulatedEncoder) {
+  // An encoder whose counter reads zero at an unknown reading of 31.4159 mm.
+  const double zero_reading_m = 0.0314159;
+  const double index_reading_m = 0.0052;
+  const auto counts_at = [&](double reading_m) {
+    return static_cast<std::int32_t>(std::lround((reading_m - zero_reading_m) * kMpsCountsPerMetre));
+  };
+  ChannelConversion conversion;
+  EncoderIndexRecord record;
+  record.first_index_reading_m = index_reading_m;
+  ASSERT_EQ(HomeChannel(counts_at(index_reading_m), record, &conversion), HomingStatus::kHomed);
+  for (double reading = 0.0; reading < 0.2; reading += 0.0173) {
+    EXPECT_NEAR(CountsToReading(counts_at(reading), conversion), reading, 1.0 / kMpsCountsPerMetre);
+  }
+}
+
+TEST(HomeChannel, RejectsBadRecordsAndLeavesTheConversionAlone) {
+  ChannelConversion conversion;
+  EncoderIndexRecord record;
+  record.first_index_reading_m = std::numeric_limits<double>::quiet_NaN();
+  EXPECT_EQ(HomeChannel(0, record, &conversion), HomingStatus::kNonFiniteRecord);
+  record.first_index_reading_m = 0.25;
+  EXPECT_EQ(HomeChannel(0, record, &conversion), HomingStatus::kRecordOutsideRange);
+  record.first_index_reading_m = -0.001;
+  EXPECT_EQ(HomeChannel(0, record, &conversion), HomingStatus::kRecordOutsideRange);
+  EXPECT_FALSE(conversion.homed);
+  EXPECT_EQ(conversion.homing_offset_m, 0.0);
+}
+
+}  // namespace
+}  // namespace pettwin::estimator

@@ -1,0 +1,137 @@
+#include "pettwin/estimator/rig_geometry.h"
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <regex>
+
+#include "test_rig.h"
+
+namespace pettwin::estimator {
+namespace {
+
+TEST(LoadRigGeometry, ReadsTheNominalFileInSiUnits) {
+  const RigGeometry rig = testing::NominalRig();
+  EXPECT_EQ(rig.name, "nominal");
+  EXPECT_EQ(rig.version, 1);
+  ASSERT_EQ(rig.string_count(), 6);
+  EXPECT_EQ(rig.strings[0].id, 1);
+  EXPECT_EQ(rig.strings[5].channel, 5);
+  EXPECT_TRUE(rig.strings[0].p_ring_B.isApprox(Eigen::Vector3d(0.12139, 0.04835, 0.07367)));
+  EXPECT_TRUE(rig.strings[4].p_helmet_H.isApprox(Eigen::Vector3d(0.00927, -0.11735, 0.04206)));
+  // Attachment rings of 261.32 mm and 235.42 mm diameter.
+  for (const auto& s : rig.strings) {
+    EXPECT_NEAR(2 * s.p_ring_B.head<2>().norm(), 0.26132, 2e-5);
+    EXPECT_NEAR(2 * s.p_helmet_H.head<2>().norm(), 0.23542, 2e-5);
+  }
+}
+
+std::string StringLine(int id, const std::string& base = "[121.39, 48.35, 73.67]",
+                       const std::string& helmet = "[96.99, 66.70, 42.06]") {
+  const double angle = (id - 1) * 1.047;
+  if (base.empty()) {
+    return "  - {id: " + std::to_string(id) + ", channel: " + std::to_string(id - 1) +
+           ", base_mm: [" + std::to_string(130 * std::cos(angle)) + ", " +
+           std::to_string(130 * std::sin(angle)) + ", 73.67], helmet_mm: [" +
+           std::to_string(117 * std::cos(angle + 0.3)) + ", " +
+           std::to_string(117 * std::sin(angle + 0.3)) + ", 42.06], length_offset_mm: 0}\n";
+  }
+  return "  - {id: " + std::to_string(id) + ", channel: " + std::to_string(id - 1) +
+         ", base_mm: " + base + ", helmet_mm: " + helmet + ", length_offset_mm: 0}\n";
+}
+
+std::string Header() { return "format: pettwin-rig-geometry\nversion: 1\nname: t\nstrings:\n"; }
+
+std::string ValidStrings(int count) {
+  std::string text;
+  for (int id = 1; id <= count; ++id) text += StringLine(id, "");
+  return text;
+}
+
+// Parses `text` and returns the error message, or "" if it loaded.
+std::string ErrorOf(const std::string& text) {
+  try {
+    ParseRigGeometry(text, "rig.yaml");
+  } catch (const RigGeometryError& e) {
+    return e.what();
+  }
+  return "";
+}
+
+TEST(ParseRigGeometry, AcceptsSixToEightStrings) {
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(6)), "");
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(8)), "");
+}
+
+TEST(ParseRigGeometry, RejectsAWrongCountOfStrings) {
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(5)), "rig.yaml: strings: expected 6 to 8 strings, got 5");
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(9)), "rig.yaml: strings: expected 6 to 8 strings, got 9");
+}
+
+TEST(ParseRigGeometry, NamesTheMissingField) {
+  std::string text = Header() + ValidStrings(6);
+  text = std::regex_replace(text, std::regex(", helmet_mm: \\[[^\\]]*\\]"), "",
+                            std::regex_constants::format_first_only);
+  EXPECT_EQ(ErrorOf(text), "rig.yaml: strings[0].helmet_mm: missing");
+  EXPECT_EQ(ErrorOf("format: pettwin-rig-geometry\nversion: 1\nname: t\n"),
+            "rig.yaml: strings: missing");
+}
+
+TEST(ParseRigGeometry, RejectsNaN) {
+  const std::string text = Header() + StringLine(1, "[121.39, .nan, 73.67]") +
+                           ValidStrings(6).substr(ValidStrings(6).find("\n") + 1);
+  EXPECT_EQ(ErrorOf(text), "rig.yaml: strings[0].base_mm[1]: must be finite, got '.nan'");
+}
+
+TEST(ParseRigGeometry, RejectsCoincidentPoints) {
+  std::string strings = ValidStrings(6);
+  strings += StringLine(7, "[1, 2, 3]", "[4, 5, 6]");
+  strings += StringLine(8, "[1, 2, 3]", "[7, 8, 9]");
+  EXPECT_EQ(ErrorOf(Header() + strings),
+            "rig.yaml: strings[7].base_mm: coincides with strings[6].base_mm");
+}
+
+TEST(ParseRigGeometry, RejectsUnknownKeysAndBadValues) {
+  EXPECT_EQ(ErrorOf("colour: red\n" + Header() + ValidStrings(6)), "rig.yaml: colour: unknown key");
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(6) + "  - {id: 9, chanel: 1}\n"),
+            "rig.yaml: strings[6].chanel: unknown key");
+  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, 2]") + ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
+            "rig.yaml: strings[0].base_mm: expected a list of 3 numbers [x, y, z] in mm");
+  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, two, 3]") + ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
+            "rig.yaml: strings[0].base_mm[1]: expected a number, got 'two'");
+  EXPECT_EQ(ErrorOf("format: pettwin-rig-geometry\nversion: 2\nname: t\nstrings: []\n"),
+            "rig.yaml: version: unsupported version 2 (this build reads 1)");
+  EXPECT_EQ(ErrorOf("format: other\nversion: 1\n"), "rig.yaml: format: expected 'pettwin-rig-geometry'");
+  EXPECT_NE(ErrorOf("strings: [unclosed\n").find("rig.yaml: line"), std::string::npos);
+}
+
+TEST(ParseRigGeometry, RejectsDuplicateChannels) {
+  std::string text = Header() + ValidStrings(6);
+  text = std::regex_replace(text, std::regex("channel: 5"), "channel: 0");
+  EXPECT_EQ(ErrorOf(text), "rig.yaml: strings[5].channel: must be a unique channel 0-7, got 0");
+}
+
+TEST(LoadRigGeometry, NamesTheFileItCannotOpen) {
+  try {
+    LoadRigGeometry("/nonexistent/rig.yaml");
+    FAIL() << "expected an error";
+  } catch (const RigGeometryError& e) {
+    EXPECT_STREQ(e.what(), "/nonexistent/rig.yaml: cannot open rig geometry file");
+  }
+}
+
+TEST(LoadRigGeometry, NamesTheFileInFieldErrors) {
+  const auto path = std::filesystem::temp_directory_path() / "pettwin_bad_rig.yaml";
+  std::ofstream(path) << Header() << ValidStrings(5);
+  try {
+    LoadRigGeometry(path);
+    FAIL() << "expected an error";
+  } catch (const RigGeometryError& e) {
+    EXPECT_EQ(std::string(e.what()), path.string() + ": strings: expected 6 to 8 strings, got 5");
+  }
+  std::filesystem::remove(path);
+}
+
+}  // namespace
+}  // namespace pettwin::estimator

@@ -1,0 +1,28 @@
+#pragma once
+
+#include <random>
+
+#include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/rig_geometry.h"
+
+namespace pettwin::testing {
+
+inline estimator::RigGeometry NominalRig() {
+  return estimator::LoadRigGeometry(PETTWIN_MODELS_DIR "/rig_nominal.yaml");
+}
+
+// A pose drawn uniformly in +-range_m per translation axis and +-range_rad per Euler angle.
+inline Eigen::Isometry3d RandomPose(std::mt19937_64& rng, double range_m, double range_rad) {
+  std::uniform_real_distribution<double> t(-range_m, range_m);
+  std::uniform_real_distribution<double> r(-range_rad, range_rad);
+  estimator::PoseXyzZyx pose;
+  pose.p = Eigen::Vector3d(t(rng), t(rng), t(rng));
+  pose.roll = r(rng);
+  pose.pitch = r(rng);
+  pose.yaw = r(rng);
+  return estimator::ToIsometry(pose);
+}
+
+inline double Degrees(double deg) { return deg * 3.14159265358979323846 / 180.0; }
+
+}  // namespace pettwin::testing

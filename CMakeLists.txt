@@ -32,6 +32,8 @@ target_compile_options(pettwin_warnings INTERFACE
 set(PETTWIN_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
 add_subdirectory(estimator)
+add_subdirectory(hw)
+add_subdirectory(sim)
 add_subdirectory(app)
 
 include(cmake/DependencyRule.cmake)

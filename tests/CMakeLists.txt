@@ -33,3 +33,10 @@ add_test(NAME DependencyRule.EstimatorAndControlIncludeNoMujoco
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependency_rule.cmake)
 set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIES LABELS unit)
+
+pettwin_add_test(sim_tests unit
+  SOURCES
+    sim/encoder_model_test.cc
+    sim/rig_twin_test.cc
+    sim/string_path_solver_test.cc
+  LIBS pettwin::sim pettwin_test_support)

@@ -1,0 +1,5 @@
+# The hardware seam: interfaces every backend implements (twin, FPGA over UDP, replay).
+add_library(pettwin_hw src/encoder_bus.cc)
+add_library(pettwin::hw ALIAS pettwin_hw)
+target_include_directories(pettwin_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pettwin_hw PUBLIC Eigen3::Eigen PRIVATE pettwin::warnings)

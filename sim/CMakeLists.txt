@@ -1,0 +1,14 @@
+# The MuJoCo twin. Depends on the estimator's data types and the hardware interface; nothing in
+# estimator/ or control/ may depend on this.
+add_library(pettwin_sim
+  src/encoder_model.cc
+  src/mujoco_model.cc
+  src/rig_model.cc
+  src/rig_twin.cc
+  src/string_path_solver.cc
+)
+add_library(pettwin::sim ALIAS pettwin_sim)
+target_include_directories(pettwin_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pettwin_sim
+  PUBLIC pettwin::estimator pettwin::hw mujoco::mujoco
+  PRIVATE fmt::fmt pettwin::warnings)

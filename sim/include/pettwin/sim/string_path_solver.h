@@ -1,0 +1,75 @@
+#pragma once
+
+#include <map>
+#include <string>
+#include <vector>
+
+#include "pettwin/sim/mujoco_model.h"
+
+namespace pettwin::sim {
+
+// Where a tensioned string lies in its guide channels.
+//
+// Each string is a MuJoCo spatial tendon through sites. Some of those sites sit on slider bodies
+// (two slide joints spanning a plane) that can move within a circular clearance: the string's
+// centre line in a guide channel or an eyelet. The string's tension pulls every slider towards
+// the shortest path; a string of negligible mass settles within microseconds, so at the 1 kHz
+// sample rate the path is the quasi-static equilibrium: the tendon length is minimal over the
+// sliders' discs. This solver finds it with projected Newton steps on MuJoCo's own tendon length
+// and Jacobian (the Hessian comes from the straight segments between MuJoCo's path points).
+//
+// Friction in the channel, if set, holds the sliders until the sideways pull (as a fraction of
+// the tension) exceeds `friction`, and lets them slide only to where it is back on that bound:
+// the path lags behind the frictionless one, which is the source of reading hysteresis.
+class StringPathSolver {
+ public:
+  struct Options {
+    double tolerance_m = 1e-12;  // on the largest slider step
+    int max_iterations = 40;
+    double friction = 0;
+  };
+
+  struct Result {
+    int iterations = 0;
+    bool converged = false;
+  };
+
+  // `tendons`: the string tendons by name. `clearance_m`: radial clearance of every slider body,
+  // by body name; each must carry exactly two orthogonal slide joints.
+  StringPathSolver(const mjModel* model, const std::vector<std::string>& tendons,
+                   const std::map<std::string, double>& clearance_m, Options options);
+
+  // Moves the sliders in data->qpos to the equilibrium for the current mocap poses, starting from
+  // where they are (the previous sample's equilibrium). Leaves positions, tendon lengths and
+  // Jacobians computed in `data`.
+  Result Solve(mjData* data) const;
+
+  // MuJoCo's position stages this solver needs (kinematics, com, tendons).
+  void Evaluate(mjData* data) const;
+
+ private:
+  struct Slider {
+    int qpos[2];
+    int dof[2];
+    int joint[2];
+    double clearance_m;
+  };
+  struct PathPoint {
+    int site;
+    int slider;  // index into the string's sliders, -1 for a point fixed to its body
+  };
+  struct StringPath {
+    int tendon;
+    std::vector<PathPoint> points;
+    std::vector<Slider> sliders;
+  };
+
+  // One Newton step for one string; returns the largest slider move.
+  double Step(const StringPath& path, mjData* data) const;
+
+  const mjModel* model_;
+  Options options_;
+  std::vector<StringPath> strings_;
+};
+
+}  // namespace pettwin::sim

@@ -33,11 +33,12 @@ set(PETTWIN_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
 add_subdirectory(estimator)
 add_subdirectory(hw)
+add_subdirectory(control)
 add_subdirectory(sim)
 add_subdirectory(app)
 
 include(cmake/DependencyRule.cmake)
-pettwin_check_dependency_rule(pettwin_estimator)
+pettwin_check_dependency_rule(pettwin_estimator pettwin_control)
 
 if(PETTWIN_BUILD_TESTS)
   enable_testing()

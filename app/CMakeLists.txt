@@ -2,10 +2,13 @@
 add_library(pettwin_app
   src/cli.cc
   src/ideal_sweep.cc
+  src/model_commands.cc
   src/output_files.cc
   src/run_command.cc
   src/scenario.cc
   src/solve_command.cc
+  src/sweep.cc
+  src/twin_sweep.cc
 )
 add_library(pettwin::app ALIAS pettwin_app)
 target_include_directories(pettwin_app
@@ -13,7 +16,7 @@ target_include_directories(pettwin_app
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pettwin_app PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 target_link_libraries(pettwin_app
-  PUBLIC pettwin::estimator
+  PUBLIC pettwin::estimator pettwin::control pettwin::sim
   PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
 
 add_executable(pettwin main.cc)

@@ -6,6 +6,7 @@ add_library(pettwin_sim
   src/rig_model.cc
   src/rig_twin.cc
   src/string_path_solver.cc
+  src/twin_encoder_bus.cc
 )
 add_library(pettwin::sim ALIAS pettwin_sim)
 target_include_directories(pettwin_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

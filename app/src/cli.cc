@@ -39,11 +39,30 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   std::string scenario;
   std::string out_dir;
   CLI::App* run_cmd = cli.add_subcommand(
-      "run", "Run a scenario (default: the built-in ideal-rig accuracy sweep) and write "
-             "scenario.resolved.yaml, samples.csv and summary.json");
+      "run", "Run a scenario (default: the twin axis sweep) and write scenario.resolved.yaml, "
+             "steps.csv, samples.csv and summary.json");
   run_cmd->add_option("scenario", scenario, "Scenario file (YAML); none: the built-in default");
   run_cmd->add_option("--out", out_dir, "Output folder (default: results/<scenario name>/)");
   run_cmd->add_option("--set", run.set, "Override a scenario key: --set key=value (repeatable)");
+
+  RunOptions validate;
+  std::string validate_file;
+  CLI::App* validate_cmd = cli.add_subcommand(
+      "validate", "Check a scenario file (and the rig it names) without running it");
+  validate_cmd->add_option("scenario", validate_file, "Scenario file (YAML)")->required();
+  validate_cmd->add_option("--set", validate.set, "Override a scenario key: --set key=value");
+
+  ModelOptions model;
+  std::string model_scenario;
+  std::string model_out;
+  CLI::App* model_cmd = cli.add_subcommand(
+      "model", "Write the twin's MJCF (open it with mujoco-simulate); default: the drawing of "
+               "the built-in default scenario, to stdout");
+  model_cmd->add_option("scenario", model_scenario, "Scenario file (YAML) for channel parameters");
+  model_cmd->add_option("--set", model.scenario.set, "Override a scenario key: --set key=value");
+  model_cmd->add_option("--out", model_out, "MJCF file to write");
+  model_cmd->add_flag("--as-built", model.as_built,
+                      "The rig as built, with the scenario seed's deviations");
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
@@ -54,7 +73,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   } catch (const CLI::ParseError& e) {
     // Subcommand help goes through the same path with a zero exit code.
     if (e.get_exit_code() == 0) {
-      const CLI::App* sub = solve_cmd->parsed() ? solve_cmd : run_cmd->parsed() ? run_cmd : &cli;
+      const CLI::App* sub = &cli;
+      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd}) {
+        if (command->parsed()) sub = command;
+      }
       out << sub->help();
       return kExitOk;
     }
@@ -69,6 +91,15 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
         return kExitBadInput;
       }
       return SolveCommand(solve, out, err);
+    }
+    if (validate_cmd->parsed()) {
+      validate.scenario = validate_file;
+      return ValidateCommand(validate, out, err);
+    }
+    if (model_cmd->parsed()) {
+      if (!model_scenario.empty()) model.scenario.scenario = model_scenario;
+      if (!model_out.empty()) model.scenario.out = model_out;
+      return ModelCommand(model, out, err);
     }
     if (!scenario.empty()) run.scenario = scenario;
     if (!out_dir.empty()) run.out = out_dir;

@@ -24,7 +24,17 @@ struct RunOptions {
   std::vector<std::string> set;                   // key=value overrides
 };
 
+struct ModelOptions {
+  RunOptions scenario;         // scenario and --set; `out` is the MJCF file to write
+  bool as_built = false;       // with the scenario seed's deviations instead of the drawing
+};
+
+// The scenario a run would use: the file or the built-in default, with --set applied.
+Scenario ResolveScenario(const RunOptions& options);
+
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err);
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
+int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
+int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

@@ -1,5 +1,6 @@
 #include "pettwin/app/scenario.h"
 
+#include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
 #include <cmath>
@@ -13,7 +14,6 @@ namespace pettwin::app {
 namespace {
 
 constexpr const char* kFormat = "pettwin-scenario";
-constexpr const char* kKind = "ideal_rig_sweep";
 // More steps than this per axis is a typo, not a sweep.
 constexpr double kMaxStepsPerAxis = 10'000;
 
@@ -42,88 +42,180 @@ double ToNumber(const std::string& text, const Origin& origin) {
   return value;
 }
 
-double Positive(const std::string& text, const Origin& origin) {
-  const double value = ToNumber(text, origin);
-  if (value <= 0) Fail(origin, "must be positive, got '" + text + "'");
-  return value;
+enum class Check { kAny, kPositive, kNonNegative, kFraction };
+
+struct Field {
+  std::string key;
+  std::function<void(Scenario&, const std::string&, const Origin&)> set;
+  std::function<std::string(const Scenario&)> get;
+};
+
+Field Number(std::string key, double Scenario::*member, Check check) {
+  return {key,
+          [member, check](Scenario& s, const std::string& text, const Origin& o) {
+            const double v = ToNumber(text, o);
+            if (check == Check::kPositive && v <= 0) Fail(o, "must be positive, got '" + text + "'");
+            if (check == Check::kNonNegative && v < 0) {
+              Fail(o, "must not be negative, got '" + text + "'");
+            }
+            if (check == Check::kFraction && !(v >= 0 && v < 1)) {
+              Fail(o, "must lie in [0, 1), got '" + text + "'");
+            }
+            s.*member = v;
+          },
+          [member](const Scenario& s) { return fmt::format("{}", s.*member); }};
 }
 
-double NonNegative(const std::string& text, const Origin& origin) {
-  const double value = ToNumber(text, origin);
-  if (value < 0) Fail(origin, "must not be negative, got '" + text + "'");
-  return value;
+Field Choice(std::string key, std::string Scenario::*member, std::vector<std::string> choices) {
+  return {key,
+          [member, choices](Scenario& s, const std::string& text, const Origin& o) {
+            if (std::find(choices.begin(), choices.end(), text) == choices.end()) {
+              std::string list;
+              for (const auto& c : choices) list += (list.empty() ? "'" : ", '") + c + "'";
+              Fail(o, "expected one of " + list + ", got '" + text + "'");
+            }
+            s.*member = text;
+          },
+          [member](const Scenario& s) { return s.*member; }};
 }
 
-using Setter = std::function<void(IdealSweepScenario&, const std::string&, const Origin&)>;
+const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
+  static const std::vector<std::pair<ScenarioKind, std::string>> names = {
+      {ScenarioKind::kAxisSweep, "axis_sweep"},
+      {ScenarioKind::kOffsetSweep, "offset_sweep"},
+      {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"}};
+  return names;
+}
 
-const std::vector<std::pair<std::string, Setter>>& Fields() {
-  static const std::vector<std::pair<std::string, Setter>> fields = {
+const std::vector<Field>& Fields() {
+  static const std::vector<Field> fields = {
+      {"kind",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         for (const auto& [kind, name] : KindNames()) {
+           if (name == v) {
+             s.kind = kind;
+             return;
+           }
+         }
+         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep or ideal_rig_sweep)");
+       },
+       [](const Scenario& s) { return ToString(s.kind); }},
       {"name",
-       [](IdealSweepScenario& s, const std::string& v, const Origin& o) {
+       [](Scenario& s, const std::string& v, const Origin& o) {
          if (!std::regex_match(v, std::regex("[A-Za-z0-9_.-]+"))) {
            Fail(o, "must be letters, digits, '_', '-' or '.', got '" + v + "'");
          }
          s.name = v;
-       }},
+       },
+       [](const Scenario& s) { return s.name; }},
       {"seed",
-       [](IdealSweepScenario& s, const std::string& v, const Origin& o) {
+       [](Scenario& s, const std::string& v, const Origin& o) {
          if (!std::regex_match(v, std::regex("[0-9]{1,19}"))) {
            Fail(o, "expected a non-negative integer, got '" + v + "'");
          }
          s.seed = std::stoull(v);
+       },
+       [](const Scenario& s) { return std::to_string(s.seed); }},
+      {"rig", [](Scenario& s, const std::string& v, const Origin&) { s.rig = v; },
+       [](const Scenario& s) {
+         return std::filesystem::absolute(RigPath(s)).lexically_normal().string();
        }},
-      {"rig", [](IdealSweepScenario& s, const std::string& v, const Origin&) { s.rig = v; }},
-      {"solver",
-       [](IdealSweepScenario& s, const std::string& v, const Origin& o) {
-         if (v != "production" && v != "published") {
-           Fail(o, "expected 'production' or 'published', got '" + v + "'");
+      Choice("solver", &Scenario::solver, {"production", "published"}),
+      Number("range_mm", &Scenario::range_mm, Check::kNonNegative),
+      Number("step_mm", &Scenario::step_mm, Check::kPositive),
+      Number("range_deg", &Scenario::range_deg, Check::kNonNegative),
+      Number("step_deg", &Scenario::step_deg, Check::kPositive),
+      Number("string_offset_mm", &Scenario::string_offset_mm, Check::kAny),
+      Choice("homing", &Scenario::homing, {"index", "fixture"}),
+      Number("offset_min_mm", &Scenario::offset_min_mm, Check::kAny),
+      Number("offset_max_mm", &Scenario::offset_max_mm, Check::kAny),
+      Number("offset_step_mm", &Scenario::offset_step_mm, Check::kPositive),
+      Number("sample_rate_hz", &Scenario::sample_rate_hz, Check::kPositive),
+      Number("step_duration_s", &Scenario::step_duration_s, Check::kPositive),
+      Number("timestamp_jitter_us", &Scenario::timestamp_jitter_us, Check::kNonNegative),
+      Number("drop_probability", &Scenario::drop_probability, Check::kFraction),
+      Number("counts_per_mm", &Scenario::counts_per_mm, Check::kPositive),
+      Number("first_index_min_mm", &Scenario::first_index_min_mm, Check::kNonNegative),
+      Number("first_index_max_mm", &Scenario::first_index_max_mm, Check::kNonNegative),
+      Number("eccentricity_mm", &Scenario::eccentricity_mm, Check::kNonNegative),
+      Number("stretch_mm_per_n", &Scenario::stretch_mm_per_n, Check::kNonNegative),
+      {"reversal_hysteresis_counts",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         if (!std::regex_match(v, std::regex("[0-9]{1,3}"))) {
+           Fail(o, "expected a count from 0 to 999, got '" + v + "'");
          }
-         s.solver = v;
-       }},
-      {"range_mm", [](IdealSweepScenario& s, const std::string& v,
-                      const Origin& o) { s.range_mm = NonNegative(v, o); }},
-      {"step_mm", [](IdealSweepScenario& s, const std::string& v,
-                     const Origin& o) { s.step_mm = Positive(v, o); }},
-      {"range_deg", [](IdealSweepScenario& s, const std::string& v,
-                       const Origin& o) { s.range_deg = NonNegative(v, o); }},
-      {"step_deg", [](IdealSweepScenario& s, const std::string& v,
-                      const Origin& o) { s.step_deg = Positive(v, o); }},
-      {"counts_per_mm", [](IdealSweepScenario& s, const std::string& v,
-                           const Origin& o) { s.counts_per_mm = Positive(v, o); }},
+         s.reversal_hysteresis_counts = std::stoi(v);
+       },
+       [](const Scenario& s) { return std::to_string(s.reversal_hysteresis_counts); }},
+      Number("string_tension_n", &Scenario::string_tension_n, Check::kPositive),
+      Number("bore_diameter_mm", &Scenario::bore_diameter_mm, Check::kPositive),
+      Number("string_diameter_mm", &Scenario::string_diameter_mm, Check::kPositive),
+      Number("plate_thickness_mm", &Scenario::plate_thickness_mm, Check::kPositive),
+      Number("spool_distance_mm", &Scenario::spool_distance_mm, Check::kPositive),
+      Number("encoder_tilt_deg", &Scenario::encoder_tilt_deg, Check::kAny),
+      Number("helmet_clearance_mm", &Scenario::helmet_clearance_mm, Check::kNonNegative),
+      Number("channel_friction", &Scenario::channel_friction, Check::kFraction),
+      Number("base_tolerance_mm", &Scenario::base_tolerance_mm, Check::kNonNegative),
+      Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm, Check::kNonNegative),
+      Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg, Check::kNonNegative),
+      Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm, Check::kNonNegative),
   };
   return fields;
 }
 
-const Setter* FindField(const std::string& key) {
-  for (const auto& [name, setter] : Fields()) {
-    if (name == key) return &setter;
+const Field* FindField(const std::string& key) {
+  for (const Field& field : Fields()) {
+    if (field.key == key) return &field;
   }
   return nullptr;
 }
 
-void CheckSweepSize(const IdealSweepScenario& s, const std::string& source) {
+// Rules across keys, checked once every value is in.
+void CheckConsistent(const Scenario& s, const std::string& source) {
   if (s.range_mm / s.step_mm > kMaxStepsPerAxis) {
     Fail({source, "step_mm"}, "gives more than 10000 steps per axis");
   }
   if (s.range_deg / s.step_deg > kMaxStepsPerAxis) {
     Fail({source, "step_deg"}, "gives more than 10000 steps per axis");
   }
+  if (s.offset_max_mm < s.offset_min_mm) {
+    Fail({source, "offset_max_mm"}, "must not be below offset_min_mm");
+  }
+  if ((s.offset_max_mm - s.offset_min_mm) / s.offset_step_mm > kMaxStepsPerAxis) {
+    Fail({source, "offset_step_mm"}, "gives more than 10000 offsets");
+  }
+  if (s.first_index_max_mm < s.first_index_min_mm) {
+    Fail({source, "first_index_max_mm"}, "must not be below first_index_min_mm");
+  }
+  if (s.bore_diameter_mm - 2 * s.bore_tolerance_mm < s.string_diameter_mm) {
+    Fail({source, "bore_diameter_mm"},
+         "must exceed string_diameter_mm by twice bore_tolerance_mm: the string must fit");
+  }
+  if (s.step_duration_s * s.sample_rate_hz < 2) {
+    Fail({source, "step_duration_s"}, "must hold at least two samples at sample_rate_hz");
+  }
 }
 
-void ApplyOverrides(IdealSweepScenario* scenario, const ScenarioOverrides& overrides,
+void ApplyOverrides(Scenario* scenario, const ScenarioOverrides& overrides,
                     const std::string& source) {
   for (const auto& [key, value] : overrides) {
     const Origin origin{source, key + "=" + value, true};
-    const Setter* setter = FindField(key);
-    if (setter == nullptr) Fail(origin, "unknown key '" + key + "'");
-    (*setter)(*scenario, value, origin);
+    const Field* field = FindField(key);
+    if (field == nullptr) Fail(origin, "unknown key '" + key + "'");
+    field->set(*scenario, value, origin);
   }
 }
 
 }  // namespace
 
-IdealSweepScenario LoadScenario(const std::filesystem::path& path,
-                                const ScenarioOverrides& overrides) {
+std::string ToString(ScenarioKind kind) {
+  for (const auto& [k, name] : KindNames()) {
+    if (k == kind) return name;
+  }
+  return "unknown";
+}
+
+Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides& overrides) {
   const std::string source = path.string();
   std::ifstream in(path);
   if (!in) throw ScenarioError(source + ": cannot open scenario file");
@@ -151,51 +243,38 @@ IdealSweepScenario LoadScenario(const std::filesystem::path& path,
                                   "' (this build reads " +
                                   std::to_string(kScenarioFormatVersion) + ")");
   }
-  if (require_scalar("kind") != kKind) {
-    Fail({source, "kind"}, "unsupported kind '" + root["kind"].Scalar() + "' (this build runs '" +
-                               kKind + "')");
-  }
+  require_scalar("kind");
 
-  IdealSweepScenario scenario;
+  Scenario scenario;
   for (const auto& item : root) {
     const std::string key = item.first.as<std::string>();
-    if (key == "format" || key == "version" || key == "kind") continue;
-    const Setter* setter = FindField(key);
-    if (setter == nullptr) Fail({source, key}, "unknown key");
+    if (key == "format" || key == "version") continue;
+    const Field* field = FindField(key);
+    if (field == nullptr) Fail({source, key}, "unknown key");
     if (!item.second.IsScalar()) Fail({source, key}, "expected a single value");
-    (*setter)(scenario, item.second.Scalar(), {source, key});
+    field->set(scenario, item.second.Scalar(), {source, key});
   }
   ApplyOverrides(&scenario, overrides, source);
   if (!scenario.rig.empty() && scenario.rig.is_relative()) {
     scenario.rig = path.parent_path() / scenario.rig;
   }
-  CheckSweepSize(scenario, source);
+  CheckConsistent(scenario, source);
   return scenario;
 }
 
-IdealSweepScenario DefaultScenario(const ScenarioOverrides& overrides) {
-  IdealSweepScenario scenario;
+Scenario DefaultScenario(const ScenarioOverrides& overrides) {
+  Scenario scenario;
   ApplyOverrides(&scenario, overrides, "<built-in default>");
-  CheckSweepSize(scenario, "<built-in default>");
+  CheckConsistent(scenario, "<built-in default>");
   return scenario;
 }
 
-std::string ToYaml(const IdealSweepScenario& s) {
+std::string ToYaml(const Scenario& s) {
   YAML::Emitter out;
   out << YAML::BeginMap;
   out << YAML::Key << "format" << YAML::Value << kFormat;
   out << YAML::Key << "version" << YAML::Value << kScenarioFormatVersion;
-  out << YAML::Key << "kind" << YAML::Value << kKind;
-  out << YAML::Key << "name" << YAML::Value << s.name;
-  out << YAML::Key << "seed" << YAML::Value << s.seed;
-  out << YAML::Key << "rig" << YAML::Value
-      << std::filesystem::absolute(RigPath(s)).lexically_normal().string();
-  out << YAML::Key << "solver" << YAML::Value << s.solver;
-  out << YAML::Key << "range_mm" << YAML::Value << s.range_mm;
-  out << YAML::Key << "step_mm" << YAML::Value << s.step_mm;
-  out << YAML::Key << "range_deg" << YAML::Value << s.range_deg;
-  out << YAML::Key << "step_deg" << YAML::Value << s.step_deg;
-  out << YAML::Key << "counts_per_mm" << YAML::Value << s.counts_per_mm;
+  for (const Field& field : Fields()) out << YAML::Key << field.key << YAML::Value << field.get(s);
   out << YAML::EndMap;
   return std::string(out.c_str()) + "\n";
 }
@@ -204,7 +283,7 @@ std::filesystem::path ShippedRigPath() {
   return std::filesystem::path(PETTWIN_MODELS_DIR) / "rig_nominal.yaml";
 }
 
-std::filesystem::path RigPath(const IdealSweepScenario& scenario) {
+std::filesystem::path RigPath(const Scenario& scenario) {
   return scenario.rig.empty() ? ShippedRigPath() : scenario.rig;
 }
 

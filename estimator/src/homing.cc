@@ -13,18 +13,29 @@ std::string_view ToString(HomingStatus status) {
   return "unknown";
 }
 
-HomingStatus HomeChannel(std::int32_t latched_counts, const EncoderIndexRecord& record,
-                         ChannelConversion* conversion) {
-  if (!std::isfinite(record.first_index_reading_m) || !std::isfinite(record.range_m)) {
-    return HomingStatus::kNonFiniteRecord;
-  }
-  if (record.first_index_reading_m < 0 || record.first_index_reading_m > record.range_m) {
-    return HomingStatus::kRecordOutsideRange;
-  }
-  conversion->homing_offset_m =
-      record.first_index_reading_m - static_cast<double>(latched_counts) / conversion->counts_per_m;
+namespace {
+
+// Both procedures: a reading known at a count gives the offset.
+HomingStatus HomeAt(std::int32_t counts, double reading_m, double range_m,
+                    ChannelConversion* conversion) {
+  if (!std::isfinite(reading_m) || !std::isfinite(range_m)) return HomingStatus::kNonFiniteRecord;
+  if (reading_m < 0 || reading_m > range_m) return HomingStatus::kRecordOutsideRange;
+  conversion->homing_offset_m = reading_m - static_cast<double>(counts) / conversion->counts_per_m;
   conversion->homed = true;
   return HomingStatus::kHomed;
+}
+
+}  // namespace
+
+HomingStatus HomeChannel(std::int32_t latched_counts, const EncoderIndexRecord& record,
+                         ChannelConversion* conversion) {
+  return HomeAt(latched_counts, record.first_index_reading_m, record.range_m, conversion);
+}
+
+HomingStatus HomeChannelAtKnownReading(std::int32_t counts, double known_reading_m,
+                                       const EncoderIndexRecord& record,
+                                       ChannelConversion* conversion) {
+  return HomeAt(counts, known_reading_m, record.range_m, conversion);
 }
 
 }  // namespace pettwin::estimator

@@ -10,7 +10,7 @@ namespace {
 using testing::TempDir;
 using testing::WriteText;
 
-const std::string kHeader = "format: pettwin-scenario\nversion: 1\nkind: ideal_rig_sweep\n";
+const std::string kHeader = "format: pettwin-scenario\nversion: 1\nkind: axis_sweep\n";
 
 std::string ErrorOf(const std::string& text, const ScenarioOverrides& overrides = {}) {
   TempDir dir;
@@ -30,7 +30,7 @@ TEST(LoadScenario, ReadsTypedValuesAndResolvesTheRigBesideTheFile) {
   TempDir dir;
   const auto path = dir.path() / "s.yaml";
   WriteText(path, kHeader + "name: mine\nseed: 42\nrig: rigs/r.yaml\nrange_mm: 5\nstep_deg: 0.5\n");
-  const IdealSweepScenario s = LoadScenario(path, {{"step_mm", "0.25"}});
+  const Scenario s = LoadScenario(path, {{"step_mm", "0.25"}});
   EXPECT_EQ(s.name, "mine");
   EXPECT_EQ(s.seed, 42u);
   EXPECT_EQ(s.rig, dir.path() / "rigs/r.yaml");
@@ -50,15 +50,29 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
             "name: must be letters, digits, '_', '-' or '.', got 'a/b'");
   EXPECT_EQ(ErrorOf(kHeader + "range_mm: [1, 2]\n"), "range_mm: expected a single value");
   EXPECT_EQ(ErrorOf(kHeader + "step_mm: 0.0001\n"), "step_mm: gives more than 10000 steps per axis");
-  EXPECT_EQ(ErrorOf("version: 1\nkind: ideal_rig_sweep\n"), "format: missing");
-  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: ideal_rig_sweep\n"),
+  EXPECT_EQ(ErrorOf("version: 1\nkind: axis_sweep\n"), "format: missing");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\n"), "kind: missing");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: axis_sweep\n"),
             "version: unsupported version '3' (this build reads 1)");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: walk\n"),
-            "kind: unsupported kind 'walk' (this build runs 'ideal_rig_sweep')");
+            "kind: unknown kind 'walk' (axis_sweep, offset_sweep or ideal_rig_sweep)");
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
-            "--set solver=fast: expected 'production' or 'published', got 'fast'");
+            "--set solver=fast: expected one of 'production', 'published', got 'fast'");
+  EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"), "drop_probability: must lie in [0, 1), got '1'");
+  EXPECT_EQ(ErrorOf(kHeader + "bore_diameter_mm: 0.8\n"),
+            "bore_diameter_mm: must exceed string_diameter_mm by twice bore_tolerance_mm: the "
+            "string must fit");
+  EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"), "offset_max_mm: must not be below offset_min_mm");
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
+}
+
+TEST(LoadScenario, ShippedScenariosAreValid) {
+  EXPECT_EQ(LoadScenario(PETTWIN_SCENARIOS_DIR "/axis_sweep.yaml").kind, ScenarioKind::kAxisSweep);
+  EXPECT_EQ(LoadScenario(PETTWIN_SCENARIOS_DIR "/offset_sweep.yaml").kind,
+            ScenarioKind::kOffsetSweep);
+  EXPECT_EQ(LoadScenario(PETTWIN_SCENARIOS_DIR "/ideal_rig_sweep.yaml").kind,
+            ScenarioKind::kIdealRigSweep);
 }
 
 TEST(LoadScenario, NamesAFileItCannotOpen) {
@@ -66,11 +80,16 @@ TEST(LoadScenario, NamesAFileItCannotOpen) {
 }
 
 TEST(ToYaml, RoundTripsEveryValue) {
-  IdealSweepScenario s = DefaultScenario({{"seed", "9"}, {"step_mm", "0.5"}, {"solver", "published"}});
+  const Scenario s = DefaultScenario(
+      {{"seed", "9"}, {"step_mm", "0.5"}, {"solver", "published"}, {"kind", "offset_sweep"},
+       {"channel_friction", "0.1"}, {"reversal_hysteresis_counts", "2"}});
   TempDir dir;
   const auto path = dir.path() / "resolved.yaml";
   WriteText(path, ToYaml(s));
-  const IdealSweepScenario back = LoadScenario(path);
+  const Scenario back = LoadScenario(path);
+  EXPECT_EQ(back.kind, ScenarioKind::kOffsetSweep);
+  EXPECT_EQ(back.channel_friction, 0.1);
+  EXPECT_EQ(back.reversal_hysteresis_counts, 2);
   EXPECT_EQ(back.seed, 9u);
   EXPECT_EQ(back.step_mm, 0.5);
   EXPECT_EQ(back.solver, "published");

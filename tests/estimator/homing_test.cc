@@ -52,3 +52,18 @@ TEST(HomeChannel, RejectsBadRecordsAndLeavesTheConversionAlone) {
 
 }  // namespace
 }  // namespace pettwin::estimator
+
+namespace pettwin::estimator {
+namespace {
+
+TEST(HomeChannelAtKnownReading, ReadingAtTheFixtureIsTheKnownOne) {
+  ChannelConversion conversion;
+  EncoderIndexRecord record;
+  ASSERT_EQ(HomeChannelAtKnownReading(2345, 0.04395, record, &conversion), HomingStatus::kHomed);
+  EXPECT_NEAR(CountsToReading(2345, conversion), 0.04395, 1e-15);
+  EXPECT_EQ(HomeChannelAtKnownReading(0, 0.3, record, &conversion),
+            HomingStatus::kRecordOutsideRange);
+}
+
+}  // namespace
+}  // namespace pettwin::estimator

@@ -16,38 +16,86 @@ class ScenarioError : public std::runtime_error {
 
 inline constexpr int kScenarioFormatVersion = 1;
 
-// The ideal-rig accuracy sweep: the nominal rig moved along each axis in turn, lengths computed
-// exactly and quantized by the encoders, poses recovered by forward kinematics. Units are in
-// the key names (docs/scenarios.md); defaults are the built-in default scenario.
-struct IdealSweepScenario {
-  std::string name = "ideal_rig_sweep";
-  std::uint64_t seed = 1;              // draws each channel's counter phase
-  std::filesystem::path rig;           // rig geometry file; empty: the shipped nominal rig
-  std::string solver = "production";   // production | published
-  double range_mm = 10;                // translation sweep: -range_mm .. +range_mm
-  double step_mm = 1;
-  double range_deg = 10;               // rotation sweep: -range_deg .. +range_deg
-  double step_deg = 1;
-  double counts_per_mm = 60;           // encoder resolution after x4 decoding
+// What a run does (docs/scenarios.md).
+enum class ScenarioKind {
+  kAxisSweep,       // the twin moved along each axis in turn; the default
+  kOffsetSweep,     // the same poses, the constant string offset swept
+  kIdealRigSweep,   // no twin: exact lengths of the nominal rig, quantized
 };
+
+// One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
+// are in the key names; every key is documented in docs/scenarios.md.
+struct Scenario {
+  ScenarioKind kind = ScenarioKind::kAxisSweep;
+  std::string name = "axis_sweep";
+  std::uint64_t seed = 1;
+  std::filesystem::path rig;  // rig geometry the estimator uses; empty: the shipped nominal rig
+  std::string solver = "production";  // production | published
+
+  // Pose set: each axis from -range to +range in steps.
+  double range_mm = 10;
+  double step_mm = 1;
+  double range_deg = 10;
+  double step_deg = 1;
+
+  // Estimator.
+  double string_offset_mm = 3;  // the published constant offset added to every reading
+  std::string homing = "index";  // index | fixture
+
+  // Offset sweep.
+  double offset_min_mm = -2;
+  double offset_max_mm = 6;
+  double offset_step_mm = 0.25;
+
+  // Motion and sampling.
+  double sample_rate_hz = 1000;
+  double step_duration_s = 0.2;  // move to the next step in the first half, hold in the second
+  double timestamp_jitter_us = 0;
+  double drop_probability = 0;
+
+  // Encoders.
+  double counts_per_mm = 60;
+  double first_index_min_mm = 8;   // each encoder's first index is drawn in this band
+  double first_index_max_mm = 12;
+  double eccentricity_mm = 0;
+  double stretch_mm_per_n = 0;
+  int reversal_hysteresis_counts = 0;
+  double string_tension_n = 1.5;
+
+  // Guide channels.
+  double bore_diameter_mm = 2.8;
+  double string_diameter_mm = 0.8;
+  double plate_thickness_mm = 3;
+  double spool_distance_mm = 20;
+  double encoder_tilt_deg = 45;
+  double helmet_clearance_mm = 1;
+  double channel_friction = 0;
+
+  // As-built deviations, drawn from the seed (uniform within +-tolerance).
+  double base_tolerance_mm = 0.1;
+  double helmet_tolerance_mm = 0.3;
+  double mount_tolerance_deg = 1;
+  double bore_tolerance_mm = 0.05;
+};
+
+std::string ToString(ScenarioKind kind);
 
 // Overrides in `key=value` form, applied on top of the file (`--set`).
 using ScenarioOverrides = std::map<std::string, std::string>;
 
 // Loads a scenario file; relative paths in it resolve against the file's folder.
-IdealSweepScenario LoadScenario(const std::filesystem::path& path,
-                                const ScenarioOverrides& overrides = {});
+Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides& overrides = {});
 
 // The built-in default with overrides applied.
-IdealSweepScenario DefaultScenario(const ScenarioOverrides& overrides = {});
+Scenario DefaultScenario(const ScenarioOverrides& overrides = {});
 
 // Every resolved value, in the file format, so a run can be repeated when defaults change.
-std::string ToYaml(const IdealSweepScenario& scenario);
+std::string ToYaml(const Scenario& scenario);
 
 // The nominal rig geometry shipped in models/.
 std::filesystem::path ShippedRigPath();
 
 // The rig file a scenario uses (its own or the shipped nominal rig).
-std::filesystem::path RigPath(const IdealSweepScenario& scenario);
+std::filesystem::path RigPath(const Scenario& scenario);
 
 }  // namespace pettwin::app

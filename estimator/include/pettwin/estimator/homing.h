@@ -28,4 +28,11 @@ std::string_view ToString(HomingStatus status);
 HomingStatus HomeChannel(std::int32_t latched_counts, const EncoderIndexRecord& record,
                          ChannelConversion* conversion);
 
+// Fixture homing: the helmet is held at a known pose, so each string's reading is known
+// (`known_reading_m`, from the inverse kinematics minus the rig's length offset);
+//   homing_offset_m = known_reading_m - counts / counts_per_m.
+HomingStatus HomeChannelAtKnownReading(std::int32_t counts, double known_reading_m,
+                                       const EncoderIndexRecord& record,
+                                       ChannelConversion* conversion);
+
 }  // namespace pettwin::estimator

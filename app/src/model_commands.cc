@@ -1,0 +1,34 @@
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+
+#include "pettwin/app/cli.h"
+#include "pettwin/app/sweep.h"
+#include "src/commands.h"
+#include "src/output_files.h"
+
+namespace pettwin::app {
+
+int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&) {
+  const Scenario scenario = ResolveScenario(options);
+  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  fmt::print(out, "{}: valid {} scenario '{}', {} steps, rig '{}' with {} strings\n",
+             options.scenario ? options.scenario->string() : "<built-in default>",
+             ToString(scenario.kind), scenario.name, StepCount(scenario), rig.name,
+             rig.string_count());
+  return kExitOk;
+}
+
+int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream&) {
+  const Scenario scenario = ResolveScenario(options.scenario);
+  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  const std::string mjcf = TwinMjcf(scenario, rig, options.as_built);
+  if (options.scenario.out) {
+    WriteFileAtomically(*options.scenario.out, mjcf);
+    fmt::print(out, "wrote {}\n", options.scenario.out->string());
+  } else {
+    out << mjcf;
+  }
+  return kExitOk;
+}
+
+}  // namespace pettwin::app

@@ -1,0 +1,50 @@
+#pragma once
+
+#include <string>
+#include <vector>
+
+#include "pettwin/estimator/encoder_conversion.h"
+#include "pettwin/estimator/homing.h"
+#include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/hw/encoder_bus.h"
+
+namespace pettwin::control {
+
+// The published index homing, backend-agnostic: while the operator brings each measuring end
+// close to its encoder body, feed every frame; the first index latch of each string's channel
+// homes that channel from its recorded first-index reading. The same code homes the twin and
+// the real board.
+class IndexHoming {
+ public:
+  // `records[i]`: the recorded first-index reading of string i's encoder (rig order).
+  IndexHoming(const estimator::RigGeometry& rig, std::vector<estimator::EncoderIndexRecord> records,
+              double counts_per_m);
+
+  void Feed(const hw::EncoderFrame& frame);
+
+  bool done() const;
+  // Strings (1-based ids) whose index has not been seen yet.
+  std::vector<int> missing() const;
+
+  // The homed conversions; every channel of the rig is homed once done() is true.
+  const estimator::ChannelConversions& conversions() const { return conversions_; }
+
+  // Checks the homed readings at an attached pose: each must lie within the encoder's range,
+  // else the latch was implausible. Returns "" or a message naming the string.
+  std::string CheckPlausible(const hw::EncoderFrame& attached) const;
+
+ private:
+  const estimator::RigGeometry& rig_;
+  std::vector<estimator::EncoderIndexRecord> records_;
+  estimator::ChannelConversions conversions_;
+  std::vector<bool> homed_;
+};
+
+// Fixture homing: the helmet held at the nominal pose, where every string's reading is known.
+// Returns "" or a message naming the string that could not be homed.
+std::string HomeAtFixture(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,
+                          const std::vector<estimator::EncoderIndexRecord>& records,
+                          double counts_per_m, double common_offset_m,
+                          estimator::ChannelConversions* conversions);
+
+}  // namespace pettwin::control

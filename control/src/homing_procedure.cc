@@ -1,0 +1,69 @@
+#include "pettwin/control/homing_procedure.h"
+
+#include <fmt/format.h>
+
+#include "pettwin/estimator/forward_kinematics.h"
+#include "pettwin/estimator/inverse_kinematics.h"
+
+namespace pettwin::control {
+
+IndexHoming::IndexHoming(const estimator::RigGeometry& rig,
+                         std::vector<estimator::EncoderIndexRecord> records, double counts_per_m)
+    : rig_(rig), records_(std::move(records)), homed_(rig.string_count(), false) {
+  for (auto& conversion : conversions_) conversion.counts_per_m = counts_per_m;
+}
+
+void IndexHoming::Feed(const hw::EncoderFrame& frame) {
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    const int channel = rig_.strings[i].channel;
+    if (homed_[i] || channel >= frame.channel_count || !frame.index_latched[channel]) continue;
+    homed_[i] = estimator::HomeChannel(frame.index_latch_counts[channel], records_[i],
+                                       &conversions_[channel]) == estimator::HomingStatus::kHomed;
+  }
+}
+
+bool IndexHoming::done() const { return missing().empty(); }
+
+std::vector<int> IndexHoming::missing() const {
+  std::vector<int> ids;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    if (!homed_[i]) ids.push_back(rig_.strings[i].id);
+  }
+  return ids;
+}
+
+std::string IndexHoming::CheckPlausible(const hw::EncoderFrame& attached) const {
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    const int channel = rig_.strings[i].channel;
+    const double reading =
+        estimator::CountsToReading(attached.counts[channel], conversions_[channel]);
+    if (!(reading >= 0 && reading <= records_[i].range_m)) {
+      return fmt::format("string {}: homed reading {:.3f} mm at the attached pose lies outside "
+                         "the encoder's 0-{:.0f} mm range: implausible index latch",
+                         rig_.strings[i].id, reading * 1e3, records_[i].range_m * 1e3);
+    }
+  }
+  return "";
+}
+
+std::string HomeAtFixture(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,
+                          const std::vector<estimator::EncoderIndexRecord>& records,
+                          double counts_per_m, double common_offset_m,
+                          estimator::ChannelConversions* conversions) {
+  estimator::StringVector lengths;
+  estimator::StringLengths(rig, estimator::ForwardKinematics::NominalPose(), &lengths);
+  for (int i = 0; i < rig.string_count(); ++i) {
+    const auto& s = rig.strings[i];
+    auto& conversion = (*conversions)[s.channel];
+    conversion.counts_per_m = counts_per_m;
+    const double known = lengths[i] - s.length_offset_m - common_offset_m;
+    if (estimator::HomeChannelAtKnownReading(frame.counts[s.channel], known, records[i],
+                                             &conversion) != estimator::HomingStatus::kHomed) {
+      return fmt::format("string {}: fixture reading {:.3f} mm is outside the encoder's range",
+                         s.id, known * 1e3);
+    }
+  }
+  return "";
+}
+
+}  // namespace pettwin::control

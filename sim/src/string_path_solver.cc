@@ -2,13 +2,11 @@
 
 #include <Eigen/Dense>
 #include <algorithm>
+#include <array>
 #include <cmath>
 
 namespace pettwin::sim {
 namespace {
-
-using MatrixX = Eigen::MatrixXd;
-using VectorX = Eigen::VectorXd;
 
 Eigen::Map<const Eigen::Vector3d> Vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
 
@@ -56,6 +54,10 @@ StringPathSolver::StringPathSolver(const mjModel* model, const std::vector<std::
         }
         slider.clearance_m = clearance->second;
         path.sliders.push_back(slider);
+        if (path.sliders.size() > kMaxSliders) {
+          throw MujocoError("tendon '" + name + "': more than " + std::to_string(kMaxSliders) +
+                            " sliders");
+        }
       }
       path.points.push_back({site, it->second});
     }
@@ -71,16 +73,17 @@ void StringPathSolver::Evaluate(mjData* data) const {
 }
 
 double StringPathSolver::Step(const StringPath& path, mjData* data) const {
+  // Up to kMaxSliders sliders of two coordinates each: fixed-size storage, no allocation.
+  using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 2 * kMaxSliders, 1>;
+  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2 * kMaxSliders,
+                               2 * kMaxSliders>;
+  using Jacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 2 * kMaxSliders>;
   const int n = 2 * static_cast<int>(path.sliders.size());
-  const mjtNum* J = data->ten_J + path.tendon * model_->nv;
 
-  VectorX g(n);
-  for (std::size_t s = 0; s < path.sliders.size(); ++s) {
-    for (int k = 0; k < 2; ++k) g[2 * s + k] = J[path.sliders[s].dof[k]];
-  }
-  // Hessian of the sum of straight segments: (I - u u^T) / length per segment, mapped through
-  // the slide axes of the sliders at its two ends.
-  MatrixX H = MatrixX::Zero(n, n);
+  // Gradient and Hessian of the sum of MuJoCo's straight segments between path points: per
+  // segment u and (I - u u^T) / length, mapped through the slide axes at its two ends.
+  Vector g = Vector::Zero(n);
+  Matrix H = Matrix::Zero(n, n);
   for (std::size_t p = 0; p + 1 < path.points.size(); ++p) {
     const PathPoint& a = path.points[p];
     const PathPoint& b = path.points[p + 1];
@@ -88,8 +91,7 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
     const double length = d.norm();
     if (length < 1e-12) continue;
     const Eigen::Vector3d u = d / length;
-    const Eigen::Matrix3d P = (Eigen::Matrix3d::Identity() - u * u.transpose()) / length;
-    Eigen::MatrixXd D = Eigen::MatrixXd::Zero(3, n);
+    Jacobian D = Jacobian::Zero(3, n);
     for (const auto& [point, sign] : {std::pair{&a, -1.0}, std::pair{&b, 1.0}}) {
       if (point->slider < 0) continue;
       const Slider& slider = path.sliders[point->slider];
@@ -97,29 +99,30 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
         D.col(2 * point->slider + k) += sign * Vec3(data->xaxis + 3 * slider.joint[k]);
       }
     }
-    H += D.transpose() * P * D;
+    g.noalias() += D.transpose() * u;
+    H.noalias() += D.transpose() * ((Eigen::Matrix3d::Identity() - u * u.transpose()) / length) * D;
   }
 
   // Sliders on their rim with the pull pointing outward move along the rim only.
-  MatrixX basis = MatrixX::Zero(n, n);
+  Matrix basis = Matrix::Zero(n, n);
   int columns = 0;
-  std::vector<int> rim_column(path.sliders.size(), -1);
+  std::array<int, kMaxSliders> rim_column{};
   for (std::size_t s = 0; s < path.sliders.size(); ++s) {
     const Slider& slider = path.sliders[s];
     const Eigen::Vector2d q(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
     const Eigen::Vector2d gs = g.segment<2>(2 * s);
     const double radius = q.norm();
+    rim_column[s] = -1;
     if (radius >= slider.clearance_m * (1 - 1e-9) && radius > 0 && gs.dot(q) < 0) {
-      const Eigen::Vector2d tangent(-q.y() / radius, q.x() / radius);
-      basis.block<2, 1>(2 * s, columns) = tangent;
+      basis.block<2, 1>(2 * s, columns) = Eigen::Vector2d(-q.y() / radius, q.x() / radius);
       rim_column[s] = columns++;
     } else {
       basis.block<2, 2>(2 * s, columns) = Eigen::Matrix2d::Identity();
       columns += 2;
     }
   }
-  const MatrixX B = basis.leftCols(columns);
-  const VectorX g_reduced = B.transpose() * g;
+  const Matrix B = basis.leftCols(columns);
+  const Vector g_reduced = B.transpose() * g;
   // Coulomb friction: the sliders hold while the sideways pull per unit tension is within the
   // coefficient, and slide only until it is back on that bound, lagging behind the
   // frictionless path.
@@ -129,17 +132,16 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
     if (pull <= options_.friction) return 0.0;
     friction_scale = 1.0 - options_.friction / pull;
   }
-  MatrixX H_reduced = B.transpose() * H * B;
+  Matrix H_reduced = B.transpose() * H * B;
   for (std::size_t s = 0; s < path.sliders.size(); ++s) {
     if (rim_column[s] < 0) continue;
     const Slider& slider = path.sliders[s];
     const Eigen::Vector2d q(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
-    const double radius = q.norm();
     // Moving along the circle curves inward, against the outward pull: extra stiffness.
-    H_reduced(rim_column[s], rim_column[s]) += -g.segment<2>(2 * s).dot(q) / (radius * radius);
+    H_reduced(rim_column[s], rim_column[s]) += -g.segment<2>(2 * s).dot(q) / q.squaredNorm();
   }
   H_reduced.diagonal().array() += 1e-9;  // keeps a string parallel to a slider plane solvable
-  const VectorX step = -friction_scale * H_reduced.ldlt().solve(g_reduced);
+  const Vector step = -friction_scale * H_reduced.ldlt().solve(g_reduced);
 
   double largest = 0;
   int column = 0;
@@ -169,7 +171,7 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
 StringPathSolver::Result StringPathSolver::Solve(mjData* data) const {
   Result result;
   for (result.iterations = 0; result.iterations < options_.max_iterations; ++result.iterations) {
-    Evaluate(data);
+    mj_kinematics(model_, data);  // site positions and joint axes are all a step needs
     double largest = 0;
     for (const StringPath& path : strings_) largest = std::max(largest, Step(path, data));
     if (largest < options_.tolerance_m) {

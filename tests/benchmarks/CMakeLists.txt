@@ -12,3 +12,9 @@ set_tests_properties(Benchmark.FkRunsAndConverges PROPERTIES LABELS unit
 add_executable(fk_workspace_study fk_workspace_study.cc)
 target_link_libraries(fk_workspace_study PRIVATE pettwin::estimator pettwin::warnings)
 target_compile_definitions(fk_workspace_study PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+
+add_executable(twin_benchmark twin_benchmark.cc)
+target_link_libraries(twin_benchmark PRIVATE pettwin::sim benchmark::benchmark pettwin::warnings)
+target_compile_definitions(twin_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+add_test(NAME Benchmark.TwinRuns COMMAND twin_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.TwinRuns PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

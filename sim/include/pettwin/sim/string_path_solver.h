@@ -15,8 +15,9 @@ namespace pettwin::sim {
 // centre line in a guide channel or an eyelet. The string's tension pulls every slider towards
 // the shortest path; a string of negligible mass settles within microseconds, so at the 1 kHz
 // sample rate the path is the quasi-static equilibrium: the tendon length is minimal over the
-// sliders' discs. This solver finds it with projected Newton steps on MuJoCo's own tendon length
-// and Jacobian (the Hessian comes from the straight segments between MuJoCo's path points).
+// sliders' discs. This solver finds it with projected Newton steps whose gradient and Hessian come
+// from MuJoCo's kinematics (site positions and slide axes of the tendon's path points); the
+// length is MuJoCo's tendon length.
 //
 // Friction in the channel, if set, holds the sliders until the sideways pull (as a fraction of
 // the tension) exceeds `friction`, and lets them slide only to where it is back on that bound:
@@ -28,6 +29,9 @@ class StringPathSolver {
     int max_iterations = 40;
     double friction = 0;
   };
+
+  // Sliders one string may pass through (two channel faces and an eyelet in the rig).
+  static constexpr std::size_t kMaxSliders = 4;
 
   struct Result {
     int iterations = 0;

@@ -156,6 +156,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   sim::TwinEncoderBus bus(twin, rig, encoders, scenario.string_tension_n, sampling,
                           SeedFor(scenario.seed, Stream::kSampling));
   bus.Open();
+  sim::TwinGroundTruth truth(twin);  // scoring only; the estimator sees the bus alone
 
   SweepResult result;
   double time_s = 0;
@@ -191,7 +192,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
       TwinSample sample;
       sample.time_s = time_s;
       sample.step = static_cast<int>(k);
-      sample.X_ring_helmet_true = X_now;
+      truth.HelmetPose(time_s, &sample.X_ring_helmet_true);
       sample.delivered = bus.Read(time_s, &frame) == hw::BusStatus::kOk;
       if (sample.delivered) {
         last_frame = frame;
@@ -211,9 +212,10 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
     }
     StepResult step;
     step.pose = poses[k];
+    truth.HelmetPose(time_s, &step.pose.X_ring_helmet);
     step.X_ring_helmet_est = estimate;
     step.fk = last_fk;
-    step.error = estimator::ComputePoseError(estimate, poses[k].X_ring_helmet);
+    step.error = estimator::ComputePoseError(estimate, step.pose.X_ring_helmet);
     result.AddStep(step);
     if (offset_sweep) step_frames.push_back(last_frame);
     callbacks.on_step(step);

@@ -56,6 +56,7 @@ RigTwin::RigTwin(const estimator::RigGeometry& nominal, const ChannelParams& cha
 
 StringPathSolver::Result RigTwin::SetPoses(const Eigen::Isometry3d& X_world_ring,
                                            const Eigen::Isometry3d& X_ring_helmet) {
+  X_ring_helmet_ = X_ring_helmet;
   SetMocap(data_.get(), ring_mocap_, X_world_ring);
   SetMocap(data_.get(), helmet_mocap_, X_world_ring * X_ring_helmet);
   const StringPathSolver::Result result = solver_.Solve(data_.get());

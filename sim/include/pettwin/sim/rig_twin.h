@@ -22,6 +22,9 @@ class RigTwin {
 
   int string_count() const { return static_cast<int>(tendon_ids_.size()); }
 
+  // The relative pose last set: the truth the scoring compares against.
+  const Eigen::Isometry3d& X_ring_helmet() const { return X_ring_helmet_; }
+
   // Spool payout of string i (rig order) beyond full retraction, i.e. the reading an ideal
   // encoder gives: MuJoCo's tendon length minus the path from the spool to the channel's
   // outer-face centre. Equals the centre-to-centre length when the string runs through the
@@ -51,6 +54,7 @@ class RigTwin {
   std::vector<int> helmet_site_ids_;
   std::vector<int> out_qpos_;  // first of the two outer-face slider coordinates
   double retracted_length_m_ = 0;
+  Eigen::Isometry3d X_ring_helmet_ = Eigen::Isometry3d::Identity();
 };
 
 }  // namespace pettwin::sim

@@ -58,17 +58,17 @@ class TwinEncoderBus final : public hw::EncoderBus {
   hw::LinkHealth health_;
 };
 
-// The twin's true helmet pose, on its own channel for scoring.
+// The twin's true helmet pose in the ring frame, on its own channel for scoring.
 class TwinGroundTruth final : public hw::GroundTruth {
  public:
-  void Set(const Eigen::Isometry3d& X_ring_helmet) { X_ring_helmet_ = X_ring_helmet; }
+  explicit TwinGroundTruth(const RigTwin& twin) : twin_(twin) {}
   bool HelmetPose(double, Eigen::Isometry3d* X_ring_helmet) override {
-    *X_ring_helmet = X_ring_helmet_;
+    *X_ring_helmet = twin_.X_ring_helmet();
     return true;
   }
 
  private:
-  Eigen::Isometry3d X_ring_helmet_ = Eigen::Isometry3d::Identity();
+  const RigTwin& twin_;
 };
 
 }  // namespace pettwin::sim

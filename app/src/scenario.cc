@@ -10,6 +10,8 @@
 #include <sstream>
 #include <vector>
 
+#include "src/parse_number.h"
+
 namespace pettwin::app {
 namespace {
 
@@ -30,16 +32,10 @@ struct Origin {
 }
 
 double ToNumber(const std::string& text, const Origin& origin) {
-  std::size_t used = 0;
-  double value = 0;
-  try {
-    value = std::stod(text, &used);
-  } catch (const std::exception&) {
-    used = 0;
-  }
-  if (used == 0 || used != text.size()) Fail(origin, "expected a number, got '" + text + "'");
-  if (!std::isfinite(value)) Fail(origin, "must be finite, got '" + text + "'");
-  return value;
+  const std::optional<double> value = ParseNumber(text);
+  if (!value) Fail(origin, "expected a number, got '" + text + "'");
+  if (!std::isfinite(*value)) Fail(origin, "must be finite, got '" + text + "'");
+  return *value;
 }
 
 enum class Check { kAny, kPositive, kNonNegative, kFraction };

@@ -8,9 +8,11 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/scenario.h"
+#include "pettwin/app/sweep.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "src/commands.h"
+#include "src/parse_number.h"
 
 namespace pettwin::app {
 namespace {
@@ -37,18 +39,12 @@ estimator::StringVector ParseLengthsMm(const std::string& text, int expected,
     const auto first = field.find_first_not_of(" \t\r");
     const auto last = field.find_last_not_of(" \t\r");
     const std::string value = first == std::string::npos ? "" : field.substr(first, last - first + 1);
-    std::size_t used = 0;
-    double mm = 0;
-    try {
-      mm = std::stod(value, &used);
-    } catch (const std::exception&) {
-      used = 0;
-    }
-    if (used == 0 || used != value.size()) {
+    const std::optional<double> mm = ParseNumber(value);
+    if (!mm) {
       throw InputError(fmt::format("{}: column {}: expected a length in mm, got '{}'", where,
                                    column, value));
     }
-    lengths[column - 1] = mm * 1e-3;
+    lengths[column - 1] = *mm * 1e-3;
   }
   if (column != expected) {
     throw InputError(fmt::format("{}: expected {} lengths, got {}", where, expected, column));
@@ -101,12 +97,7 @@ nlohmann::ordered_json ToJson(const Eigen::Isometry3d& X, const estimator::FkSum
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err) {
   const estimator::RigGeometry rig =
       estimator::LoadRigGeometry(options.rig.empty() ? ShippedRigPath() : options.rig);
-  std::unique_ptr<estimator::ForwardKinematics> fk;
-  if (options.solver == "published") {
-    fk = std::make_unique<estimator::PublishedFk>(rig);
-  } else {
-    fk = std::make_unique<estimator::ProductionFk>(rig);
-  }
+  const std::unique_ptr<estimator::ForwardKinematics> fk = MakeSolver(options.solver, rig);
 
   std::vector<Row> rows;
   try {

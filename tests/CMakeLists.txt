@@ -39,4 +39,9 @@ pettwin_add_test(sim_tests unit
     sim/encoder_model_test.cc
     sim/rig_twin_test.cc
     sim/string_path_solver_test.cc
+    sim/twin_encoder_bus_test.cc
   LIBS pettwin::sim pettwin_test_support)
+
+pettwin_add_test(control_tests unit
+  SOURCES control/homing_procedure_test.cc
+  LIBS pettwin::control pettwin_test_support)

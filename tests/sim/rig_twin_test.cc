@@ -57,6 +57,8 @@ TEST(RigTwin, GuideChannelsMakeReadingsShortAndPoseDependent) {
   std::mt19937_64 rng(3);
   double least = 1;
   double most = 0;
+  double angle_min = 10;
+  double angle_max = -10;
   for (int k = 0; k < 300; ++k) {
     ASSERT_TRUE(twin.SetPoses(Eigen::Isometry3d::Identity(), RandomPose(rng, 0.010, Degrees(10)))
                     .converged);
@@ -67,7 +69,12 @@ TEST(RigTwin, GuideChannelsMakeReadingsShortAndPoseDependent) {
       most = std::max(most, shortfall);
       EXPECT_LE(twin.ChannelOffset(i).norm(), ChannelParams{}.channel_clearance_m() * (1 + 1e-9));
     }
+    const Eigen::Vector2d offset = twin.ChannelOffset(0);
+    angle_min = std::min(angle_min, std::atan2(offset.y(), offset.x()));
+    angle_max = std::max(angle_max, std::atan2(offset.y(), offset.x()));
   }
+  // The string slides round the channel's edge as the helmet moves.
+  EXPECT_GT(angle_max - angle_min, 0.1);
   // Up to 1 mm at each channel face and at the eyelet: the order of the published 2.5 mm.
   EXPECT_GT(least, 0.5e-3);
   EXPECT_LT(most, 3.0e-3);

@@ -1,8 +1,8 @@
 #include "pettwin/app/cli.h"
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
 #include <fmt/ostream.h>
+#include <CLI/CLI.hpp>
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
@@ -19,8 +19,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
 
   SolveOptions solve;
   CLI::App* solve_cmd = cli.add_subcommand(
-      "solve", "Forward kinematics: string lengths in mm -> helmet pose in the ring frame, with "
-               "the solver summary");
+      "solve",
+      "Forward kinematics: string lengths in mm -> helmet pose in the ring frame, with "
+      "the solver summary");
   auto* lengths = solve_cmd->add_option(
       "--lengths-mm", solve.lengths_mm,
       "One sample: comma-separated centre-to-centre lengths in rig order, e.g. "
@@ -39,8 +40,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   std::string scenario;
   std::string out_dir;
   CLI::App* run_cmd = cli.add_subcommand(
-      "run", "Run a scenario (default: the twin axis sweep) and write scenario.resolved.yaml, "
-             "steps.csv, samples.csv and summary.json");
+      "run",
+      "Run a scenario (default: the twin axis sweep) and write scenario.resolved.yaml, "
+      "steps.csv, samples.csv and summary.json");
   run_cmd->add_option("scenario", scenario, "Scenario file (YAML); none: the built-in default");
   run_cmd->add_option("--out", out_dir, "Output folder (default: results/<scenario name>/)");
   run_cmd->add_option("--set", run.set, "Override a scenario key: --set key=value (repeatable)");
@@ -56,8 +58,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   std::string model_scenario;
   std::string model_out;
   CLI::App* model_cmd = cli.add_subcommand(
-      "model", "Write the twin's MJCF (open it with mujoco-simulate); default: the drawing of "
-               "the built-in default scenario, to stdout");
+      "model",
+      "Write the twin's MJCF (open it with mujoco-simulate); default: the drawing of "
+      "the built-in default scenario, to stdout");
   model_cmd->add_option("scenario", model_scenario, "Scenario file (YAML) for channel parameters");
   model_cmd->add_option("--set", model.scenario.set, "Override a scenario key: --set key=value");
   model_cmd->add_option("--out", model_out, "MJCF file to write");

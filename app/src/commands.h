@@ -25,8 +25,8 @@ struct RunOptions {
 };
 
 struct ModelOptions {
-  RunOptions scenario;         // scenario and --set; `out` is the MJCF file to write
-  bool as_built = false;       // with the scenario seed's deviations instead of the drawing
+  RunOptions scenario;    // scenario and --set; `out` is the MJCF file to write
+  bool as_built = false;  // with the scenario seed's deviations instead of the drawing
 };
 
 // The scenario a run would use: the file or the built-in default, with --set applied.

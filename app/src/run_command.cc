@@ -49,7 +49,8 @@ class Progress {
 // A CSV log written line by line and flushed, so whatever stops the run, every line is whole.
 class CsvLog {
  public:
-  CsvLog(const std::filesystem::path& path, const std::string& header) : out_(path, std::ios::trunc) {
+  CsvLog(const std::filesystem::path& path, const std::string& header)
+      : out_(path, std::ios::trunc) {
     if (!out_) throw std::runtime_error(path.string() + ": cannot write");
     Line(header);
   }
@@ -121,9 +122,10 @@ void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult&
                result.translation_error_m[a].rms() * 1e3, result.translation_error_m[a].max() * 1e3,
                result.rotation_error_rad[a].rms() * kRadToDeg);
   }
-  fmt::print(out, "FK: {} solves, {:.2f} iterations mean, {} max, {} failures\n", result.solves,
-             result.solves == 0 ? 0.0 : static_cast<double>(result.iterations_total) / result.solves,
-             result.iterations_max, result.failures);
+  fmt::print(
+      out, "FK: {} solves, {:.2f} iterations mean, {} max, {} failures\n", result.solves,
+      result.solves == 0 ? 0.0 : static_cast<double>(result.iterations_total) / result.solves,
+      result.iterations_max, result.failures);
   if (!result.offset_sweep.empty()) {
     fmt::print(out, "\n{:>12} {:>14} {:>14} {:>9}\n", "offset [mm]", "RMS |dP| [mm]",
                "max |dP| [mm]", "failures");
@@ -138,7 +140,8 @@ ScenarioOverrides ParseOverrides(const std::vector<std::string>& set) {
   ScenarioOverrides overrides;
   for (const auto& item : set) {
     const auto eq = item.find('=');
-    if (eq == std::string::npos || eq == 0) throw ScenarioError("--set " + item + ": expected key=value");
+    if (eq == std::string::npos || eq == 0)
+      throw ScenarioError("--set " + item + ": expected key=value");
     overrides[item.substr(0, eq)] = item.substr(eq + 1);
   }
   return overrides;
@@ -184,12 +187,11 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   const InterruptGuard interrupts;
   SweepCallbacks callbacks;
   callbacks.on_step = [&](const StepResult& s) {
-    steps.Line(fmt::format("{},{},{},{},{:.6f},{:.6f},{},{},{:.3e},{:.4f}",
-                           estimator::ToString(s.pose.axis), s.pose.displacement,
-                           PoseColumns(s.pose.X_ring_helmet), PoseColumns(s.X_ring_helmet_est),
-                           s.error.dP_norm_m * 1e3, s.error.rotation_rad * kRadToDeg,
-                           estimator::ToString(s.fk.status), s.fk.iterations,
-                           s.fk.residual_m * 1e3, s.fk.condition_number));
+    steps.Line(fmt::format(
+        "{},{},{},{},{:.6f},{:.6f},{},{},{:.3e},{:.4f}", estimator::ToString(s.pose.axis),
+        s.pose.displacement, PoseColumns(s.pose.X_ring_helmet), PoseColumns(s.X_ring_helmet_est),
+        s.error.dP_norm_m * 1e3, s.error.rotation_rad * kRadToDeg, estimator::ToString(s.fk.status),
+        s.fk.iterations, s.fk.residual_m * 1e3, s.fk.condition_number));
   };
   callbacks.on_sample = [&](const TwinSample& s) {
     std::string counts;
@@ -207,16 +209,15 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   SweepResult result;
   try {
     result = scenario.kind == ScenarioKind::kIdealRigSweep ? RunIdealSweep(scenario, rig, callbacks)
-                                                          : RunTwinSweep(scenario, rig, callbacks);
+                                                           : RunTwinSweep(scenario, rig, callbacks);
   } catch (const std::exception& e) {
     // The logs so far stay; the summary says the run failed and why.
-    WriteFileAtomically(dir / "summary.json",
-                        nlohmann::ordered_json{{"scenario", scenario.name},
-                                               {"seed", scenario.seed},
-                                               {"status", "failed"},
-                                               {"error", e.what()}}
-                                .dump(2) +
-                            "\n");
+    WriteFileAtomically(dir / "summary.json", nlohmann::ordered_json{{"scenario", scenario.name},
+                                                                     {"seed", scenario.seed},
+                                                                     {"status", "failed"},
+                                                                     {"error", e.what()}}
+                                                      .dump(2) +
+                                                  "\n");
     fmt::print(err, "pettwin run: failed: {}; logs so far in {}\n", e.what(), dir.string());
     return kExitFailed;
   }
@@ -225,8 +226,9 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   WriteFileAtomically(dir / "summary.json", Summary(scenario, result, wall_time_s).dump(2) + "\n");
   PrintTables(out, scenario, result);
   if (result.interrupted) {
-    fmt::print(err, "pettwin run: interrupted by signal {} after {} steps; {} holds complete "
-                    "logs up to there\n",
+    fmt::print(err,
+               "pettwin run: interrupted by signal {} after {} steps; {} holds complete "
+               "logs up to there\n",
                InterruptGuard::signal_number(), result.steps, dir.string());
     return kExitInterrupted;
   }

@@ -50,7 +50,8 @@ Field Number(std::string key, double Scenario::*member, Check check) {
   return {key,
           [member, check](Scenario& s, const std::string& text, const Origin& o) {
             const double v = ToNumber(text, o);
-            if (check == Check::kPositive && v <= 0) Fail(o, "must be positive, got '" + text + "'");
+            if (check == Check::kPositive && v <= 0)
+              Fail(o, "must be positive, got '" + text + "'");
             if (check == Check::kNonNegative && v < 0) {
               Fail(o, "must not be negative, got '" + text + "'");
             }
@@ -236,8 +237,8 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   }
   if (require_scalar("version") != std::to_string(kScenarioFormatVersion)) {
     Fail({source, "version"}, "unsupported version '" + root["version"].Scalar() +
-                                  "' (this build reads " +
-                                  std::to_string(kScenarioFormatVersion) + ")");
+                                  "' (this build reads " + std::to_string(kScenarioFormatVersion) +
+                                  ")");
   }
   require_scalar("kind");
 

@@ -38,11 +38,12 @@ estimator::StringVector ParseLengthsMm(const std::string& text, int expected,
     }
     const auto first = field.find_first_not_of(" \t\r");
     const auto last = field.find_last_not_of(" \t\r");
-    const std::string value = first == std::string::npos ? "" : field.substr(first, last - first + 1);
+    const std::string value =
+        first == std::string::npos ? "" : field.substr(first, last - first + 1);
     const std::optional<double> mm = ParseNumber(value);
     if (!mm) {
-      throw InputError(fmt::format("{}: column {}: expected a length in mm, got '{}'", where,
-                                   column, value));
+      throw InputError(
+          fmt::format("{}: column {}: expected a length in mm, got '{}'", where, column, value));
     }
     lengths[column - 1] = *mm * 1e-3;
   }
@@ -68,11 +69,13 @@ std::vector<Row> ReadCsv(const std::filesystem::path& path, int expected) {
     const auto first = text.find_first_not_of(" \t\r");
     if (first == std::string::npos || text[first] == '#') continue;
     // A first line that does not start with a number is a header.
-    if (rows.empty() && line == 1 && !(std::isdigit(text[first]) || text[first] == '-' ||
-                                       text[first] == '+' || text[first] == '.')) {
+    if (rows.empty() && line == 1 &&
+        !(std::isdigit(text[first]) || text[first] == '-' || text[first] == '+' ||
+          text[first] == '.')) {
       continue;
     }
-    rows.push_back({line, ParseLengthsMm(text, expected, fmt::format("{}:{}", path.string(), line))});
+    rows.push_back(
+        {line, ParseLengthsMm(text, expected, fmt::format("{}:{}", path.string(), line))});
   }
   if (rows.empty()) throw InputError(path.string() + ": no rows of lengths");
   return rows;
@@ -120,12 +123,14 @@ int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& e
       out << ToJson(X, summary).dump(2) << "\n";
     } else {
       const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
-      fmt::print(out, "X_ring_helmet: x {:.4f} mm, y {:.4f} mm, z {:.4f} mm, roll {:.4f} deg, "
-                      "pitch {:.4f} deg, yaw {:.4f} deg\n",
+      fmt::print(out,
+                 "X_ring_helmet: x {:.4f} mm, y {:.4f} mm, z {:.4f} mm, roll {:.4f} deg, "
+                 "pitch {:.4f} deg, yaw {:.4f} deg\n",
                  p.p.x() * 1e3, p.p.y() * 1e3, p.p.z() * 1e3, p.roll * kRadToDeg,
                  p.pitch * kRadToDeg, p.yaw * kRadToDeg);
-      fmt::print(out, "{} solver: {} after {} iterations, residual {:.3e} mm, condition number "
-                      "{:.3f}\n",
+      fmt::print(out,
+                 "{} solver: {} after {} iterations, residual {:.3e} mm, condition number "
+                 "{:.3f}\n",
                  options.solver, estimator::ToString(summary.status), summary.iterations,
                  summary.residual_m * 1e3, summary.condition_number);
     }

@@ -19,12 +19,24 @@ Eigen::Isometry3d PoseAlong(estimator::Axis axis, double displacement) {
   estimator::PoseXyzZyx pose;
   const double rad = displacement * kPi / 180.0;
   switch (axis) {
-    case Axis::kX: pose.p.x() = displacement * 1e-3; break;
-    case Axis::kY: pose.p.y() = displacement * 1e-3; break;
-    case Axis::kZ: pose.p.z() = displacement * 1e-3; break;
-    case Axis::kRoll: pose.roll = rad; break;
-    case Axis::kPitch: pose.pitch = rad; break;
-    case Axis::kYaw: pose.yaw = rad; break;
+    case Axis::kX:
+      pose.p.x() = displacement * 1e-3;
+      break;
+    case Axis::kY:
+      pose.p.y() = displacement * 1e-3;
+      break;
+    case Axis::kZ:
+      pose.p.z() = displacement * 1e-3;
+      break;
+    case Axis::kRoll:
+      pose.roll = rad;
+      break;
+    case Axis::kPitch:
+      pose.pitch = rad;
+      break;
+    case Axis::kYaw:
+      pose.yaw = rad;
+      break;
   }
   return estimator::ToIsometry(pose);
 }

@@ -77,8 +77,8 @@ std::vector<sim::EncoderModelParams> Encoders(const Scenario& s, int strings) {
 Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = (1 - t) * a.translation() + t * b.translation();
-  X.linear() = Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear()))
-                   .toRotationMatrix();
+  X.linear() =
+      Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear())).toRotationMatrix();
   return X;
 }
 
@@ -98,9 +98,8 @@ estimator::ChannelConversions Home(const Scenario& scenario, const estimator::Ri
     // The helmet is held at the nominal pose (where the twin starts).
     while (bus->Read(*time_s, &frame) != hw::BusStatus::kOk) *time_s += dt;
     *time_s += dt;
-    const std::string error = control::HomeAtFixture(rig, frame, records, counts_per_m,
-                                                     scenario.string_offset_mm * 1e-3,
-                                                     &conversions);
+    const std::string error = control::HomeAtFixture(
+        rig, frame, records, counts_per_m, scenario.string_offset_mm * 1e-3, &conversions);
     if (!error.empty()) throw std::runtime_error("fixture homing failed: " + error);
     *report = "fixture at the nominal pose";
     return conversions;
@@ -128,27 +127,38 @@ estimator::ChannelConversions Home(const Scenario& scenario, const estimator::Ri
   *time_s += dt;
   const std::string implausible = homing.CheckPlausible(frame);
   if (!implausible.empty()) throw std::runtime_error("index homing failed: " + implausible);
-  *report = fmt::format("index: every string retracted to {:.0f} mm and back", kHomingRetractM * 1e3);
+  *report =
+      fmt::format("index: every string retracted to {:.0f} mm and back", kHomingRetractM * 1e3);
   return homing.conversions();
+}
+
+// Counts to lengths on channels that homing has homed: anything else is a broken invariant.
+void ToLengths(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,
+               const estimator::ChannelConversions& conversions, double offset_m,
+               estimator::StringVector* lengths) {
+  if (estimator::CountsToLengths(rig, frame.counts, conversions, offset_m, lengths) !=
+      estimator::ConversionStatus::kOk) {
+    throw std::logic_error("twin sweep: a channel was used before it was homed");
+  }
 }
 
 }  // namespace
 
 std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig, bool as_built) {
   const int n = rig.string_count();
-  return sim::RigMjcf(rig, Channel(scenario),
-                      as_built ? sim::DrawAsBuilt(Tolerances(scenario), n,
-                                                  SeedFor(scenario.seed, Stream::kAsBuilt))
-                               : sim::AsBuiltDeviations::None(n));
+  return sim::RigMjcf(
+      rig, Channel(scenario),
+      as_built ? sim::DrawAsBuilt(Tolerances(scenario), n, SeedFor(scenario.seed, Stream::kAsBuilt))
+               : sim::AsBuiltDeviations::None(n));
 }
 
 SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry& rig,
                          const SweepCallbacks& callbacks) {
   const int n = rig.string_count();
   // The truth: the drawing the estimator also has, built with the seed's deviations.
-  sim::RigTwin twin(rig, Channel(scenario),
-                    sim::DrawAsBuilt(Tolerances(scenario), n,
-                                     SeedFor(scenario.seed, Stream::kAsBuilt)));
+  sim::RigTwin twin(
+      rig, Channel(scenario),
+      sim::DrawAsBuilt(Tolerances(scenario), n, SeedFor(scenario.seed, Stream::kAsBuilt)));
   const std::vector<sim::EncoderModelParams> encoders = Encoders(scenario, n);
   sim::SamplingParams sampling;
   sampling.timestamp_jitter_s = scenario.timestamp_jitter_us * 1e-6;
@@ -166,8 +176,8 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   const auto fk = MakeSolver(scenario.solver, rig);
   const double offset_m = scenario.string_offset_mm * 1e-3;
   const double dt = 1.0 / scenario.sample_rate_hz;
-  const int per_step = std::max(2, static_cast<int>(std::lround(scenario.step_duration_s *
-                                                                 scenario.sample_rate_hz)));
+  const int per_step = std::max(
+      2, static_cast<int>(std::lround(scenario.step_duration_s * scenario.sample_rate_hz)));
   const std::vector<SweepPose> poses = SweepPoses(scenario);
   const bool offset_sweep = scenario.kind == ScenarioKind::kOffsetSweep;
   std::vector<hw::EncoderFrame> step_frames;  // the frame each step is scored on
@@ -196,7 +206,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
       sample.delivered = bus.Read(time_s, &frame) == hw::BusStatus::kOk;
       if (sample.delivered) {
         last_frame = frame;
-        estimator::CountsToLengths(rig, frame.counts, conversions, offset_m, &lengths);
+        ToLengths(rig, frame, conversions, offset_m, &lengths);
         Eigen::Isometry3d solved;
         last_fk = fk->Solve(lengths, estimate, &solved);
         result.AddSolve(last_fk);
@@ -204,7 +214,8 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
         sample.fk = last_fk;
       }
       sample.counts_by_string.resize(n);
-      for (int i = 0; i < n; ++i) sample.counts_by_string[i] = last_frame.counts[rig.strings[i].channel];
+      for (int i = 0; i < n; ++i)
+        sample.counts_by_string[i] = last_frame.counts[rig.strings[i].channel];
       sample.X_ring_helmet_est = estimate;
       ++result.samples;
       callbacks.on_sample(sample);
@@ -226,8 +237,8 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   if (!offset_sweep || result.interrupted) return result;
 
   // The same step frames through the estimator once per candidate offset.
-  const int offsets = static_cast<int>(
-      std::floor((scenario.offset_max_mm - scenario.offset_min_mm) / scenario.offset_step_mm + 1e-9));
+  const int offsets = static_cast<int>(std::floor(
+      (scenario.offset_max_mm - scenario.offset_min_mm) / scenario.offset_step_mm + 1e-9));
   double best_rms = std::numeric_limits<double>::infinity();
   for (int o = 0; o <= offsets; ++o) {
     const double offset_mm = scenario.offset_min_mm + o * scenario.offset_step_mm;
@@ -235,8 +246,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
     int failures = 0;
     Eigen::Isometry3d previous = estimator::ForwardKinematics::NominalPose();
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      estimator::CountsToLengths(rig, step_frames[k].counts, conversions, offset_mm * 1e-3,
-                                 &lengths);
+      ToLengths(rig, step_frames[k], conversions, offset_mm * 1e-3, &lengths);
       Eigen::Isometry3d solved;
       if (!fk->Solve(lengths, previous, &solved).converged()) {
         ++failures;

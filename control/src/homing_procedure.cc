@@ -38,9 +38,10 @@ std::string IndexHoming::CheckPlausible(const hw::EncoderFrame& attached) const 
     const double reading =
         estimator::CountsToReading(attached.counts[channel], conversions_[channel]);
     if (!(reading >= 0 && reading <= records_[i].range_m)) {
-      return fmt::format("string {}: homed reading {:.3f} mm at the attached pose lies outside "
-                         "the encoder's 0-{:.0f} mm range: implausible index latch",
-                         rig_.strings[i].id, reading * 1e3, records_[i].range_m * 1e3);
+      return fmt::format(
+          "string {}: homed reading {:.3f} mm at the attached pose lies outside "
+          "the encoder's 0-{:.0f} mm range: implausible index latch",
+          rig_.strings[i].id, reading * 1e3, records_[i].range_m * 1e3);
     }
   }
   return "";

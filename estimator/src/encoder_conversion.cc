@@ -4,9 +4,12 @@ namespace pettwin::estimator {
 
 std::string_view ToString(ConversionStatus status) {
   switch (status) {
-    case ConversionStatus::kOk: return "ok";
-    case ConversionStatus::kMissingChannel: return "missing_channel";
-    case ConversionStatus::kNotHomed: return "not_homed";
+    case ConversionStatus::kOk:
+      return "ok";
+    case ConversionStatus::kMissingChannel:
+      return "missing_channel";
+    case ConversionStatus::kNotHomed:
+      return "not_homed";
   }
   return "unknown";
 }

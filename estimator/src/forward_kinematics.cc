@@ -3,8 +3,8 @@
 #include <Eigen/Cholesky>
 #include <Eigen/LU>
 #include <Eigen/SVD>
-#include <limits>
 #include <cmath>
+#include <limits>
 
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
@@ -45,13 +45,20 @@ PoseXyzZyx FromVector(const Vector6d& q) {
 
 std::string_view ToString(FkStatus status) {
   switch (status) {
-    case FkStatus::kConverged: return "converged";
-    case FkStatus::kMaxIterations: return "max_iterations";
-    case FkStatus::kWrongStringCount: return "wrong_string_count";
-    case FkStatus::kNonFiniteInput: return "non_finite_input";
-    case FkStatus::kImpossibleLengths: return "impossible_lengths";
-    case FkStatus::kSingular: return "singular";
-    case FkStatus::kDiverged: return "diverged";
+    case FkStatus::kConverged:
+      return "converged";
+    case FkStatus::kMaxIterations:
+      return "max_iterations";
+    case FkStatus::kWrongStringCount:
+      return "wrong_string_count";
+    case FkStatus::kNonFiniteInput:
+      return "non_finite_input";
+    case FkStatus::kImpossibleLengths:
+      return "impossible_lengths";
+    case FkStatus::kSingular:
+      return "singular";
+    case FkStatus::kDiverged:
+      return "diverged";
   }
   return "unknown";
 }
@@ -112,8 +119,7 @@ double ForwardKinematics::ConditionNumber(const InverseJacobian& jacobian) const
 ProductionFk::ProductionFk(RigGeometry rig, ProductionFkOptions options)
     : ForwardKinematics(std::move(rig)), options_(options) {}
 
-FkSummary ProductionFk::Solve(const StringVector& lengths_m,
-                              const Eigen::Isometry3d& initial_guess,
+FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
                               Eigen::Isometry3d* X_ring_helmet) const {
   FkSummary summary;
   *X_ring_helmet = initial_guess;
@@ -180,8 +186,7 @@ FkSummary ProductionFk::Solve(const StringVector& lengths_m,
 PublishedFk::PublishedFk(RigGeometry rig, PublishedFkOptions options)
     : ForwardKinematics(std::move(rig)), options_(options) {}
 
-FkSummary PublishedFk::Solve(const StringVector& lengths_m,
-                             const Eigen::Isometry3d& initial_guess,
+FkSummary PublishedFk::Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
                              Eigen::Isometry3d* X_ring_helmet) const {
   FkSummary summary;
   *X_ring_helmet = initial_guess;

@@ -6,9 +6,12 @@ namespace pettwin::estimator {
 
 std::string_view ToString(HomingStatus status) {
   switch (status) {
-    case HomingStatus::kHomed: return "homed";
-    case HomingStatus::kNonFiniteRecord: return "non_finite_record";
-    case HomingStatus::kRecordOutsideRange: return "record_outside_range";
+    case HomingStatus::kHomed:
+      return "homed";
+    case HomingStatus::kNonFiniteRecord:
+      return "non_finite_record";
+    case HomingStatus::kRecordOutsideRange:
+      return "record_outside_range";
   }
   return "unknown";
 }

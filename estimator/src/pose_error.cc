@@ -9,19 +9,24 @@ PoseError ComputePoseError(const Eigen::Isometry3d& X_est, const Eigen::Isometry
   PoseError error;
   error.dP_m = X_est.translation() - X_true.translation();
   error.dP_norm_m = error.dP_m.norm();
-  error.rotation_rad =
-      Eigen::AngleAxisd(X_true.linear().transpose() * X_est.linear()).angle();
+  error.rotation_rad = Eigen::AngleAxisd(X_true.linear().transpose() * X_est.linear()).angle();
   return error;
 }
 
 std::string_view ToString(Axis axis) {
   switch (axis) {
-    case Axis::kX: return "x";
-    case Axis::kY: return "y";
-    case Axis::kZ: return "z";
-    case Axis::kRoll: return "roll";
-    case Axis::kPitch: return "pitch";
-    case Axis::kYaw: return "yaw";
+    case Axis::kX:
+      return "x";
+    case Axis::kY:
+      return "y";
+    case Axis::kZ:
+      return "z";
+    case Axis::kRoll:
+      return "roll";
+    case Axis::kPitch:
+      return "pitch";
+    case Axis::kYaw:
+      return "yaw";
   }
   return "unknown";
 }

@@ -14,7 +14,8 @@ constexpr double kMetresPerMm = 1e-3;
 // Points closer than this are the same point (a copy-paste slip in the file, not a design).
 constexpr double kCoincidentM = 1e-6;
 
-[[noreturn]] void Fail(const std::string& source, const std::string& field, const std::string& what) {
+[[noreturn]] void Fail(const std::string& source, const std::string& field,
+                       const std::string& what) {
   throw RigGeometryError(source + ": " + field + ": " + what);
 }
 
@@ -83,7 +84,8 @@ void Validate(const std::vector<StringAttachment>& strings, const std::string& s
   for (int i = 0; i < n; ++i) {
     const auto& s = strings[i];
     if (s.id < 1 || !ids.insert(s.id).second) {
-      Fail(source, StringField(i, "id"), "must be a unique positive integer, got " + std::to_string(s.id));
+      Fail(source, StringField(i, "id"),
+           "must be a unique positive integer, got " + std::to_string(s.id));
     }
     if (s.channel < 0 || s.channel >= kMaxStrings || !channels.insert(s.channel).second) {
       Fail(source, StringField(i, "channel"),

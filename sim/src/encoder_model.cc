@@ -71,10 +71,14 @@ bool EncoderModelParams::Valid(std::string* why) const {
 
 std::string_view ToString(EncoderRange range) {
   switch (range) {
-    case EncoderRange::kInRange: return "in_range";
-    case EncoderRange::kFullyRetracted: return "fully_retracted";
-    case EncoderRange::kPastEnd: return "past_end";
-    case EncoderRange::kInvalidInput: return "invalid_input";
+    case EncoderRange::kInRange:
+      return "in_range";
+    case EncoderRange::kFullyRetracted:
+      return "fully_retracted";
+    case EncoderRange::kPastEnd:
+      return "past_end";
+    case EncoderRange::kInvalidInput:
+      return "invalid_input";
   }
   return "unknown";
 }

@@ -6,7 +6,9 @@
 namespace pettwin::sim {
 namespace {
 
-void ThrowingErrorHandler(const char* message) { throw MujocoError(std::string("MuJoCo: ") + message); }
+void ThrowingErrorHandler(const char* message) {
+  throw MujocoError(std::string("MuJoCo: ") + message);
+}
 
 void InstallErrorHandler() {
   static std::once_flag once;

@@ -106,19 +106,24 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
         "      <site name=\"B_{0}\" size=\"0.0008\" rgba=\"1 0.2 0.2 1\"/>\n"
         "      <geom name=\"encoder_{0}_housing\" type=\"box\" size=\"0.012 0.012 0.015\" "
         "pos=\"{3:.6g} 0 {4:.6g}\" rgba=\"0.25 0.25 0.3 1\" contype=\"0\" conaffinity=\"0\"/>\n"
-        "      <site name=\"{5}_bore\" type=\"cylinder\" size=\"{6:.6g} {7:.6g}\" pos=\"0 0 {7:.6g}\" "
+        "      <site name=\"{5}_bore\" type=\"cylinder\" size=\"{6:.6g} {7:.6g}\" pos=\"0 0 "
+        "{7:.6g}\" "
         "rgba=\"0.9 0.9 0.2 0.35\"/>\n"
         "      <site name=\"{5}_spool\" pos=\"{8}\" size=\"0.0005\"/>\n"
         "      <body name=\"{5}_channel_in\" pos=\"0 0 {9:.12g}\">\n"
         "        <inertial pos=\"0 0 0\" mass=\"1e-5\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n"
-        "        <joint name=\"{5}_in_x\" type=\"slide\" axis=\"1 0 0\" range=\"{10:.12g} {11:.12g}\"/>\n"
-        "        <joint name=\"{5}_in_y\" type=\"slide\" axis=\"0 1 0\" range=\"{10:.12g} {11:.12g}\"/>\n"
+        "        <joint name=\"{5}_in_x\" type=\"slide\" axis=\"1 0 0\" range=\"{10:.12g} "
+        "{11:.12g}\"/>\n"
+        "        <joint name=\"{5}_in_y\" type=\"slide\" axis=\"0 1 0\" range=\"{10:.12g} "
+        "{11:.12g}\"/>\n"
         "        <site name=\"{5}_in\" size=\"0.0004\"/>\n"
         "      </body>\n"
         "      <body name=\"{5}_channel_out\">\n"
         "        <inertial pos=\"0 0 0\" mass=\"1e-5\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n"
-        "        <joint name=\"{5}_out_x\" type=\"slide\" axis=\"1 0 0\" range=\"{10:.12g} {11:.12g}\"/>\n"
-        "        <joint name=\"{5}_out_y\" type=\"slide\" axis=\"0 1 0\" range=\"{10:.12g} {11:.12g}\"/>\n"
+        "        <joint name=\"{5}_out_x\" type=\"slide\" axis=\"1 0 0\" range=\"{10:.12g} "
+        "{11:.12g}\"/>\n"
+        "        <joint name=\"{5}_out_y\" type=\"slide\" axis=\"0 1 0\" range=\"{10:.12g} "
+        "{11:.12g}\"/>\n"
         "        <site name=\"{5}_out\" size=\"0.0004\"/>\n"
         "      </body>\n"
         "    </body>\n",
@@ -129,8 +134,10 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
         "      <site name=\"H_{2}\" size=\"0.0008\" rgba=\"0.2 0.4 1 1\"/>\n"
         "      <body name=\"{0}_end\">\n"
         "        <inertial pos=\"0 0 0\" mass=\"1e-5\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n"
-        "        <joint name=\"{0}_end_x\" type=\"slide\" axis=\"1 0 0\" range=\"{3:.12g} {4:.12g}\"/>\n"
-        "        <joint name=\"{0}_end_y\" type=\"slide\" axis=\"0 1 0\" range=\"{3:.12g} {4:.12g}\"/>\n"
+        "        <joint name=\"{0}_end_x\" type=\"slide\" axis=\"1 0 0\" range=\"{3:.12g} "
+        "{4:.12g}\"/>\n"
+        "        <joint name=\"{0}_end_y\" type=\"slide\" axis=\"0 1 0\" range=\"{3:.12g} "
+        "{4:.12g}\"/>\n"
         "        <site name=\"{0}_end\" size=\"0.0006\" rgba=\"0.2 0.4 1 1\"/>\n"
         "      </body>\n"
         "    </body>\n",
@@ -163,7 +170,8 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
       "  <visual>\n    <global offwidth=\"1920\" offheight=\"1080\"/>\n  </visual>\n"
       "  <worldbody>\n"
       "    <light name=\"top\" pos=\"0 0 1.0\" dir=\"0 0 -1\" diffuse=\"0.8 0.8 0.8\"/>\n"
-      "    <camera name=\"overview\" pos=\"0.45 -0.45 0.35\" xyaxes=\"0.707 0.707 0 -0.35 0.35 0.87\"/>\n"
+      "    <camera name=\"overview\" pos=\"0.45 -0.45 0.35\" xyaxes=\"0.707 0.707 0 -0.35 0.35 "
+      "0.87\"/>\n"
       "    <body name=\"ring\" mocap=\"true\">\n"
       "{1}"
       "{2}"
@@ -181,9 +189,8 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
       CapsuleRing("imaging_ring", 0.150, ring_z + 0.02, 0.01, "0.6 0.65 0.7 0.5") +
           CapsuleRing("ring_plate", ring_radius, ring_z + channel.plate_thickness_m / 2, 0.004,
                       "0.55 0.6 0.65 1"),
-      encoders,
-      CapsuleRing("helmet_ring", helmet_radius, helmet_z, 0.003, "0.8 0.6 0.3 1"), eyelets,
-      tendons);
+      encoders, CapsuleRing("helmet_ring", helmet_radius, helmet_z, 0.003, "0.8 0.6 0.3 1"),
+      eyelets, tendons);
 }
 
 }  // namespace pettwin::sim

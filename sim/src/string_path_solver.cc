@@ -8,7 +8,9 @@
 namespace pettwin::sim {
 namespace {
 
-Eigen::Map<const Eigen::Vector3d> Vec3(const mjtNum* p) { return Eigen::Map<const Eigen::Vector3d>(p); }
+Eigen::Map<const Eigen::Vector3d> Vec3(const mjtNum* p) {
+  return Eigen::Map<const Eigen::Vector3d>(p);
+}
 
 }  // namespace
 
@@ -75,8 +77,8 @@ void StringPathSolver::Evaluate(mjData* data) const {
 double StringPathSolver::Step(const StringPath& path, mjData* data) const {
   // Up to kMaxSliders sliders of two coordinates each: fixed-size storage, no allocation.
   using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 2 * kMaxSliders, 1>;
-  using Matrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2 * kMaxSliders,
-                               2 * kMaxSliders>;
+  using Matrix =
+      Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2 * kMaxSliders, 2 * kMaxSliders>;
   using Jacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 2 * kMaxSliders>;
   const int n = 2 * static_cast<int>(path.sliders.size());
 
@@ -87,7 +89,8 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
   for (std::size_t p = 0; p + 1 < path.points.size(); ++p) {
     const PathPoint& a = path.points[p];
     const PathPoint& b = path.points[p + 1];
-    const Eigen::Vector3d d = Vec3(data->site_xpos + 3 * b.site) - Vec3(data->site_xpos + 3 * a.site);
+    const Eigen::Vector3d d =
+        Vec3(data->site_xpos + 3 * b.site) - Vec3(data->site_xpos + 3 * a.site);
     const double length = d.norm();
     if (length < 1e-12) continue;
     const Eigen::Vector3d u = d / length;

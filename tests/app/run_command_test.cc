@@ -1,5 +1,5 @@
-#include <gtest/gtest.h>
 #include <fcntl.h>
+#include <gtest/gtest.h>
 #include <signal.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -26,8 +26,8 @@ int CountLines(const std::string& text) {
 
 const std::vector<std::string> kIdeal = {"--set", "kind=ideal_rig_sweep"};
 // A short twin run: +-2 mm / +-2 deg in 1 mm / 1 deg steps, 20 samples a step.
-const std::vector<std::string> kShortTwin = {"--set", "range_mm=2", "--set", "range_deg=2",
-                                             "--set", "step_duration_s=0.02"};
+const std::vector<std::string> kShortTwin = {"--set",       "range_mm=2", "--set",
+                                             "range_deg=2", "--set",      "step_duration_s=0.02"};
 
 CliResult RunInto(const TempDir& dir, std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {"run", "--out", dir.path().string()};
@@ -112,11 +112,11 @@ TEST(RunCommand, DefaultTwinSweepShowsTheGuideChannelError) {
 TEST(RunCommand, TheErrorComesFromTheModel) {
   // The same sweep on a twin without clearance, deviations or offset leaves quantization only.
   TempDir dir;
-  const auto result =
-      RunInto(dir, Join(kShortTwin, {"--set", "bore_diameter_mm=0.8", "--set", "bore_tolerance_mm=0",
-                                 "--set", "helmet_clearance_mm=0", "--set", "base_tolerance_mm=0",
-                                 "--set", "helmet_tolerance_mm=0", "--set", "mount_tolerance_deg=0",
-                                 "--set", "string_offset_mm=0"}));
+  const auto result = RunInto(
+      dir, Join(kShortTwin, {"--set", "bore_diameter_mm=0.8", "--set", "bore_tolerance_mm=0",
+                             "--set", "helmet_clearance_mm=0", "--set", "base_tolerance_mm=0",
+                             "--set", "helmet_tolerance_mm=0", "--set", "mount_tolerance_deg=0",
+                             "--set", "string_offset_mm=0"}));
   ASSERT_EQ(result.exit_code, kExitOk) << result.err;
   const auto summary = SummaryOf(dir);
   for (const char* axis : {"x", "y", "z", "roll", "pitch", "yaw"}) {
@@ -126,8 +126,8 @@ TEST(RunCommand, TheErrorComesFromTheModel) {
 
 TEST(RunCommand, OffsetSweepHasAClearOptimumAtTheChannelShortfall) {
   TempDir dir;
-  const auto result = RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/offset_sweep.yaml", "--out",
-                                  dir.path().string()});
+  const auto result =
+      RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/offset_sweep.yaml", "--out", dir.path().string()});
   ASSERT_EQ(result.exit_code, kExitOk) << result.err;
   const auto summary = SummaryOf(dir);
   const double best = summary["best_offset_mm"];
@@ -172,8 +172,8 @@ TEST(RunCommand, HomingThatNeverSeesTheIndexStopsTheRunClearly) {
   // The first index sits at 55-60 mm, beyond where the attached strings (44 mm) ever reach when
   // retracted.
   TempDir dir;
-  const auto result = RunInto(dir, Join(kShortTwin, {"--set", "first_index_min_mm=55", "--set",
-                                                 "first_index_max_mm=60"}));
+  const auto result = RunInto(
+      dir, Join(kShortTwin, {"--set", "first_index_min_mm=55", "--set", "first_index_max_mm=60"}));
   EXPECT_EQ(result.exit_code, kExitFailed);
   EXPECT_NE(result.err.find("index homing failed: the first index pulse of string(s) 1, 2, 3, "
                             "4, 5, 6 never fired"),
@@ -217,8 +217,8 @@ TEST(RunCommand, ShippedScenarioFileMatchesTheBuiltInDefault) {
 TEST(RunCommand, ResolvedScenarioReproducesTheRun) {
   TempDir first;
   TempDir again;
-  ASSERT_EQ(RunInto(first, Join(kShortTwin, {"--set", "solver=published", "--set",
-                                         "channel_friction=0.2"}))
+  ASSERT_EQ(RunInto(first, Join(kShortTwin,
+                                {"--set", "solver=published", "--set", "channel_friction=0.2"}))
                 .exit_code,
             kExitOk);
   ASSERT_EQ(RunPettwin({"run", (first.path() / "scenario.resolved.yaml").string(), "--out",
@@ -232,8 +232,7 @@ TEST(RunCommand, ResolvedScenarioReproducesTheRun) {
 TEST(RunCommand, BadScenarioNamesTheKeyAndWritesNothing) {
   TempDir dir;
   const auto scenario = dir.path() / "bad.yaml";
-  WriteText(scenario,
-            "format: pettwin-scenario\nversion: 1\nkind: axis_sweep\nrange_mn: 10\n");
+  WriteText(scenario, "format: pettwin-scenario\nversion: 1\nkind: axis_sweep\nrange_mn: 10\n");
   const auto out = dir.path() / "out";
   const auto result = RunPettwin({"run", scenario.string(), "--out", out.string()});
   EXPECT_EQ(result.exit_code, kExitBadInput);

@@ -49,7 +49,8 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf(kHeader + "name: a/b\n"),
             "name: must be letters, digits, '_', '-' or '.', got 'a/b'");
   EXPECT_EQ(ErrorOf(kHeader + "range_mm: [1, 2]\n"), "range_mm: expected a single value");
-  EXPECT_EQ(ErrorOf(kHeader + "step_mm: 0.0001\n"), "step_mm: gives more than 10000 steps per axis");
+  EXPECT_EQ(ErrorOf(kHeader + "step_mm: 0.0001\n"),
+            "step_mm: gives more than 10000 steps per axis");
   EXPECT_EQ(ErrorOf("version: 1\nkind: axis_sweep\n"), "format: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\n"), "kind: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: axis_sweep\n"),
@@ -58,11 +59,13 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
             "kind: unknown kind 'walk' (axis_sweep, offset_sweep or ideal_rig_sweep)");
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
             "--set solver=fast: expected one of 'production', 'published', got 'fast'");
-  EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"), "drop_probability: must lie in [0, 1), got '1'");
+  EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"),
+            "drop_probability: must lie in [0, 1), got '1'");
   EXPECT_EQ(ErrorOf(kHeader + "bore_diameter_mm: 0.8\n"),
             "bore_diameter_mm: must exceed string_diameter_mm by twice bore_tolerance_mm: the "
             "string must fit");
-  EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"), "offset_max_mm: must not be below offset_min_mm");
+  EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"),
+            "offset_max_mm: must not be below offset_min_mm");
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
 }
@@ -80,9 +83,12 @@ TEST(LoadScenario, NamesAFileItCannotOpen) {
 }
 
 TEST(ToYaml, RoundTripsEveryValue) {
-  const Scenario s = DefaultScenario(
-      {{"seed", "9"}, {"step_mm", "0.5"}, {"solver", "published"}, {"kind", "offset_sweep"},
-       {"channel_friction", "0.1"}, {"reversal_hysteresis_counts", "2"}});
+  const Scenario s = DefaultScenario({{"seed", "9"},
+                                      {"step_mm", "0.5"},
+                                      {"solver", "published"},
+                                      {"kind", "offset_sweep"},
+                                      {"channel_friction", "0.1"},
+                                      {"reversal_hysteresis_counts", "2"}});
   TempDir dir;
   const auto path = dir.path() / "resolved.yaml";
   WriteText(path, ToYaml(s));

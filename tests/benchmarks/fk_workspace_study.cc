@@ -76,10 +76,11 @@ int main() {
   using namespace pettwin::estimator;
   const RigGeometry rig = LoadRigGeometry(PETTWIN_MODELS_DIR "/rig_nominal.yaml");
   std::printf("%d random poses per box (published solver: the first tenth)\n\n", kPoses);
-  std::printf("| box (all six axes at once) | cold converged | cold right pose | published cold "
-              "right | warm converged | warm right pose |\n|---|---|---|---|---|---|\n");
-  for (const auto& [mm, deg] : {std::pair{5.0, 5.0}, {10.0, 5.0}, {10.0, 10.0}, {15.0, 10.0},
-                                {15.0, 15.0}}) {
+  std::printf(
+      "| box (all six axes at once) | cold converged | cold right pose | published cold "
+      "right | warm converged | warm right pose |\n|---|---|---|---|---|---|\n");
+  for (const auto& [mm, deg] :
+       {std::pair{5.0, 5.0}, {10.0, 5.0}, {10.0, 10.0}, {15.0, 10.0}, {15.0, 15.0}}) {
     Study(rig, mm, deg);
   }
   return 0;

@@ -242,7 +242,8 @@ TEST(ProductionFk, WarmStartFromThePreviousSampleNeedsFewerIterations) {
   for (int k = 0; k < samples; ++k) {
     const double t = k * 1e-3;
     PoseXyzZyx pose;
-    pose.p = Eigen::Vector3d(0.010 * std::sin(2 * M_PI * t), 0.005 * std::sin(4 * M_PI * t), 0.004 * std::cos(4 * M_PI * t));
+    pose.p = Eigen::Vector3d(0.010 * std::sin(2 * M_PI * t), 0.005 * std::sin(4 * M_PI * t),
+                             0.004 * std::cos(4 * M_PI * t));
     pose.roll = Degrees(5) * std::sin(2 * M_PI * t);
     pose.yaw = Degrees(3) * std::cos(2 * M_PI * t);
     const Eigen::Isometry3d X_true = ToIsometry(pose);
@@ -282,8 +283,8 @@ TEST(ProductionFk, SolvesARedundantRigInLeastSquares) {
   const ProductionFk fk(EightStringRig());
   std::mt19937_64 rng(10);
   for (int k = 0; k < 1'000; ++k) {
-    ExpectRecovers(fk, RandomPose(rng, kColdRangeM, kColdRangeRad), ForwardKinematics::NominalPose(),
-                   kPoseTolM, kPoseTolRad);
+    ExpectRecovers(fk, RandomPose(rng, kColdRangeM, kColdRangeRad),
+                   ForwardKinematics::NominalPose(), kPoseTolM, kPoseTolRad);
   }
 }
 
@@ -309,8 +310,8 @@ TEST(PublishedFk, AlsoSolvesARedundantRig) {
   const PublishedFk fk(EightStringRig());
   std::mt19937_64 rng(12);
   for (int k = 0; k < 200; ++k) {
-    ExpectRecovers(fk, RandomPose(rng, kColdRangeM, kColdRangeRad), ForwardKinematics::NominalPose(),
-                   5e-5, 1e-3);
+    ExpectRecovers(fk, RandomPose(rng, kColdRangeM, kColdRangeRad),
+                   ForwardKinematics::NominalPose(), 5e-5, 1e-3);
   }
 }
 
@@ -335,8 +336,8 @@ TEST_P(DegenerateInput, WrongNumberOfLengths) {
 }
 
 TEST_P(DegenerateInput, NonFiniteLength) {
-  for (double bad : {std::numeric_limits<double>::quiet_NaN(),
-                     std::numeric_limits<double>::infinity()}) {
+  for (double bad :
+       {std::numeric_limits<double>::quiet_NaN(), std::numeric_limits<double>::infinity()}) {
     StringVector lengths = Nominal();
     lengths[2] = bad;
     Eigen::Isometry3d X;
@@ -398,7 +399,8 @@ TEST(ProductionFk, ReportsMaxIterationsWhenTheCapIsTooLow) {
   std::mt19937_64 rng(13);
   const Eigen::Isometry3d X_true = RandomPose(rng, 0.015, Degrees(15));
   Eigen::Isometry3d X;
-  const FkSummary summary = fk.Solve(LengthsAt(fk.rig(), X_true), ForwardKinematics::NominalPose(), &X);
+  const FkSummary summary =
+      fk.Solve(LengthsAt(fk.rig(), X_true), ForwardKinematics::NominalPose(), &X);
   EXPECT_EQ(summary.status, FkStatus::kMaxIterations);
   EXPECT_EQ(summary.iterations, 1);
   EXPECT_GT(summary.residual_m, options.tolerance_m);
@@ -414,9 +416,8 @@ TEST(ProductionFk, ReportsASingularRig) {
   }
   const ProductionFk fk(MakeRigGeometry("vertical", strings));
   Eigen::Isometry3d X;
-  const FkSummary summary =
-      fk.Solve(LengthsAt(fk.rig(), ForwardKinematics::NominalPose()),
-               ForwardKinematics::NominalPose(), &X);
+  const FkSummary summary = fk.Solve(LengthsAt(fk.rig(), ForwardKinematics::NominalPose()),
+                                     ForwardKinematics::NominalPose(), &X);
   EXPECT_EQ(summary.status, FkStatus::kSingular);
   EXPECT_FALSE(summary.condition_number < 1e12);
 }
@@ -439,8 +440,7 @@ TEST(ForwardKinematics, ConditionNumberIsTheFrobeniusOneOfTheScaledJacobian) {
     J.rightCols<3>() /= radius;
     const Eigen::JacobiSVD<InverseJacobian> svd(J);
     const auto& sigma = svd.singularValues();
-    const double kappa_F =
-        std::sqrt(sigma.squaredNorm() * sigma.cwiseInverse().squaredNorm());
+    const double kappa_F = std::sqrt(sigma.squaredNorm() * sigma.cwiseInverse().squaredNorm());
     const double kappa_2 = sigma[0] / sigma[5];
     const double reported = ConditionAt(fk, X);
     EXPECT_NEAR(reported, kappa_F, 1e-6 * kappa_F);

@@ -26,7 +26,8 @@ TEST(HomeChannel, RecoversAbsoluteLengthsOfASimulatedEncoder) {
   const double zero_reading_m = 0.0314159;
   const double index_reading_m = 0.0052;
   const auto counts_at = [&](double reading_m) {
-    return static_cast<std::int32_t>(std::lround((reading_m - zero_reading_m) * kMpsCountsPerMetre));
+    return static_cast<std::int32_t>(
+        std::lround((reading_m - zero_reading_m) * kMpsCountsPerMetre));
   };
   ChannelConversion conversion;
   EncoderIndexRecord record;

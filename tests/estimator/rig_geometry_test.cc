@@ -65,8 +65,10 @@ TEST(ParseRigGeometry, AcceptsSixToEightStrings) {
 }
 
 TEST(ParseRigGeometry, RejectsAWrongCountOfStrings) {
-  EXPECT_EQ(ErrorOf(Header() + ValidStrings(5)), "rig.yaml: strings: expected 6 to 8 strings, got 5");
-  EXPECT_EQ(ErrorOf(Header() + ValidStrings(9)), "rig.yaml: strings: expected 6 to 8 strings, got 9");
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(5)),
+            "rig.yaml: strings: expected 6 to 8 strings, got 5");
+  EXPECT_EQ(ErrorOf(Header() + ValidStrings(9)),
+            "rig.yaml: strings: expected 6 to 8 strings, got 9");
 }
 
 TEST(ParseRigGeometry, NamesTheMissingField) {
@@ -96,13 +98,16 @@ TEST(ParseRigGeometry, RejectsUnknownKeysAndBadValues) {
   EXPECT_EQ(ErrorOf("colour: red\n" + Header() + ValidStrings(6)), "rig.yaml: colour: unknown key");
   EXPECT_EQ(ErrorOf(Header() + ValidStrings(6) + "  - {id: 9, chanel: 1}\n"),
             "rig.yaml: strings[6].chanel: unknown key");
-  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, 2]") + ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
+  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, 2]") +
+                    ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
             "rig.yaml: strings[0].base_mm: expected a list of 3 numbers [x, y, z] in mm");
-  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, two, 3]") + ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
+  EXPECT_EQ(ErrorOf(Header() + StringLine(1, "[1, two, 3]") +
+                    ValidStrings(6).substr(ValidStrings(6).find("\n") + 1)),
             "rig.yaml: strings[0].base_mm[1]: expected a number, got 'two'");
   EXPECT_EQ(ErrorOf("format: pettwin-rig-geometry\nversion: 2\nname: t\nstrings: []\n"),
             "rig.yaml: version: unsupported version 2 (this build reads 1)");
-  EXPECT_EQ(ErrorOf("format: other\nversion: 1\n"), "rig.yaml: format: expected 'pettwin-rig-geometry'");
+  EXPECT_EQ(ErrorOf("format: other\nversion: 1\n"),
+            "rig.yaml: format: expected 'pettwin-rig-geometry'");
   EXPECT_NE(ErrorOf("strings: [unclosed\n").find("rig.yaml: line"), std::string::npos);
 }
 

@@ -108,7 +108,8 @@ TEST(StringPathSolver, RefusesASliderWithoutClearance) {
 
 TEST(CompileMjcf, ReportsModelErrorsWithTheName) {
   try {
-    CompileMjcf("<mujoco><worldbody><body><geom type=\"sphere\"/></body></worldbody>", "broken.xml");
+    CompileMjcf("<mujoco><worldbody><body><geom type=\"sphere\"/></body></worldbody>",
+                "broken.xml");
     FAIL() << "expected an error";
   } catch (const MujocoError& e) {
     EXPECT_NE(std::string(e.what()).find("broken.xml"), std::string::npos) << e.what();

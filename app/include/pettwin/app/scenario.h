@@ -18,9 +18,9 @@ inline constexpr int kScenarioFormatVersion = 1;
 
 // What a run does (docs/scenarios.md).
 enum class ScenarioKind {
-  kAxisSweep,       // the twin moved along each axis in turn; the default
-  kOffsetSweep,     // the same poses, the constant string offset swept
-  kIdealRigSweep,   // no twin: exact lengths of the nominal rig, quantized
+  kAxisSweep,      // the twin moved along each axis in turn; the default
+  kOffsetSweep,    // the same poses, the constant string offset swept
+  kIdealRigSweep,  // no twin: exact lengths of the nominal rig, quantized
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -39,7 +39,7 @@ struct Scenario {
   double step_deg = 1;
 
   // Estimator.
-  double string_offset_mm = 3;  // the published constant offset added to every reading
+  double string_offset_mm = 3;   // the published constant offset added to every reading
   std::string homing = "index";  // index | fixture
 
   // Offset sweep.
@@ -55,7 +55,7 @@ struct Scenario {
 
   // Encoders.
   double counts_per_mm = 60;
-  double first_index_min_mm = 8;   // each encoder's first index is drawn in this band
+  double first_index_min_mm = 8;  // each encoder's first index is drawn in this band
   double first_index_max_mm = 12;
   double eccentricity_mm = 0;
   double stretch_mm_per_n = 0;

@@ -45,7 +45,7 @@ struct OffsetResult {
   double offset_mm = 0;
   double rms_mm = 0;  // over the steps whose solve converged
   double max_mm = 0;
-  int failures = 0;   // steps the estimator could not solve with this offset
+  int failures = 0;  // steps the estimator could not solve with this offset
 };
 
 struct SweepResult {
@@ -57,9 +57,9 @@ struct SweepResult {
   int solves = 0;  // every sample the estimator solved
   long iterations_total = 0;
   int iterations_max = 0;
-  int failures = 0;  // solves that did not converge
+  int failures = 0;                        // solves that did not converge
   std::vector<OffsetResult> offset_sweep;  // offset_sweep runs only
-  double best_offset_mm = 0;  // least RMS among the offsets that solved every step
+  double best_offset_mm = 0;               // least RMS among the offsets that solved every step
   std::string homing;                      // what homing did, for the log
   std::uint64_t dropped_samples = 0;
   std::uint64_t out_of_range_samples = 0;

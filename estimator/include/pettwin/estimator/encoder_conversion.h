@@ -36,7 +36,8 @@ std::string_view ToString(ConversionStatus status);
 // Centre-to-centre lengths in rig order: reading of the string's channel plus the rig's
 // per-string length offset plus `common_offset_m` (the published constant string offset).
 // `counts_by_channel[c]` is channel c's count.
-ConversionStatus CountsToLengths(const RigGeometry& rig, std::span<const std::int32_t> counts_by_channel,
+ConversionStatus CountsToLengths(const RigGeometry& rig,
+                                 std::span<const std::int32_t> counts_by_channel,
                                  const ChannelConversions& conversions, double common_offset_m,
                                  StringVector* lengths_m);
 

@@ -22,8 +22,8 @@ std::string_view ToString(FkStatus status);
 // What a solve did; the per-sample path never throws.
 struct FkSummary {
   FkStatus status = FkStatus::kMaxIterations;
-  int iterations = 0;       // pose updates performed
-  double residual_m = 0;    // |L_measured - L(X)| at the returned pose (2-norm over strings)
+  int iterations = 0;     // pose updates performed
+  double residual_m = 0;  // |L_measured - L(X)| at the returned pose (2-norm over strings)
   // Frobenius-norm condition number |J|_F |J^+|_F of the inverse Jacobian the solver used, at
   // the returned pose, with the angular columns scaled by the rig's mean helmet radius (every
   // column in m/m). It bounds the spectral condition number from above, within a factor of six.
@@ -67,7 +67,8 @@ class ForwardKinematics {
   double mean_helmet_radius_m_ = 0;
   // Triangle bounds for every pair (i, j), i < j, in pair order.
   Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStrings*(kMaxStrings - 1) / 2, 1> pair_min_sum_m_;
-  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStrings*(kMaxStrings - 1) / 2, 1> pair_max_diff_m_;
+  Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxStrings*(kMaxStrings - 1) / 2, 1>
+      pair_max_diff_m_;
 };
 
 // The production solver: Gauss-Newton on the analytic inverse Jacobian, pose updated by a

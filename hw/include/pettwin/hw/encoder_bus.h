@@ -33,8 +33,8 @@ struct EncoderFrame {
 
 // Link health as data, counted on every read.
 struct LinkHealth {
-  std::uint64_t frames = 0;     // frames delivered
-  std::uint64_t dropped = 0;    // samples the source did not deliver
+  std::uint64_t frames = 0;   // frames delivered
+  std::uint64_t dropped = 0;  // samples the source did not deliver
   std::uint64_t timeouts = 0;
   std::uint64_t malformed = 0;  // replies rejected by a decoder
   std::uint64_t late = 0;       // replies that came after their deadline
@@ -42,7 +42,7 @@ struct LinkHealth {
 
 enum class BusStatus {
   kOk,
-  kNoSample,      // nothing this cycle (a dropped sample); the caller keeps its last estimate
+  kNoSample,  // nothing this cycle (a dropped sample); the caller keeps its last estimate
   kTimeout,
   kLinkError,
   kNotOpen,

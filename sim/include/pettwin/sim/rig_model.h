@@ -26,18 +26,18 @@ struct ChannelParams {
 
 // How the built rig differs from the drawing, per string. The estimator never sees these.
 struct AsBuiltDeviations {
-  std::vector<Eigen::Vector3d> base_m;    // B_i error, ring frame
-  std::vector<Eigen::Vector3d> helmet_m;  // H_i error, helmet frame
-  std::vector<Eigen::Vector2d> mount_rad; // channel-axis tilt about the encoder's x and y axes
-  std::vector<double> bore_m;             // bore diameter error
+  std::vector<Eigen::Vector3d> base_m;     // B_i error, ring frame
+  std::vector<Eigen::Vector3d> helmet_m;   // H_i error, helmet frame
+  std::vector<Eigen::Vector2d> mount_rad;  // channel-axis tilt about the encoder's x and y axes
+  std::vector<double> bore_m;              // bore diameter error
 
   static AsBuiltDeviations None(int strings);
 };
 
 // Manufacturing tolerances (uniform bands, +-) from which deviations are drawn.
 struct AsBuiltTolerances {
-  double base_point_m = 0.1e-3;    // laser-cut acrylic
-  double helmet_point_m = 0.3e-3;  // 3D-printed ABS
+  double base_point_m = 0.1e-3;                   // laser-cut acrylic
+  double helmet_point_m = 0.3e-3;                 // 3D-printed ABS
   double mount_angle_rad = 0.017453292519943295;  // 1 deg
   double bore_diameter_m = 0.05e-3;
 };

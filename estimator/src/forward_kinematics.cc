@@ -220,7 +220,7 @@ FkSummary PublishedFk::Solve(const StringVector& lengths_m, const Eigen::Isometr
       summary.status = FkStatus::kMaxIterations;
       break;
     }
-    const Eigen::JacobiSVD<InverseJacobian> svd(J, Eigen::ComputeThinU | Eigen::ComputeThinV);
+    const Eigen::JacobiSVD<InverseJacobian> svd(J, Eigen::ComputeFullU | Eigen::ComputeFullV);
     const auto& sigma = svd.singularValues();
     if (!(sigma[5] > sigma[0] * 1e-12)) {
       summary.status = FkStatus::kSingular;

@@ -42,6 +42,10 @@ pettwin_add_test(sim_tests unit
     sim/twin_encoder_bus_test.cc
   LIBS pettwin::sim pettwin_test_support)
 
+pettwin_add_test(hw_tests unit
+  SOURCES hw/fpga_protocol_test.cc
+  LIBS pettwin::hw)
+
 pettwin_add_test(control_tests unit
   SOURCES control/homing_procedure_test.cc
   LIBS pettwin::control pettwin_test_support)

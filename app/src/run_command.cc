@@ -196,7 +196,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   callbacks.on_sample = [&](const TwinSample& s) {
     std::string counts;
     for (int i = 0; i < s.counts_by_string.size(); ++i) {
-      counts += fmt::format(",{}", static_cast<std::int32_t>(s.counts_by_string[i]));
+      counts += fmt::format(",{}", s.counts_by_string[i]);
     }
     samples->Line(fmt::format("{:.6f},{},{}{},{},{},{}", s.time_s, s.step, s.delivered ? 1 : 0,
                               counts, PoseColumns(s.X_ring_helmet_true),

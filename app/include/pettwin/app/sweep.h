@@ -35,7 +35,8 @@ struct TwinSample {
   double time_s = 0;
   int step = 0;
   bool delivered = false;  // false: the bus dropped it
-  estimator::StringVector counts_by_string;
+  // Raw signed counts of each string's channel, rig order (up to the FPGA's eight).
+  Eigen::Matrix<std::int32_t, Eigen::Dynamic, 1, 0, estimator::kMaxStrings, 1> counts_by_string;
   Eigen::Isometry3d X_ring_helmet_true;
   Eigen::Isometry3d X_ring_helmet_est;
   estimator::FkSummary fk;

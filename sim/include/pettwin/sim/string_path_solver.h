@@ -48,10 +48,10 @@ class StringPathSolver {
   // Jacobians computed in `data`.
   Result Solve(mjData* data) const;
 
-  // MuJoCo's position stages this solver needs (kinematics, com, tendons).
+ private:
+  // MuJoCo's position stages that leave `data` consistent: kinematics, com, tendons.
   void Evaluate(mjData* data) const;
 
- private:
   struct Slider {
     int qpos[2];
     int dof[2];

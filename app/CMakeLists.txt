@@ -5,10 +5,14 @@ add_library(pettwin_app
   src/model_commands.cc
   src/output_files.cc
   src/run_command.cc
+  src/run_logs.cc
   src/scenario.cc
   src/solve_command.cc
+  src/twin_setup.cc
   src/sweep.cc
   src/twin_sweep.cc
+  src/walk.cc
+  src/walk_command.cc
 )
 add_library(pettwin::app ALIAS pettwin_app)
 target_include_directories(pettwin_app

@@ -3,6 +3,7 @@
 add_library(pettwin_sim
   src/encoder_model.cc
   src/mujoco_model.cc
+  src/ring_robot_model.cc
   src/rig_model.cc
   src/rig_twin.cc
   src/string_path_solver.cc

@@ -38,14 +38,18 @@ pettwin_add_test(sim_tests unit
   SOURCES
     sim/encoder_model_test.cc
     sim/rig_twin_test.cc
+    sim/ring_robot_model_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
-  LIBS pettwin::sim pettwin_test_support)
+  LIBS pettwin::sim pettwin::control pettwin_test_support)
 
 pettwin_add_test(hw_tests unit
   SOURCES hw/fpga_protocol_test.cc
   LIBS pettwin::hw)
 
 pettwin_add_test(control_tests unit
-  SOURCES control/homing_procedure_test.cc
+  SOURCES
+    control/homing_procedure_test.cc
+    control/motion_predictor_test.cc
+    control/safety_monitor_test.cc
   LIBS pettwin::control pettwin_test_support)

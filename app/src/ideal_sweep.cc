@@ -57,7 +57,7 @@ SweepResult RunIdealSweep(const Scenario& scenario, const estimator::RigGeometry
     step.fk = fk->Solve(measured_lengths, previous, &step.X_ring_helmet_est);
     step.error = estimator::ComputePoseError(step.X_ring_helmet_est, step.pose.X_ring_helmet);
     if (step.fk.converged()) previous = step.X_ring_helmet_est;
-    result.AddSolve(step.fk);
+    result.fk.Add(step.fk);
     result.AddStep(step);
     ++result.samples;
     callbacks.on_step(step);

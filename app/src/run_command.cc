@@ -10,58 +10,12 @@
 #include "pettwin/estimator/pose.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/run_logs.h"
 
 namespace pettwin::app {
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-std::string PoseColumns(const Eigen::Isometry3d& X) {
-  const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
-  return fmt::format("{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}", p.p.x() * 1e3, p.p.y() * 1e3,
-                     p.p.z() * 1e3, p.roll * kRadToDeg, p.pitch * kRadToDeg, p.yaw * kRadToDeg);
-}
-
-std::string PoseHeader(const char* which) {
-  return fmt::format("x_{0}_mm,y_{0}_mm,z_{0}_mm,roll_{0}_deg,pitch_{0}_deg,yaw_{0}_deg", which);
-}
-
-// Progress on long runs: a line at most once a second.
-class Progress {
- public:
-  explicit Progress(std::ostream& err) : err_(err), start_(Clock::now()) {}
-  void Update(int done, int total) {
-    const auto now = Clock::now();
-    if (now - last_ < std::chrono::seconds(1)) return;
-    last_ = now;
-    fmt::print(err_, "pettwin run: step {}/{} ({:.0f}%)\n", done, total, 100.0 * done / total);
-  }
-  double elapsed_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
-
- private:
-  std::ostream& err_;
-  Clock::time_point start_;
-  Clock::time_point last_ = Clock::now();
-};
-
-// A CSV log written line by line and flushed, so whatever stops the run, every line is whole.
-class CsvLog {
- public:
-  CsvLog(const std::filesystem::path& path, const std::string& header)
-      : out_(path, std::ios::trunc) {
-    if (!out_) throw std::runtime_error(path.string() + ": cannot write");
-    Line(header);
-  }
-  void Line(const std::string& line) {
-    out_ << line << '\n';
-    out_.flush();
-  }
-
- private:
-  std::ofstream out_;
-};
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& result,
                                double wall_time_s) {
@@ -72,20 +26,11 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& resu
         {"max_mm", result.translation_error_m[a].max() * 1e3}};
   }
   nlohmann::ordered_json summary = {
-      {"scenario", scenario.name},
-      {"kind", ToString(scenario.kind)},
-      {"seed", scenario.seed},
-      {"status", result.interrupted ? "interrupted" : "complete"},
-      {"solver", scenario.solver},
-      {"samples", result.samples},
-      {"steps", result.steps},
-      {"wall_time_s", wall_time_s},
-      {"fk",
-       {{"iterations_mean",
-         result.solves == 0 ? 0.0 : static_cast<double>(result.iterations_total) / result.solves},
-        {"iterations_max", result.iterations_max},
-        {"failures", result.failures}}},
-      {"per_axis", per_axis},
+      {"scenario", scenario.name}, {"kind", ToString(scenario.kind)},
+      {"seed", scenario.seed},     {"status", result.interrupted ? "interrupted" : "complete"},
+      {"solver", scenario.solver}, {"samples", result.samples},
+      {"steps", result.steps},     {"wall_time_s", wall_time_s},
+      {"fk", FkJson(result.fk)},   {"per_axis", per_axis},
   };
   if (scenario.kind != ScenarioKind::kIdealRigSweep) {
     summary["string_offset_mm"] = scenario.string_offset_mm;
@@ -122,10 +67,7 @@ void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult&
                result.translation_error_m[a].rms() * 1e3, result.translation_error_m[a].max() * 1e3,
                result.rotation_error_rad[a].rms() * kRadToDeg);
   }
-  fmt::print(
-      out, "FK: {} solves, {:.2f} iterations mean, {} max, {} failures\n", result.solves,
-      result.solves == 0 ? 0.0 : static_cast<double>(result.iterations_total) / result.solves,
-      result.iterations_max, result.failures);
+  PrintSolves(out, result.fk);
   if (!result.offset_sweep.empty()) {
     fmt::print(out, "\n{:>12} {:>14} {:>14} {:>9}\n", "offset [mm]", "RMS |dP| [mm]",
                "max |dP| [mm]", "failures");
@@ -203,7 +145,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
                               PoseColumns(s.X_ring_helmet_est),
                               s.delivered ? estimator::ToString(s.fk.status) : "dropped"));
   };
-  callbacks.on_progress = [&](int done, int total) { progress.Update(done, total); };
+  callbacks.on_progress = [&](int done, int total) { progress.Update(done, total, "steps"); };
   callbacks.stop_requested = [] { return InterruptGuard::requested(); };
 
   SweepResult result;
@@ -211,15 +153,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     result = scenario.kind == ScenarioKind::kIdealRigSweep ? RunIdealSweep(scenario, rig, callbacks)
                                                            : RunTwinSweep(scenario, rig, callbacks);
   } catch (const std::exception& e) {
-    // The logs so far stay; the summary says the run failed and why.
-    WriteFileAtomically(dir / "summary.json", nlohmann::ordered_json{{"scenario", scenario.name},
-                                                                     {"seed", scenario.seed},
-                                                                     {"status", "failed"},
-                                                                     {"error", e.what()}}
-                                                      .dump(2) +
-                                                  "\n");
-    fmt::print(err, "pettwin run: failed: {}; logs so far in {}\n", e.what(), dir.string());
-    return kExitFailed;
+    return ReportFailure(scenario, dir, e.what(), err);
   }
 
   const double wall_time_s = progress.elapsed_s();
@@ -234,7 +168,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   }
   fmt::print(err, "pettwin run: {} steps, {} samples in {:.3f} s; results in {}\n", result.steps,
              result.samples, wall_time_s, dir.string());
-  return result.failures == 0 ? kExitOk : kExitNotConverged;
+  return result.fk.failures == 0 ? kExitOk : kExitNotConverged;
 }
 
 }  // namespace pettwin::app

@@ -10,6 +10,7 @@
 #include <sstream>
 #include <vector>
 
+#include "pettwin/control/motion_predictor.h"
 #include "src/parse_number.h"
 
 namespace pettwin::app {
@@ -80,7 +81,8 @@ const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
   static const std::vector<std::pair<ScenarioKind, std::string>> names = {
       {ScenarioKind::kAxisSweep, "axis_sweep"},
       {ScenarioKind::kOffsetSweep, "offset_sweep"},
-      {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"}};
+      {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"},
+      {ScenarioKind::kWalk, "walk"}};
   return names;
 }
 
@@ -94,7 +96,7 @@ const std::vector<Field>& Fields() {
              return;
            }
          }
-         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep or ideal_rig_sweep)");
+         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
        },
        [](const Scenario& s) { return ToString(s.kind); }},
       {"name",
@@ -156,6 +158,26 @@ const std::vector<Field>& Fields() {
       Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm, Check::kNonNegative),
       Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg, Check::kNonNegative),
       Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm, Check::kNonNegative),
+      {"motion", [](Scenario& s, const std::string& v, const Origin&) { s.motion = v; },
+       [](const Scenario& s) {
+         return IsSyntheticMotion(s)
+                    ? s.motion.string()
+                    : std::filesystem::absolute(s.motion).lexically_normal().string();
+       }},
+      Choice("motion_format", &Scenario::motion_format, {"auto", "csv", "trc", "bvh"}),
+      Number("duration_s", &Scenario::duration_s, Check::kNonNegative),
+      Number("motion_cutoff_hz", &Scenario::motion_cutoff_hz, Check::kNonNegative),
+      Choice("robot", &Scenario::robot, {"ur5", "heavy"}),
+      Number("loop_latency_ms", &Scenario::loop_latency_ms, Check::kNonNegative),
+      Choice("predictor", &Scenario::predictor, {"gait_phase", "constant_velocity", "none"}),
+      Number("prediction_horizon_ms", &Scenario::prediction_horizon_ms, Check::kAny),
+      Choice("safety_action", &Scenario::safety_action, {"warn", "hold", "stop"}),
+      Choice("helmet_shape", &Scenario::helmet_shape, {"ellipse", "sphere"}),
+      Number("ring_bore_mm", &Scenario::ring_bore_mm, Check::kPositive),
+      Number("helmet_length_mm", &Scenario::helmet_length_mm, Check::kPositive),
+      Number("helmet_width_mm", &Scenario::helmet_width_mm, Check::kPositive),
+      Number("helmet_sphere_mm", &Scenario::helmet_sphere_mm, Check::kPositive),
+      Number("clearance_margin_mm", &Scenario::clearance_margin_mm, Check::kNonNegative),
   };
   return fields;
 }
@@ -187,6 +209,25 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
   if (s.bore_diameter_mm - 2 * s.bore_tolerance_mm < s.string_diameter_mm) {
     Fail({source, "bore_diameter_mm"},
          "must exceed string_diameter_mm by twice bore_tolerance_mm: the string must fit");
+  }
+  const double helmet_mm = s.helmet_shape == "sphere"
+                               ? s.helmet_sphere_mm
+                               : std::max(s.helmet_length_mm, s.helmet_width_mm);
+  if (helmet_mm >= s.ring_bore_mm) {
+    Fail({source, "ring_bore_mm"}, "must exceed the helmet's largest dimension");
+  }
+  const double horizon_ms =
+      s.prediction_horizon_ms < 0 ? s.loop_latency_ms : s.prediction_horizon_ms;
+  const double shortest_period_ms = control::PredictorParams{}.min_period_s * 1e3;
+  if (s.predictor == "gait_phase" && horizon_ms >= shortest_period_ms) {
+    Fail({source, "prediction_horizon_ms"},
+         fmt::format("the gait-phase predictor needs a horizon below {:g} ms", shortest_period_ms));
+  }
+  if (s.sample_rate_hz < 100) {
+    Fail({source, "sample_rate_hz"}, "must be at least 100 Hz");
+  }
+  if (s.motion_cutoff_hz > 0 && s.motion_cutoff_hz >= 0.5 * s.sample_rate_hz) {
+    Fail({source, "motion_cutoff_hz"}, "must lie below half of sample_rate_hz");
   }
   if (s.step_duration_s * s.sample_rate_hz < 2) {
     Fail({source, "step_duration_s"}, "must hold at least two samples at sample_rate_hz");
@@ -255,6 +296,9 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   if (!scenario.rig.empty() && scenario.rig.is_relative()) {
     scenario.rig = path.parent_path() / scenario.rig;
   }
+  if (!IsSyntheticMotion(scenario) && scenario.motion.is_relative()) {
+    scenario.motion = path.parent_path() / scenario.motion;
+  }
   CheckConsistent(scenario, source);
   return scenario;
 }
@@ -283,5 +327,7 @@ std::filesystem::path ShippedRigPath() {
 std::filesystem::path RigPath(const Scenario& scenario) {
   return scenario.rig.empty() ? ShippedRigPath() : scenario.rig;
 }
+
+bool IsSyntheticMotion(const Scenario& scenario) { return scenario.motion == "synthetic"; }
 
 }  // namespace pettwin::app

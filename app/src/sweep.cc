@@ -64,11 +64,15 @@ std::unique_ptr<estimator::ForwardKinematics> MakeSolver(const std::string& name
   return std::make_unique<estimator::ProductionFk>(rig);
 }
 
-void SweepResult::AddSolve(const estimator::FkSummary& fk) {
+void SolveStats::Add(const estimator::FkSummary& fk) {
   ++solves;
   iterations_total += fk.iterations;
   iterations_max = std::max(iterations_max, fk.iterations);
   failures += !fk.converged();
+}
+
+double SolveStats::iterations_mean() const {
+  return solves == 0 ? 0.0 : static_cast<double>(iterations_total) / solves;
 }
 
 void SweepResult::AddStep(const StepResult& step) {

@@ -55,8 +55,14 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\n"), "kind: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: axis_sweep\n"),
             "version: unsupported version '3' (this build reads 1)");
-  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: walk\n"),
-            "kind: unknown kind 'walk' (axis_sweep, offset_sweep or ideal_rig_sweep)");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: run\n"),
+            "kind: unknown kind 'run' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
+  EXPECT_EQ(ErrorOf(kHeader + "predictor: oracle\n"),
+            "predictor: expected one of 'gait_phase', 'constant_velocity', 'none', got 'oracle'");
+  EXPECT_EQ(ErrorOf(kHeader + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),
+            "ring_bore_mm: must exceed the helmet's largest dimension");
+  EXPECT_EQ(ErrorOf(kHeader + "loop_latency_ms: 600\n"),
+            "prediction_horizon_ms: the gait-phase predictor needs a horizon below 500 ms");
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
             "--set solver=fast: expected one of 'production', 'published', got 'fast'");
   EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"),

@@ -21,6 +21,7 @@ enum class ScenarioKind {
   kAxisSweep,      // the twin moved along each axis in turn; the default
   kOffsetSweep,    // the same poses, the constant string offset swept
   kIdealRigSweep,  // no twin: exact lengths of the nominal rig, quantized
+  kWalk,           // replayed head motion, the ring robot compensating in a closed loop
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -76,6 +77,27 @@ struct Scenario {
   double helmet_tolerance_mm = 0.3;
   double mount_tolerance_deg = 1;
   double bore_tolerance_mm = 0.05;
+
+  // Walk: the head motion, a recording or the synthetic gait ("synthetic").
+  std::filesystem::path motion = "synthetic";
+  std::string motion_format = "auto";  // auto (from the extension) | csv | trc | bvh
+  double duration_s = 0;               // 0: the whole recording (a synthetic gait: 30 s)
+  double motion_cutoff_hz = 10;        // low-pass when resampling to the sample rate; 0: none
+
+  // Walk: the ring robot and the compensation controller.
+  std::string robot = "ur5";  // ur5 | heavy
+  double loop_latency_ms = 100;
+  std::string predictor = "gait_phase";  // gait_phase | constant_velocity | none
+  double prediction_horizon_ms = -1;     // negative: the loop latency
+
+  // Walk: the safety monitor.
+  std::string safety_action = "warn";    // warn | hold | stop
+  std::string helmet_shape = "ellipse";  // ellipse | sphere
+  double ring_bore_mm = 300;
+  double helmet_length_mm = 263;
+  double helmet_width_mm = 215;
+  double helmet_sphere_mm = 250;
+  double clearance_margin_mm = 3;
 };
 
 std::string ToString(ScenarioKind kind);
@@ -97,5 +119,8 @@ std::filesystem::path ShippedRigPath();
 
 // The rig file a scenario uses (its own or the shipped nominal rig).
 std::filesystem::path RigPath(const Scenario& scenario);
+
+// True when a walk replays the synthetic gait rather than a recording.
+bool IsSyntheticMotion(const Scenario& scenario);
 
 }  // namespace pettwin::app

@@ -49,23 +49,30 @@ struct OffsetResult {
   int failures = 0;  // steps the estimator could not solve with this offset
 };
 
+// How the estimator's solves went over a run.
+struct SolveStats {
+  int solves = 0;
+  long iterations_total = 0;
+  int iterations_max = 0;
+  int failures = 0;  // solves that did not converge
+
+  void Add(const estimator::FkSummary& fk);
+  double iterations_mean() const;
+};
+
 struct SweepResult {
   int steps = 0;
   int samples = 0;
   bool interrupted = false;
   std::array<estimator::ErrorStats, 6> translation_error_m;  // |dP| per axis, kAllAxes order
   std::array<estimator::ErrorStats, 6> rotation_error_rad;
-  int solves = 0;  // every sample the estimator solved
-  long iterations_total = 0;
-  int iterations_max = 0;
-  int failures = 0;                        // solves that did not converge
+  SolveStats fk;  // every sample the estimator solved
   std::vector<OffsetResult> offset_sweep;  // offset_sweep runs only
   double best_offset_mm = 0;               // least RMS among the offsets that solved every step
   std::string homing;                      // what homing did, for the log
   std::uint64_t dropped_samples = 0;
   std::uint64_t out_of_range_samples = 0;
 
-  void AddSolve(const estimator::FkSummary& fk);
   void AddStep(const StepResult& step);  // a step whose estimate did not converge is not scored
 };
 

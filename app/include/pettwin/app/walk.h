@@ -1,0 +1,74 @@
+#pragma once
+
+#include <array>
+#include <functional>
+#include <string>
+#include <vector>
+
+#include "pettwin/app/scenario.h"
+#include "pettwin/app/sweep.h"
+#include "pettwin/control/ring_compensation.h"
+#include "pettwin/control/safety_monitor.h"
+#include "pettwin/estimator/rig_geometry.h"
+
+namespace pettwin::app {
+
+// Head motion to replay: the helmet's pose in the walking frame (x forward, y left, z up) at a
+// time from 0 to duration_s.
+struct HeadMotion {
+  std::function<Eigen::Isometry3d(double t_s)> X_walk_helmet;
+  double duration_s = 0;
+  std::string source;  // what it came from, for the log
+};
+
+// One 1 kHz cycle of a walk, as the log records it.
+struct WalkSample {
+  double time_s = 0;  // since the motion started
+  bool delivered = false;
+  Eigen::Matrix<std::int32_t, Eigen::Dynamic, 1, 0, estimator::kMaxStrings, 1> counts_by_string;
+  Eigen::Isometry3d X_ring_helmet_true;
+  Eigen::Isometry3d X_ring_helmet_est;
+  Eigen::Isometry3d X_world_ring;          // where the robot has the ring
+  Eigen::Isometry3d X_world_ring_command;  // where the controller wants it
+  double clearance_m = 0;                  // true helmet-to-bore clearance
+  estimator::FkSummary fk;
+  control::SafetyAction action = control::SafetyAction::kWarn;
+  bool predicting = false;  // the gait-phase prediction was in use
+};
+
+struct WalkResult {
+  int samples = 0;
+  bool interrupted = false;
+  double motion_duration_s = 0;  // of the motion replayed
+  std::string homing;
+  SolveStats fk;
+  estimator::ErrorStats translation_error_m;  // estimate against truth, ring frame
+  estimator::ErrorStats rotation_error_rad;
+  double max_relative_translation_m = 0;  // the helmet's true offset from the ring centre
+  double max_relative_rotation_rad = 0;
+  double min_clearance_m = 0;
+  int collisions = 0;  // onsets of a negative true clearance
+  std::array<int, control::kSafetyConditionCount> safety_events{};
+  double gait_period_s = 0;  // the predictor's last stride period (0: none found)
+  std::uint64_t dropped_samples = 0;
+  std::uint64_t out_of_range_samples = 0;
+};
+
+struct WalkCallbacks {
+  std::function<void(const WalkSample&)> on_sample;
+  std::function<void(const control::SafetyEvent&)> on_event;
+  std::function<void(double done_s, double total_s)> on_progress;
+  std::function<bool()> stop_requested;
+};
+
+// The parameters the scenario gives the controller, predictor and safety monitor.
+control::PredictorParams PredictorFor(const Scenario& scenario);
+control::SafetyParams SafetyFor(const Scenario& scenario);
+
+// kind walk: the twin homes at the nominal pose, then the helmet follows the head motion while
+// the ring robot carries the ring after it, commanded by the compensation loop from the
+// estimator's output alone. Throws std::runtime_error if homing fails.
+WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
+                   const HeadMotion& motion, const WalkCallbacks& callbacks);
+
+}  // namespace pettwin::app

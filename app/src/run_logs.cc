@@ -1,0 +1,77 @@
+#include "src/run_logs.h"
+
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+
+#include <stdexcept>
+
+#include "pettwin/app/cli.h"
+#include "pettwin/estimator/pose.h"
+#include "src/output_files.h"
+
+namespace pettwin::app {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+}  // namespace
+
+std::string PoseColumns(const Eigen::Isometry3d& X) {
+  const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
+  return fmt::format("{:.6f},{:.6f},{:.6f},{:.6f},{:.6f},{:.6f}", p.p.x() * 1e3, p.p.y() * 1e3,
+                     p.p.z() * 1e3, p.roll * kRadToDeg, p.pitch * kRadToDeg, p.yaw * kRadToDeg);
+}
+
+std::string PoseHeader(const char* which) {
+  return fmt::format("x_{0}_mm,y_{0}_mm,z_{0}_mm,roll_{0}_deg,pitch_{0}_deg,yaw_{0}_deg", which);
+}
+
+Progress::Progress(std::ostream& err) : err_(err), start_(Clock::now()), last_(start_) {}
+
+void Progress::Update(double done, double total, const char* what) {
+  const auto now = Clock::now();
+  if (now - last_ < std::chrono::seconds(1)) return;
+  last_ = now;
+  fmt::print(err_, "pettwin run: {:g}/{:g} {} ({:.0f}%)\n", done, total, what,
+             100.0 * done / total);
+}
+
+double Progress::elapsed_s() const {
+  return std::chrono::duration<double>(Clock::now() - start_).count();
+}
+
+CsvLog::CsvLog(const std::filesystem::path& path, const std::string& header)
+    : out_(path, std::ios::trunc) {
+  if (!out_) throw std::runtime_error(path.string() + ": cannot write");
+  Line(header);
+}
+
+void CsvLog::Line(const std::string& line) {
+  out_ << line << '\n';
+  out_.flush();
+}
+
+nlohmann::ordered_json FkJson(const SolveStats& fk) {
+  return {{"iterations_mean", fk.iterations_mean()},
+          {"iterations_max", fk.iterations_max},
+          {"failures", fk.failures}};
+}
+
+void PrintSolves(std::ostream& out, const SolveStats& fk) {
+  fmt::print(out, "FK: {} solves, {:.2f} iterations mean, {} max, {} failures\n", fk.solves,
+             fk.iterations_mean(), fk.iterations_max, fk.failures);
+}
+
+int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
+                  const std::string& what, std::ostream& err) {
+  WriteFileAtomically(dir / "summary.json", nlohmann::ordered_json{{"scenario", scenario.name},
+                                                                   {"seed", scenario.seed},
+                                                                   {"status", "failed"},
+                                                                   {"error", what}}
+                                                    .dump(2) +
+                                                "\n");
+  fmt::print(err, "pettwin run: failed: {}; logs so far in {}\n", what, dir.string());
+  return kExitFailed;
+}
+
+}  // namespace pettwin::app

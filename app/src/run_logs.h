@@ -1,0 +1,52 @@
+#pragma once
+
+#include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <ostream>
+#include <string>
+
+#include <nlohmann/json.hpp>
+
+#include "pettwin/app/scenario.h"
+#include "pettwin/app/sweep.h"
+
+namespace pettwin::app {
+
+// x, y, z [mm] and the published roll, pitch, yaw [deg] of a pose, as CSV columns.
+std::string PoseColumns(const Eigen::Isometry3d& X);
+std::string PoseHeader(const char* which);
+
+// Progress on long runs: a line at most once a second.
+class Progress {
+ public:
+  explicit Progress(std::ostream& err);
+  // `what`: "step" or "s", printed after the numbers.
+  void Update(double done, double total, const char* what);
+  double elapsed_s() const;
+
+ private:
+  using Clock = std::chrono::steady_clock;
+  std::ostream& err_;
+  Clock::time_point start_;
+  Clock::time_point last_;
+};
+
+// A CSV log written line by line and flushed, so whatever stops the run, every line is whole.
+class CsvLog {
+ public:
+  CsvLog(const std::filesystem::path& path, const std::string& header);
+  void Line(const std::string& line);
+
+ private:
+  std::ofstream out_;
+};
+
+nlohmann::ordered_json FkJson(const SolveStats& fk);
+void PrintSolves(std::ostream& out, const SolveStats& fk);
+
+// A run that threw: the logs so far stay, and the summary says it failed and why.
+int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
+                  const std::string& what, std::ostream& err);
+
+}  // namespace pettwin::app

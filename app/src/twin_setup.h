@@ -1,0 +1,47 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "pettwin/app/scenario.h"
+#include "pettwin/estimator/encoder_conversion.h"
+#include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/sim/rig_twin.h"
+#include "pettwin/sim/twin_encoder_bus.h"
+
+namespace pettwin::app {
+
+// Independent random streams from the one scenario seed, so adding a draw to one part of the
+// twin does not change the others.
+enum class Stream : std::uint64_t { kAsBuilt = 1, kEncoders = 2, kSampling = 3, kGait = 4 };
+
+std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
+
+sim::ChannelParams Channel(const Scenario& scenario);
+sim::AsBuiltTolerances Tolerances(const Scenario& scenario);
+// The encoder on each string, with the seed's first-index positions and counter phases.
+std::vector<sim::EncoderModelParams> Encoders(const Scenario& scenario, int strings);
+
+// The twin a scenario builds: the drawing the estimator also has, built with the seed's
+// deviations, its encoders, and the bus the estimator reads them through.
+struct TwinRig {
+  TwinRig(const Scenario& scenario, const estimator::RigGeometry& rig);
+
+  sim::RigTwin twin;
+  std::vector<sim::EncoderModelParams> encoders;
+  sim::TwinEncoderBus bus;
+};
+
+// The homing the scenario names, through the same control code that homes the real board; the
+// twin must be at the nominal pose. Advances *time_s by the samples it reads; *report says what
+// it did. Throws std::runtime_error if homing fails.
+estimator::ChannelConversions Home(const Scenario& scenario, const estimator::RigGeometry& rig,
+                                   TwinRig* twin, double* time_s, std::string* report);
+
+// Counts to lengths on channels that homing has homed: anything else is a broken invariant.
+void ToLengths(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,
+               const estimator::ChannelConversions& conversions, double offset_m,
+               estimator::StringVector* lengths);
+
+}  // namespace pettwin::app

@@ -1,0 +1,149 @@
+#include "pettwin/app/walk.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+#include "pettwin/estimator/pose_error.h"
+#include "pettwin/sim/ring_robot_model.h"
+#include "src/twin_setup.h"
+
+namespace pettwin::app {
+namespace {
+
+sim::RingServoParams ServoFor(const Scenario& scenario) {
+  sim::RingServoParams servo =
+      scenario.robot == "heavy" ? sim::HeavyRingServo() : sim::Ur5RingServo();
+  servo.latency_s = scenario.loop_latency_ms * 1e-3;
+  servo.step_s = 1.0 / scenario.sample_rate_hz;
+  std::string why;
+  if (!servo.Valid(&why)) throw std::runtime_error("ring robot: " + why);
+  return servo;
+}
+
+}  // namespace
+
+control::PredictorParams PredictorFor(const Scenario& scenario) {
+  control::PredictorParams p;
+  p.kind = control::ParsePredictorKind(scenario.predictor);
+  p.horizon_s = (scenario.prediction_horizon_ms < 0 ? scenario.loop_latency_ms
+                                                    : scenario.prediction_horizon_ms) *
+                1e-3;
+  p.sample_period_s = 1.0 / scenario.sample_rate_hz;
+  return p;
+}
+
+control::SafetyParams SafetyFor(const Scenario& scenario) {
+  control::SafetyParams p;
+  p.geometry.ring_bore_m = scenario.ring_bore_mm * 1e-3;
+  p.geometry.helmet = control::ParseHelmetShape(scenario.helmet_shape);
+  p.geometry.helmet_length_m = scenario.helmet_length_mm * 1e-3;
+  p.geometry.helmet_width_m = scenario.helmet_width_mm * 1e-3;
+  p.geometry.helmet_sphere_m = scenario.helmet_sphere_mm * 1e-3;
+  p.clearance_margin_m = scenario.clearance_margin_mm * 1e-3;
+  p.action = control::ParseSafetyAction(scenario.safety_action);
+  return p;
+}
+
+WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
+                   const HeadMotion& motion, const WalkCallbacks& callbacks) {
+  TwinRig built(scenario, rig);
+  built.bus.Open();
+  WalkResult result;
+  double now_s = 0;
+  const estimator::ChannelConversions conversions =
+      Home(scenario, rig, &built, &now_s, &result.homing);
+
+  const auto fk = MakeSolver(scenario.solver, rig);
+  const double offset_m = scenario.string_offset_mm * 1e-3;
+  const double dt = 1.0 / scenario.sample_rate_hz;
+  sim::SimRingRobot robot(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  robot.Open();
+  const control::SafetyParams safety = SafetyFor(scenario);
+  control::CompensationLoop loop(rig, PredictorFor(scenario), safety);
+
+  // The world frame is the walking frame moved so that the helmet starts centred in the ring,
+  // which starts at the origin.
+  const Eigen::Isometry3d X_world_walk = motion.X_walk_helmet(0).inverse();
+  result.motion_duration_s = scenario.duration_s > 0
+                                 ? std::min(scenario.duration_s, motion.duration_s)
+                                 : motion.duration_s;
+  const long cycles = static_cast<long>(std::floor(result.motion_duration_s / dt + 1e-9)) + 1;
+
+  Eigen::Isometry3d estimate = estimator::ForwardKinematics::NominalPose();
+  bool estimate_valid = true;
+  estimator::StringVector lengths;
+  hw::EncoderFrame frame;
+  hw::EncoderFrame last_frame;
+  std::vector<control::SafetyEvent> events;
+  bool touching = false;
+  result.min_clearance_m = std::numeric_limits<double>::infinity();
+  for (long k = 0; k < cycles; ++k) {
+    if (k % 100 == 0 && callbacks.stop_requested()) {
+      result.interrupted = true;
+      break;
+    }
+    const double t = static_cast<double>(k) * dt;
+    const Eigen::Isometry3d X_world_helmet = X_world_walk * motion.X_walk_helmet(t);
+    WalkSample sample;
+    sample.time_s = t;
+    robot.Read(now_s, &sample.X_world_ring);
+    sample.X_ring_helmet_true = sample.X_world_ring.inverse() * X_world_helmet;
+    built.twin.SetPoses(sample.X_world_ring, sample.X_ring_helmet_true);
+
+    sample.delivered = built.bus.Read(now_s, &frame) == hw::BusStatus::kOk;
+    if (sample.delivered) {
+      last_frame = frame;
+      ToLengths(rig, frame, conversions, offset_m, &lengths);
+      Eigen::Isometry3d solved;
+      sample.fk = fk->Solve(lengths, estimate, &solved);
+      result.fk.Add(sample.fk);
+      estimate_valid = sample.fk.converged();
+      if (estimate_valid) estimate = solved;
+    }
+    sample.X_ring_helmet_est = estimate;
+
+    events.clear();
+    const control::CompensationCycle cycle =
+        loop.Cycle(now_s, estimate, lengths, estimate_valid, &robot, &events);
+    for (const auto& event : events) {
+      ++result.safety_events[static_cast<std::size_t>(event.condition)];
+      callbacks.on_event(event);
+    }
+    sample.X_world_ring_command = cycle.X_world_ring_command;
+    sample.action = cycle.action;
+    sample.predicting = loop.compensator().predictor().locked();
+
+    // Scoring against the truth, which nothing above has read.
+    const estimator::PoseError error =
+        estimator::ComputePoseError(estimate, sample.X_ring_helmet_true);
+    result.translation_error_m.Add(error.dP_norm_m);
+    result.rotation_error_rad.Add(error.rotation_rad);
+    result.max_relative_translation_m =
+        std::max(result.max_relative_translation_m, sample.X_ring_helmet_true.translation().norm());
+    result.max_relative_rotation_rad =
+        std::max(result.max_relative_rotation_rad,
+                 Eigen::AngleAxisd(sample.X_ring_helmet_true.linear()).angle());
+    sample.clearance_m = control::HelmetClearance(safety.geometry, sample.X_ring_helmet_true);
+    result.min_clearance_m = std::min(result.min_clearance_m, sample.clearance_m);
+    if (sample.clearance_m < 0 && !touching) ++result.collisions;
+    touching = sample.clearance_m < 0;
+
+    sample.counts_by_string.resize(rig.string_count());
+    for (int i = 0; i < rig.string_count(); ++i) {
+      sample.counts_by_string[i] =
+          last_frame.counts[rig.strings[static_cast<std::size_t>(i)].channel];
+    }
+    ++result.samples;
+    callbacks.on_sample(sample);
+    if (k % 1000 == 0) callbacks.on_progress(t, result.motion_duration_s);
+    now_s += dt;
+  }
+  if (result.samples == 0) result.min_clearance_m = 0;
+  result.gait_period_s = loop.compensator().predictor().period_s();
+  result.dropped_samples = built.bus.health().dropped;
+  result.out_of_range_samples = built.bus.out_of_range_samples();
+  return result;
+}
+
+}  // namespace pettwin::app

@@ -1,0 +1,147 @@
+#include "src/walk_command.h"
+
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+
+#include <nlohmann/json.hpp>
+
+#include "pettwin/app/cli.h"
+#include "src/output_files.h"
+#include "src/run_logs.h"
+
+namespace pettwin::app {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+
+nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
+                               const WalkResult& r, double wall_time_s) {
+  nlohmann::ordered_json events;
+  int total = 0;
+  for (int c = 0; c < control::kSafetyConditionCount; ++c) {
+    const int count = r.safety_events[static_cast<std::size_t>(c)];
+    events[std::string(control::ToString(static_cast<control::SafetyCondition>(c)))] = count;
+    total += count;
+  }
+  events["total"] = total;
+  return {
+      {"scenario", scenario.name},
+      {"kind", ToString(scenario.kind)},
+      {"seed", scenario.seed},
+      {"status", r.interrupted ? "interrupted" : "complete"},
+      {"solver", scenario.solver},
+      {"samples", r.samples},
+      {"wall_time_s", wall_time_s},
+      {"fk", FkJson(r.fk)},
+      {"string_offset_mm", scenario.string_offset_mm},
+      {"homing", r.homing},
+      {"dropped_samples", r.dropped_samples},
+      {"out_of_range_samples", r.out_of_range_samples},
+      {"motion", {{"source", motion.source}, {"duration_s", r.motion_duration_s}}},
+      {"robot", scenario.robot},
+      {"loop_latency_ms", scenario.loop_latency_ms},
+      {"predictor", scenario.predictor},
+      {"gait_period_s", r.gait_period_s},
+      {"error",
+       {{"translation_rms_mm", r.translation_error_m.rms() * 1e3},
+        {"translation_max_mm", r.translation_error_m.max() * 1e3},
+        {"rotation_rms_deg", r.rotation_error_rad.rms() * kRadToDeg},
+        {"rotation_max_deg", r.rotation_error_rad.max() * kRadToDeg}}},
+      {"relative_motion",
+       {{"max_translation_mm", r.max_relative_translation_m * 1e3},
+        {"max_rotation_deg", r.max_relative_rotation_rad * kRadToDeg}}},
+      {"clearance", {{"min_mm", r.min_clearance_m * 1e3}, {"collisions", r.collisions}}},
+      {"safety_events", events},
+      {"realtime_factor", wall_time_s > 0 ? r.samples / scenario.sample_rate_hz / wall_time_s : 0},
+  };
+}
+
+void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& motion,
+                const WalkResult& r, double realtime_factor) {
+  fmt::print(out,
+             "walk '{}': {} ({:.1f} s), robot {}, loop latency {} ms, predictor {}, homing {}\n",
+             scenario.name, motion.source, r.motion_duration_s, scenario.robot,
+             scenario.loop_latency_ms, scenario.predictor, r.homing);
+  fmt::print(out,
+             "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max\n",
+             r.translation_error_m.rms() * 1e3, r.translation_error_m.max() * 1e3,
+             r.rotation_error_rad.rms() * kRadToDeg, r.rotation_error_rad.max() * kRadToDeg);
+  fmt::print(out, "relative motion     {:8.2f} mm max {:8.2f} deg max\n",
+             r.max_relative_translation_m * 1e3, r.max_relative_rotation_rad * kRadToDeg);
+  fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n", r.min_clearance_m * 1e3,
+             r.collisions);
+  std::string events;
+  for (int c = 0; c < control::kSafetyConditionCount; ++c) {
+    const int count = r.safety_events[static_cast<std::size_t>(c)];
+    if (count > 0) {
+      events += fmt::format("{}{} {}", events.empty() ? "" : ", ", count,
+                            control::ToString(static_cast<control::SafetyCondition>(c)));
+    }
+  }
+  fmt::print(out, "safety events       {}\n", events.empty() ? "none" : events);
+  PrintSolves(out, r.fk);
+  fmt::print(out, "{:.1f}x real time\n", realtime_factor);
+}
+
+}  // namespace
+
+int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
+                    const HeadMotion& motion, const std::filesystem::path& dir, std::ostream& out,
+                    std::ostream& err) {
+  std::string counts_header;
+  for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
+  CsvLog samples(dir / "samples.csv", "time_s,delivered" + counts_header + "," +
+                                          PoseHeader("true") + "," + PoseHeader("est") + "," +
+                                          PoseHeader("ring") + "," + PoseHeader("command") +
+                                          ",clearance_mm,fk_status,action,predicting");
+  CsvLog events(dir / "events.csv", "time_s,condition,value,unit,action");
+
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  WalkCallbacks callbacks;
+  callbacks.on_sample = [&](const WalkSample& s) {
+    std::string counts;
+    for (int i = 0; i < s.counts_by_string.size(); ++i) {
+      counts += fmt::format(",{}", s.counts_by_string[i]);
+    }
+    samples.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{}", s.time_s,
+                             s.delivered ? 1 : 0, counts, PoseColumns(s.X_ring_helmet_true),
+                             PoseColumns(s.X_ring_helmet_est), PoseColumns(s.X_world_ring),
+                             PoseColumns(s.X_world_ring_command), s.clearance_m * 1e3,
+                             s.delivered ? estimator::ToString(s.fk.status) : "dropped",
+                             control::ToString(s.action), s.predicting ? 1 : 0));
+  };
+  callbacks.on_event = [&](const control::SafetyEvent& e) {
+    events.Line(fmt::format("{:.6f},{},{:.4f},{},{}", e.time_s, control::ToString(e.condition),
+                            e.value, control::SafetyEventUnit(e.condition),
+                            control::ToString(e.action)));
+  };
+  callbacks.on_progress = [&](double done_s, double total_s) {
+    progress.Update(done_s, total_s, "s of motion");
+  };
+  callbacks.stop_requested = [] { return InterruptGuard::requested(); };
+
+  WalkResult result;
+  try {
+    result = RunWalk(scenario, rig, motion, callbacks);
+  } catch (const std::exception& e) {
+    return ReportFailure(scenario, dir, e.what(), err);
+  }
+  const double wall_time_s = progress.elapsed_s();
+  const nlohmann::ordered_json summary = Summary(scenario, motion, result, wall_time_s);
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
+  PrintTable(out, scenario, motion, result, summary["realtime_factor"].get<double>());
+  if (result.interrupted) {
+    fmt::print(err,
+               "pettwin run: interrupted by signal {} at {:.3f} s of motion; {} holds complete "
+               "logs up to there\n",
+               InterruptGuard::signal_number(), result.samples / scenario.sample_rate_hz,
+               dir.string());
+    return kExitInterrupted;
+  }
+  fmt::print(err, "pettwin run: {} samples in {:.3f} s; results in {}\n", result.samples,
+             wall_time_s, dir.string());
+  return kExitOk;
+}
+
+}  // namespace pettwin::app

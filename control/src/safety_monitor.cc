@@ -1,0 +1,245 @@
+#include "pettwin/control/safety_monitor.h"
+
+#include <algorithm>
+#include <cmath>
+#include <stdexcept>
+
+namespace pettwin::control {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+constexpr double kRadToDeg = 180 / kPi;
+// Points on the helmet's outline: 1 degree apart, within 0.01 mm of the exact farthest point.
+constexpr int kOutlinePoints = 360;
+
+template <typename Enum, std::size_t N>
+Enum Parse(std::string_view name, const std::array<Enum, N>& values, const char* expected) {
+  for (Enum value : values) {
+    if (name == ToString(value)) return value;
+  }
+  throw std::invalid_argument("'" + std::string(name) + "': expected " + expected);
+}
+
+}  // namespace
+
+std::string_view ToString(HelmetShape shape) {
+  return shape == HelmetShape::kEllipse ? "ellipse" : "sphere";
+}
+
+HelmetShape ParseHelmetShape(std::string_view name) {
+  return Parse(name, std::array{HelmetShape::kEllipse, HelmetShape::kSphere}, "ellipse or sphere");
+}
+
+std::string_view ToString(SafetyCondition condition) {
+  switch (condition) {
+    case SafetyCondition::kClearance:
+      return "clearance";
+    case SafetyCondition::kStringCrossing:
+      return "string_crossing";
+    case SafetyCondition::kStringOnBody:
+      return "string_on_body";
+    case SafetyCondition::kStringRange:
+      return "string_range";
+    case SafetyCondition::kAccurateRegion:
+      return "accurate_region";
+    case SafetyCondition::kImplausibleJump:
+      return "implausible_jump";
+    case SafetyCondition::kEstimateInvalid:
+      return "estimate_invalid";
+  }
+  return "unknown";
+}
+
+std::string_view SafetyEventUnit(SafetyCondition condition) {
+  switch (condition) {
+    case SafetyCondition::kStringOnBody:
+      return "deg";
+    case SafetyCondition::kEstimateInvalid:
+      return "";
+    default:
+      return "mm";
+  }
+}
+
+std::string_view ToString(SafetyAction action) {
+  switch (action) {
+    case SafetyAction::kWarn:
+      return "warn";
+    case SafetyAction::kHold:
+      return "hold";
+    case SafetyAction::kStop:
+      return "stop";
+  }
+  return "unknown";
+}
+
+SafetyAction ParseSafetyAction(std::string_view name) {
+  return Parse(name, std::array{SafetyAction::kWarn, SafetyAction::kHold, SafetyAction::kStop},
+               "warn, hold or stop");
+}
+
+bool SafetyParams::Valid(std::string* why) const {
+  const auto fail = [&](const char* what) {
+    *why = what;
+    return false;
+  };
+  const ClearanceGeometry& g = geometry;
+  if (!(g.ring_bore_m > 0)) return fail("ring bore must be > 0");
+  if (!(g.helmet_length_m > 0 && g.helmet_width_m > 0 && g.helmet_sphere_m > 0)) {
+    return fail("helmet dimensions must be > 0");
+  }
+  const double helmet = g.helmet == HelmetShape::kEllipse
+                            ? std::max(g.helmet_length_m, g.helmet_width_m)
+                            : g.helmet_sphere_m;
+  if (helmet >= g.ring_bore_m) return fail("the helmet does not fit in the ring bore");
+  if (!(clearance_margin_m >= 0 && string_separation_m >= 0)) return fail("margins must be >= 0");
+  if (!(string_body_angle_rad > 0 && string_body_angle_rad <= kPi)) {
+    return fail("string-on-body angle must be in (0, 180] deg");
+  }
+  if (!(string_range_m > 0)) return fail("string range must be > 0");
+  if (!(accurate_translation_m > 0 && accurate_rotation_rad > 0)) {
+    return fail("accurate region must be > 0");
+  }
+  if (!(jump_translation_m > 0 && jump_rotation_rad > 0)) return fail("jump limits must be > 0");
+  return true;
+}
+
+double HelmetClearance(const ClearanceGeometry& geometry, const Eigen::Isometry3d& X_ring_helmet) {
+  const double bore_radius = 0.5 * geometry.ring_bore_m;
+  if (geometry.helmet == HelmetShape::kSphere) {
+    return bore_radius - X_ring_helmet.translation().head<2>().norm() -
+           0.5 * geometry.helmet_sphere_m;
+  }
+  const double a = 0.5 * geometry.helmet_length_m;
+  const double b = 0.5 * geometry.helmet_width_m;
+  double farthest = 0;
+  for (int k = 0; k < kOutlinePoints; ++k) {
+    const double theta = 2 * kPi * k / kOutlinePoints;
+    const Eigen::Vector3d p =
+        X_ring_helmet * Eigen::Vector3d(a * std::cos(theta), b * std::sin(theta), 0);
+    farthest = std::max(farthest, p.head<2>().norm());
+  }
+  return bore_radius - farthest;
+}
+
+double SegmentDistance(const Eigen::Vector3d& p0, const Eigen::Vector3d& p1,
+                       const Eigen::Vector3d& q0, const Eigen::Vector3d& q1) {
+  // Closest points of two segments (Ericson, Real-Time Collision Detection, 5.1.9).
+  const Eigen::Vector3d d1 = p1 - p0, d2 = q1 - q0, r = p0 - q0;
+  const double a = d1.squaredNorm(), e = d2.squaredNorm(), f = d2.dot(r);
+  constexpr double kTiny = 1e-18;
+  double s = 0, t = 0;
+  if (a <= kTiny && e <= kTiny) return r.norm();
+  if (a <= kTiny) {
+    t = std::clamp(f / e, 0.0, 1.0);
+  } else {
+    const double c = d1.dot(r);
+    if (e <= kTiny) {
+      s = std::clamp(-c / a, 0.0, 1.0);
+    } else {
+      const double b = d1.dot(d2);
+      const double denom = a * e - b * b;
+      s = denom > kTiny ? std::clamp((b * f - c * e) / denom, 0.0, 1.0) : 0.0;
+      t = (b * s + f) / e;
+      if (t < 0) {
+        t = 0;
+        s = std::clamp(-c / a, 0.0, 1.0);
+      } else if (t > 1) {
+        t = 1;
+        s = std::clamp((b - c) / a, 0.0, 1.0);
+      }
+    }
+  }
+  return ((p0 + s * d1) - (q0 + t * d2)).norm();
+}
+
+SafetyMonitor::SafetyMonitor(const estimator::RigGeometry& rig, const SafetyParams& params)
+    : rig_(rig), params_(params) {
+  std::string why;
+  if (!params_.Valid(&why)) throw std::invalid_argument("safety monitor: " + why);
+}
+
+int SafetyMonitor::total() const {
+  int sum = 0;
+  for (int c : counts_) sum += c;
+  return sum;
+}
+
+void SafetyMonitor::Raise(SafetyCondition condition, bool active, double value, double time_s,
+                          std::vector<SafetyEvent>* events) {
+  const auto i = static_cast<std::size_t>(condition);
+  if (active && !active_[i]) {
+    ++counts_[i];
+    events->push_back({time_s, condition, value, params_.action});
+  }
+  active_[i] = active;
+}
+
+SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
+                                  const estimator::StringVector& lengths_m, bool estimate_valid,
+                                  std::vector<SafetyEvent>* events) {
+  Raise(SafetyCondition::kEstimateInvalid, !estimate_valid, 0, time_s, events);
+
+  const int n = rig_.string_count();
+  double shortest = std::numeric_limits<double>::infinity();
+  double longest = 0;
+  for (int i = 0; i < n && i < lengths_m.size(); ++i) {
+    shortest = std::min(shortest, lengths_m[i]);
+    longest = std::max(longest, lengths_m[i]);
+  }
+  const bool out_of_range = shortest <= 0 || longest > params_.string_range_m;
+  Raise(SafetyCondition::kStringRange, out_of_range, (shortest <= 0 ? shortest : longest) * 1e3,
+        time_s, events);
+
+  if (estimate_valid) {
+    const double clearance = HelmetClearance(params_.geometry, X);
+    Raise(SafetyCondition::kClearance, clearance < params_.clearance_margin_m, clearance * 1e3,
+          time_s, events);
+
+    std::vector<Eigen::Vector3d> B(static_cast<std::size_t>(n)), H(static_cast<std::size_t>(n));
+    double worst_angle = 0;
+    for (int i = 0; i < n; ++i) {
+      const auto& s = rig_.strings[static_cast<std::size_t>(i)];
+      B[static_cast<std::size_t>(i)] = s.p_ring_B;
+      H[static_cast<std::size_t>(i)] = X * s.p_helmet_H;
+      // The helmet's outward direction at the attachment, taken from the helmet centre.
+      const Eigen::Vector3d outward = X.linear() * s.p_helmet_H.normalized();
+      const Eigen::Vector3d along = (s.p_ring_B - H[static_cast<std::size_t>(i)]).normalized();
+      worst_angle = std::max(worst_angle, std::acos(std::clamp(outward.dot(along), -1.0, 1.0)));
+    }
+    Raise(SafetyCondition::kStringOnBody, worst_angle > params_.string_body_angle_rad,
+          worst_angle * kRadToDeg, time_s, events);
+
+    double closest = std::numeric_limits<double>::infinity();
+    for (std::size_t i = 0; i < B.size(); ++i) {
+      for (std::size_t j = i + 1; j < B.size(); ++j) {
+        closest = std::min(closest, SegmentDistance(B[i], H[i], B[j], H[j]));
+      }
+    }
+    Raise(SafetyCondition::kStringCrossing, closest < params_.string_separation_m, closest * 1e3,
+          time_s, events);
+
+    const double offset = X.translation().norm();
+    const double tilt = Eigen::AngleAxisd(X.linear()).angle();
+    const bool outside =
+        offset > params_.accurate_translation_m || tilt > params_.accurate_rotation_rad;
+    Raise(SafetyCondition::kAccurateRegion, outside, offset * 1e3, time_s, events);
+
+    if (have_previous_) {
+      const double moved = (X.translation() - previous_.translation()).norm();
+      const double turned = Eigen::AngleAxisd(previous_.linear().transpose() * X.linear()).angle();
+      Raise(SafetyCondition::kImplausibleJump,
+            moved > params_.jump_translation_m || turned > params_.jump_rotation_rad, moved * 1e3,
+            time_s, events);
+    }
+    previous_ = X;
+    have_previous_ = true;
+  }
+
+  for (bool active : active_) {
+    if (active) return params_.action;
+  }
+  return SafetyAction::kWarn;
+}
+
+}  // namespace pettwin::control

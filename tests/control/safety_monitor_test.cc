@@ -1,0 +1,191 @@
+#include "pettwin/control/safety_monitor.h"
+
+#include <gtest/gtest.h>
+
+#include "pettwin/estimator/inverse_kinematics.h"
+#include "pettwin/estimator/pose.h"
+#include "test_rig.h"
+
+namespace pettwin::control {
+namespace {
+
+using testing::Degrees;
+
+Eigen::Isometry3d Translated(double x, double y, double z) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = Eigen::Vector3d(x, y, z);
+  return X;
+}
+
+estimator::StringVector LengthsAt(const estimator::RigGeometry& rig, const Eigen::Isometry3d& X) {
+  estimator::StringVector lengths;
+  estimator::StringLengths(rig, X, &lengths);
+  return lengths;
+}
+
+TEST(HelmetClearance, EllipseInTheBoreMatchesTheGeometry) {
+  const ClearanceGeometry g;
+  // Centred: 150 - 131.5 mm fore-aft, the published 18.5 mm.
+  EXPECT_NEAR(HelmetClearance(g, Eigen::Isometry3d::Identity()), 0.0185, 1e-6);
+  // Forward by 10 mm: the front of the long axis is the farthest point.
+  EXPECT_NEAR(HelmetClearance(g, Translated(0.010, 0, 0)), 0.0085, 1e-6);
+  // Sideways the short axis has 42.5 mm, but the long axis still reaches 131.5 mm out.
+  EXPECT_NEAR(HelmetClearance(g, Translated(0, 0.020, 0)), 0.0185 - 0.0, 0.0185);
+  EXPECT_LT(HelmetClearance(g, Translated(0, 0.020, 0)), 0.0185);
+  // Turned by 90 deg about the ring axis, still 131.5 mm out.
+  estimator::PoseXyzZyx turned;
+  turned.roll = Degrees(90);
+  EXPECT_NEAR(HelmetClearance(g, estimator::ToIsometry(turned)), 0.0185, 1e-5);
+  // Overlap is negative.
+  EXPECT_LT(HelmetClearance(g, Translated(0.030, 0, 0)), 0);
+}
+
+TEST(HelmetClearance, SphereIsTheBoreRadiusLessRadiusAndOffset) {
+  ClearanceGeometry g;
+  g.helmet = HelmetShape::kSphere;
+  EXPECT_NEAR(HelmetClearance(g, Translated(0.003, 0.004, 0.050)), 0.150 - 0.125 - 0.005, 1e-12);
+}
+
+TEST(SegmentDistance, KnownCases) {
+  const Eigen::Vector3d o = Eigen::Vector3d::Zero();
+  // Skew segments crossing 2 mm apart.
+  EXPECT_NEAR(SegmentDistance({-1, 0, 0}, {1, 0, 0}, {0, -1, 0.002}, {0, 1, 0.002}), 0.002, 1e-12);
+  // Parallel, side by side.
+  EXPECT_NEAR(SegmentDistance(o, {1, 0, 0}, {0, 0.5, 0}, {1, 0.5, 0}), 0.5, 1e-12);
+  // Collinear with a gap: end to end.
+  EXPECT_NEAR(SegmentDistance(o, {1, 0, 0}, {3, 0, 0}, {4, 0, 0}), 2.0, 1e-12);
+  // The closest point is an endpoint of one and interior to the other.
+  EXPECT_NEAR(SegmentDistance({0, 1, 0}, {0, 2, 0}, {-1, 0, 0}, {1, 0, 0}), 1.0, 1e-12);
+  // Degenerate segments are points.
+  EXPECT_NEAR(SegmentDistance(o, o, {0, 3, 4}, {0, 3, 4}), 5.0, 1e-12);
+}
+
+class SafetyMonitorTest : public ::testing::Test {
+ protected:
+  estimator::RigGeometry rig_ = testing::NominalRig();
+  std::vector<SafetyEvent> events_;
+
+  // Runs the monitor over poses, one cycle each, 1 ms apart.
+  SafetyMonitor Run(const std::vector<Eigen::Isometry3d>& poses, SafetyParams params = {}) {
+    SafetyMonitor monitor(rig_, params);
+    for (std::size_t k = 0; k < poses.size(); ++k) {
+      monitor.Check(1e-3 * static_cast<double>(k), poses[k], LengthsAt(rig_, poses[k]), true,
+                    &events_);
+    }
+    return monitor;
+  }
+  int Count(const SafetyMonitor& m, SafetyCondition c) {
+    return m.counts()[static_cast<std::size_t>(c)];
+  }
+};
+
+TEST_F(SafetyMonitorTest, NominalPoseRaisesNothing) {
+  const SafetyMonitor monitor = Run({Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()});
+  EXPECT_EQ(monitor.total(), 0);
+  EXPECT_TRUE(events_.empty());
+}
+
+TEST_F(SafetyMonitorTest, EachClearanceEntryIsOneEventWithItsTime) {
+  std::vector<Eigen::Isometry3d> poses;
+  // 1 mm steps forward to 17 mm (1.5 mm clearance) and back, twice.
+  for (int pass = 0; pass < 2; ++pass) {
+    for (int mm = 0; mm <= 17; ++mm) poses.push_back(Translated(mm * 1e-3, 0, 0));
+    for (int mm = 17; mm >= 0; --mm) poses.push_back(Translated(mm * 1e-3, 0, 0));
+  }
+  const SafetyMonitor monitor = Run(poses);
+  EXPECT_EQ(Count(monitor, SafetyCondition::kClearance), 2);
+  // Leaving the +-10 mm region also counts, once per excursion.
+  EXPECT_EQ(Count(monitor, SafetyCondition::kAccurateRegion), 2);
+  ASSERT_FALSE(events_.empty());
+  const auto first = std::find_if(events_.begin(), events_.end(), [](const SafetyEvent& e) {
+    return e.condition == SafetyCondition::kClearance;
+  });
+  ASSERT_NE(first, events_.end());
+  // The margin is 3 mm: first crossed at 16 mm forward (2.5 mm), the 17th cycle.
+  EXPECT_NEAR(first->time_s, 0.016, 1e-12);
+  EXPECT_NEAR(first->value, 2.5, 1e-3);
+}
+
+TEST_F(SafetyMonitorTest, JumpsInvalidEstimatesAndRangeAreDetected) {
+  SafetyMonitor monitor(rig_, SafetyParams{});
+  const Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity();
+  monitor.Check(0, X0, LengthsAt(rig_, X0), true, &events_);
+  // 5 mm in one millisecond is not a head.
+  const Eigen::Isometry3d X1 = Translated(0.005, 0, 0);
+  monitor.Check(0.001, X1, LengthsAt(rig_, X1), true, &events_);
+  EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kImplausibleJump)], 1);
+  monitor.Check(0.002, X1, LengthsAt(rig_, X1), false, &events_);
+  EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kEstimateInvalid)], 1);
+  estimator::StringVector too_long = LengthsAt(rig_, X1);
+  too_long[2] = 0.25;
+  monitor.Check(0.003, X1, too_long, true, &events_);
+  EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kStringRange)], 1);
+  EXPECT_EQ(events_.back().condition, SafetyCondition::kStringRange);
+  EXPECT_NEAR(events_.back().value, 250, 1e-9);
+}
+
+TEST_F(SafetyMonitorTest, AStringLyingOnTheHelmetIsDetected) {
+  // Turning about the ring axis lays the strings down along the helmet, past 90 deg from the
+  // outward normal at about 27 deg (63 deg at the nominal pose).
+  std::vector<Eigen::Isometry3d> poses;
+  for (int deg = 0; deg <= 40; ++deg) {
+    estimator::PoseXyzZyx p;
+    p.roll = Degrees(deg);
+    poses.push_back(estimator::ToIsometry(p));
+  }
+  SafetyParams params;
+  params.jump_rotation_rad = 1;  // the 1 deg steps are not the subject here
+  params.accurate_rotation_rad = 1;
+  const SafetyMonitor monitor = Run(poses, params);
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringOnBody), 1);
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringCrossing), 0);
+  const auto onset = std::find_if(events_.begin(), events_.end(), [](const SafetyEvent& e) {
+    return e.condition == SafetyCondition::kStringOnBody;
+  });
+  ASSERT_NE(onset, events_.end());
+  EXPECT_GT(onset->time_s, 0.020);
+  EXPECT_LT(onset->time_s, 0.035);
+}
+
+TEST_F(SafetyMonitorTest, StringsCloserThanTheirSeparationAreDetected) {
+  // String 2's encoder moved to 1 mm beside the middle of string 1.
+  auto& s1 = rig_.strings[0];
+  const Eigen::Vector3d middle = 0.5 * (s1.p_ring_B + s1.p_helmet_H);
+  const Eigen::Vector3d across = (s1.p_ring_B - s1.p_helmet_H).cross(Eigen::Vector3d::UnitZ());
+  rig_.strings[1].p_ring_B = middle + 1e-3 * across.normalized();
+  const SafetyMonitor monitor = Run({Eigen::Isometry3d::Identity()});
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringCrossing), 1);
+  const auto onset = std::find_if(events_.begin(), events_.end(), [](const SafetyEvent& e) {
+    return e.condition == SafetyCondition::kStringCrossing;
+  });
+  ASSERT_NE(onset, events_.end());
+  EXPECT_NEAR(onset->value, 1.0, 1e-6);
+}
+
+TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {
+  SafetyParams params;
+  params.action = SafetyAction::kHold;
+  SafetyMonitor monitor(rig_, params);
+  const Eigen::Isometry3d near = Translated(0.017, 0, 0);
+  EXPECT_EQ(monitor.Check(0, Eigen::Isometry3d::Identity(),
+                          LengthsAt(rig_, Eigen::Isometry3d::Identity()), true, &events_),
+            SafetyAction::kWarn);
+  params.jump_translation_m = 1;
+  SafetyMonitor slow(rig_, params);
+  EXPECT_EQ(slow.Check(0, near, LengthsAt(rig_, near), true, &events_), SafetyAction::kHold);
+  EXPECT_EQ(events_.back().action, SafetyAction::kHold);
+  EXPECT_EQ(ParseSafetyAction("stop"), SafetyAction::kStop);
+  EXPECT_THROW(ParseSafetyAction("panic"), std::invalid_argument);
+}
+
+TEST(SafetyParams, RejectsAHelmetThatDoesNotFit) {
+  SafetyParams params;
+  params.geometry.ring_bore_m = 0.25;
+  std::string why;
+  EXPECT_FALSE(params.Valid(&why));
+  EXPECT_NE(why.find("does not fit"), std::string::npos);
+  EXPECT_THROW(SafetyMonitor(testing::NominalRig(), params), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace pettwin::control

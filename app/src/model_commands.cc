@@ -5,16 +5,23 @@
 #include "pettwin/app/sweep.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&) {
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
-  fmt::print(out, "{}: valid {} scenario '{}', {} steps, rig '{}' with {} strings\n",
+  const std::string what =
+      scenario.kind == ScenarioKind::kWalk
+          ? [&] {
+              const HeadMotion motion = LoadHeadMotion(scenario);
+              return fmt::format("{} ({:.2f} s)", motion.source, motion.duration_s);
+            }()
+          : fmt::format("{} steps", StepCount(scenario));
+  fmt::print(out, "{}: valid {} scenario '{}', {}, rig '{}' with {} strings\n",
              options.scenario ? options.scenario->string() : "<built-in default>",
-             ToString(scenario.kind), scenario.name, StepCount(scenario), rig.name,
-             rig.string_count());
+             ToString(scenario.kind), scenario.name, what, rig.name, rig.string_count());
   return kExitOk;
 }
 

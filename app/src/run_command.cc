@@ -11,6 +11,7 @@
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 namespace {
@@ -100,6 +101,8 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   // Everything the run reads is checked before anything is written.
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  std::optional<HeadMotion> motion;
+  if (scenario.kind == ScenarioKind::kWalk) motion = LoadHeadMotion(scenario);
   const std::filesystem::path dir =
       options.out ? *options.out : std::filesystem::path("results") / scenario.name;
 
@@ -111,6 +114,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   // A summary from an earlier run in the same folder must not pass for this one's.
   std::filesystem::remove(dir / "summary.json", error);
   WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
+  if (motion) return RunWalkScenario(scenario, rig, *motion, dir, out, err);
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

@@ -5,9 +5,15 @@
 
 #include <nlohmann/json.hpp>
 
+#include <memory>
+
 #include "pettwin/app/cli.h"
+#include "pettwin/sim/gait_generator.h"
+#include "pettwin/sim/head_motion_import.h"
+#include "pettwin/sim/head_motion_processing.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
+#include "src/twin_setup.h"
 
 namespace pettwin::app {
 namespace {
@@ -83,7 +89,51 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
   fmt::print(out, "{:.1f}x real time\n", realtime_factor);
 }
 
+// The synthetic gait runs this long when the scenario does not say.
+constexpr double kSyntheticDurationS = 30;
+
+std::string FormatOf(const Scenario& scenario) {
+  if (scenario.motion_format != "auto") return scenario.motion_format;
+  std::string extension = scenario.motion.extension().string();
+  for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
+  if (extension == ".csv" || extension == ".trc" || extension == ".bvh") return extension.substr(1);
+  throw std::runtime_error(scenario.motion.string() +
+                           ": cannot tell the format from the extension; set motion_format to "
+                           "csv, trc or bvh");
+}
+
 }  // namespace
+
+HeadMotion LoadHeadMotion(const Scenario& scenario) {
+  auto trajectory = std::make_shared<sim::HeadTrajectory>([&] {
+    if (IsSyntheticMotion(scenario)) {
+      sim::GaitParams gait;
+      gait.cadence_steps_per_min = scenario.gait_cadence_steps_per_min;
+      gait.seed = SeedFor(scenario.seed, Stream::kGait);
+      gait.duration_s = scenario.duration_s > 0 ? scenario.duration_s : kSyntheticDurationS;
+      gait.rate_hz = scenario.sample_rate_hz;
+      return sim::GenerateGait(gait);
+    }
+    const std::string format = FormatOf(scenario);
+    const sim::HeadTrajectory raw = format == "csv"   ? sim::ReadHeadCsv(scenario.motion)
+                                    : format == "trc" ? sim::ImportTrc(scenario.motion)
+                                                      : sim::ImportBvh(scenario.motion);
+    // A treadmill-equivalent replay: progression and mean orientation removed.
+    sim::ResampleOptions resample;
+    resample.rate_hz = scenario.sample_rate_hz;
+    if (scenario.motion_cutoff_hz > 0) {
+      resample.filter = sim::ResampleFilter::kButterworth;
+      resample.cutoff_hz = scenario.motion_cutoff_hz;
+    }
+    return sim::Resample(sim::RemoveMeanOrientation(sim::Detrend(raw)), resample);
+  }());
+  HeadMotion motion;
+  motion.duration_s = trajectory->duration_s();
+  motion.source =
+      IsSyntheticMotion(scenario) ? "synthetic gait" : scenario.motion.filename().string();
+  motion.X_walk_helmet = [trajectory](double t_s) { return trajectory->At(t_s); };
+  return motion;
+}
 
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                     const HeadMotion& motion, const std::filesystem::path& dir, std::ostream& out,

@@ -83,6 +83,7 @@ struct Scenario {
   std::string motion_format = "auto";  // auto (from the extension) | csv | trc | bvh
   double duration_s = 0;               // 0: the whole recording (a synthetic gait: 30 s)
   double motion_cutoff_hz = 10;        // low-pass when resampling to the sample rate; 0: none
+  double gait_cadence_steps_per_min = 98.4;  // the synthetic gait's (the treadmill recording's)
 
   // Walk: the ring robot and the compensation controller.
   std::string robot = "ur5";  // ur5 | heavy

@@ -4,6 +4,7 @@ pettwin_add_test(app_tests scenario
     run_command_test.cc
     scenario_test.cc
     solve_command_test.cc
+    walk_test.cc
   LIBS pettwin::app nlohmann_json::nlohmann_json pettwin_test_support)
 target_compile_definitions(app_tests PRIVATE PETTWIN_CLI="$<TARGET_FILE:pettwin>")
 add_dependencies(app_tests pettwin)

@@ -1,0 +1,14 @@
+# Treadmill walking from the project's own gait generator (defaults fitted to the treadmill
+# recording's per-stride motion and wander, docs/head-motion.md): needs no recording, so CI runs
+# it. 30 s, UR5, 100 ms loop, gait-phase predictor.
+format: pettwin-scenario
+version: 1
+kind: walk
+name: synthetic_walk
+seed: 1
+motion: synthetic
+duration_s: 30
+robot: ur5
+loop_latency_ms: 100
+predictor: gait_phase
+string_offset_mm: 3

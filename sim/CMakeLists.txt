@@ -2,6 +2,11 @@
 # estimator/ or control/ may depend on this.
 add_library(pettwin_sim
   src/encoder_model.cc
+  src/gait_generator.cc
+  src/head_motion.cc
+  src/head_motion_import.cc
+  src/head_motion_processing.cc
+  src/head_motion_text.cc
   src/mujoco_model.cc
   src/rig_model.cc
   src/rig_twin.cc
@@ -9,7 +14,9 @@ add_library(pettwin_sim
   src/twin_encoder_bus.cc
 )
 add_library(pettwin::sim ALIAS pettwin_sim)
-target_include_directories(pettwin_sim PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_include_directories(pettwin_sim
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pettwin_sim
   PUBLIC pettwin::estimator pettwin::hw mujoco::mujoco
   PRIVATE fmt::fmt pettwin::warnings)

@@ -25,6 +25,11 @@ pettwin_add_test(estimator_tests unit
     estimator/rig_geometry_test.cc
   LIBS pettwin::estimator pettwin_test_support)
 
+# The head-motion reference recordings sit beside the repository, never in it; the tests that need
+# them skip when the folder is missing (a clean clone elsewhere).
+get_filename_component(PETTWIN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/head-motion"
+                       ABSOLUTE)
+
 add_subdirectory(app)
 add_subdirectory(benchmarks)
 
@@ -37,10 +42,15 @@ set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIE
 pettwin_add_test(sim_tests unit
   SOURCES
     sim/encoder_model_test.cc
+    sim/gait_generator_test.cc
+    sim/head_motion_import_test.cc
+    sim/head_motion_processing_test.cc
+    sim/head_motion_test.cc
     sim/rig_twin_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
-  LIBS pettwin::sim pettwin_test_support)
+  LIBS pettwin::sim fmt::fmt pettwin_test_support)
+target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
 
 pettwin_add_test(hw_tests unit
   SOURCES hw/fpga_protocol_test.cc

@@ -1,0 +1,29 @@
+#pragma once
+
+// Text helpers shared by the head-motion readers (CSV, TRC, BVH). Internal to pettwin_sim.
+
+#include <filesystem>
+#include <string>
+#include <string_view>
+#include <vector>
+
+namespace pettwin::sim::text {
+
+// The file's lines without their terminators; LF, CRLF and a mix of both are accepted. Throws
+// HeadMotionError when the file cannot be read.
+std::vector<std::string> ReadLines(const std::filesystem::path& path);
+
+std::string_view Trim(std::string_view text);  // spaces, tabs and CR at both ends
+
+// `line` split at every `separator`; n separators give n + 1 fields.
+std::vector<std::string_view> Split(std::string_view line, char separator);
+
+// `line` split at runs of spaces and tabs, empty fields dropped.
+std::vector<std::string_view> SplitWhitespace(std::string_view line);
+
+// The whole of `field` as a finite number; otherwise throws HeadMotionError at
+// file:line:column saying what was expected.
+double ParseFinite(std::string_view field, const std::string& file, int line, int column,
+                   std::string_view expected);
+
+}  // namespace pettwin::sim::text

@@ -2,6 +2,7 @@
 add_library(pettwin_app
   src/cli.cc
   src/ideal_sweep.cc
+  src/import_command.cc
   src/model_commands.cc
   src/output_files.cc
   src/run_command.cc

@@ -67,6 +67,56 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   model_cmd->add_flag("--as-built", model.as_built,
                       "The rig as built, with the scenario seed's deviations");
 
+  ImportOptions import;
+  std::string import_file;
+  std::string import_out;
+  CLI::App* import_cmd = cli.add_subcommand(
+      "import",
+      "Convert head motion (a TRC or BVH recording, a head-motion CSV, or --synthetic: a "
+      "generated treadmill walk) to the head-motion CSV the twin replays; docs/head-motion.md");
+  auto* import_file_opt =
+      import_cmd->add_option("file", import_file, "Recording: .csv, .trc or .bvh");
+  auto* synthetic = import_cmd->add_flag(
+      "--synthetic", import.synthetic,
+      "Generate a treadmill walk with the published defaults instead of reading a file");
+  import_file_opt->excludes(synthetic);
+  import_cmd->add_option("--format", import.format, "csv, trc or bvh (default: from the extension)")
+      ->check(CLI::IsMember({"csv", "trc", "bvh"}));
+  import_cmd->add_option("--out", import_out, "Head-motion CSV to write (atomically)")->required();
+  import_cmd->add_flag("--json", import.json,
+                       "Print {duration_s, rate_hz, range_mm, range_deg} as JSON");
+  import_cmd->add_option("--markers", import.markers,
+                         "TRC head markers: right temple, left temple, top (OpenSim roles) or "
+                         "left front, right front, left back, right back (Plug-in Gait roles); "
+                         "default R.Temple,L.Temple,Top.Head, else LFHD,RFHD,LBHD,RBHD");
+  import_cmd->add_option("--head-joint", import.head_joint, "BVH head joint (default Head)");
+  import_cmd->add_option("--units-scale", import.units_scale,
+                         "BVH metres per file unit (default 0.056444, CMU)");
+  import_cmd->add_option("--skip-frames", import.skip_frames,
+                         "Frames dropped at the start (default: BVH 1, the CMU T-pose; TRC 0)");
+  import_cmd->add_option("--up", import.up, "Lab vertical axis, +x ... -z (default +y)");
+  import_cmd->add_option("--forward", import.forward,
+                         "Lab walking direction, +x ... -z, or auto: the head's net horizontal "
+                         "displacement (default: TRC +x, BVH auto)");
+  import_cmd->add_option("--rate-hz", import.rate_hz,
+                         "Resample at this rate (default: keep the source's samples; synthetic "
+                         "1000)");
+  import_cmd->add_option("--filter", import.filter,
+                         "none (default) or butterworth: zero-phase low-pass after resampling");
+  import_cmd->add_option("--cutoff-hz", import.cutoff_hz, "Butterworth cutoff (default 6)");
+  import_cmd->add_option("--filter-order", import.filter_order,
+                         "Butterworth order, 2 or 4 (default 4)");
+  import_cmd->add_option("--helmet-offset-mm", import.helmet_offset_mm,
+                         "x,y,z from the head reference point to the helmet centre, in the head "
+                         "frame");
+  import_cmd->add_flag("!--no-detrend", import.detrend,
+                       "Keep the positions as they are (default: remove a straight line per axis)");
+  import_cmd->add_flag("!--keep-mean-orientation", import.remove_mean_orientation,
+                       "Keep the mean head orientation (default: remove each angle's mean)");
+  import_cmd->add_option("--seed", import.seed, "Synthetic: random seed (default 1)")
+      ->check(CLI::NonNegativeNumber);
+  import_cmd->add_option("--duration-s", import.duration_s, "Synthetic: duration (default 60)");
+
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     cli.parse(reversed);
@@ -77,7 +127,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     // Subcommand help goes through the same path with a zero exit code.
     if (e.get_exit_code() == 0) {
       const CLI::App* sub = &cli;
-      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd}) {
+      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd, import_cmd}) {
         if (command->parsed()) sub = command;
       }
       out << sub->help();
@@ -103,6 +153,11 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       if (!model_scenario.empty()) model.scenario.scenario = model_scenario;
       if (!model_out.empty()) model.scenario.out = model_out;
       return ModelCommand(model, out, err);
+    }
+    if (import_cmd->parsed()) {
+      import.file = import_file;
+      import.out = import_out;
+      return ImportCommand(import, out, err);
     }
     if (!scenario.empty()) run.scenario = scenario;
     if (!out_dir.empty()) run.out = out_dir;

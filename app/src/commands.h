@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <filesystem>
 #include <optional>
 #include <ostream>
@@ -29,6 +30,34 @@ struct ModelOptions {
   bool as_built = false;  // with the scenario seed's deviations instead of the drawing
 };
 
+// `pettwin import` (docs/cli.md): a recording or a synthetic walk, through the processing of
+// docs/head-motion.md, to the project's head-motion CSV. Empty strings and unset optionals take
+// the defaults; an option that does not apply to the source is an error.
+struct ImportOptions {
+  std::filesystem::path file;         // the recording; empty with `synthetic`
+  std::string format;                 // csv, trc or bvh; empty: from the file's extension
+  bool synthetic = false;             // generate a treadmill walk instead (sim/gait_generator.h)
+  std::optional<std::uint64_t> seed;  // synthetic: default 1
+  std::optional<double> duration_s;   // synthetic: default 60
+  std::filesystem::path out;          // the CSV to write
+  bool json = false;                  // print the summary as JSON
+
+  std::string markers;                    // TRC: "A,B,C" or "A,B,C,D"; empty: OpenSim or PiG
+  std::optional<std::string> head_joint;  // BVH: default Head
+  std::optional<double> units_scale;      // BVH: metres per unit, default 0.056444
+  std::optional<int> skip_frames;         // TRC (default 0) and BVH (default 1)
+  std::string up;                         // TRC, BVH: lab vertical axis, "+x" ... "-z"; default +y
+  std::string forward;  // TRC, BVH: lab axis or "auto"; default +x for TRC, auto for BVH
+
+  std::optional<double> rate_hz;    // resample; none: the source's samples (synthetic: 1000)
+  std::string filter = "none";      // none or butterworth
+  std::optional<double> cutoff_hz;  // butterworth: default 6
+  std::optional<int> filter_order;  // butterworth: 2 or 4, default 4
+  std::string helmet_offset_mm;     // "x,y,z" in the head frame; empty: none
+  bool detrend = true;
+  bool remove_mean_orientation = true;
+};
+
 // The scenario a run would use: the file or the built-in default, with --set applied.
 Scenario ResolveScenario(const RunOptions& options);
 
@@ -36,5 +65,6 @@ int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& e
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
+int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

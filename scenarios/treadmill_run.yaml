@@ -9,4 +9,4 @@ motion: ../../shared/data/head-motion/opensim_hamner_subject02_running_treadmill
 robot: ur5
 loop_latency_ms: 100
 predictor: gait_phase
-string_offset_mm: 3
+string_offset_mm: 1.5  # the twin's best constant offset (scenarios/offset_sweep.yaml)

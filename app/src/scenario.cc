@@ -167,6 +167,7 @@ const std::vector<Field>& Fields() {
       Choice("motion_format", &Scenario::motion_format, {"auto", "csv", "trc", "bvh"}),
       Number("duration_s", &Scenario::duration_s, Check::kNonNegative),
       Number("motion_cutoff_hz", &Scenario::motion_cutoff_hz, Check::kNonNegative),
+      Number("motion_fade_in_s", &Scenario::motion_fade_in_s, Check::kNonNegative),
       Number("gait_cadence_steps_per_min", &Scenario::gait_cadence_steps_per_min, Check::kPositive),
       Choice("robot", &Scenario::robot, {"ur5", "heavy"}),
       Number("loop_latency_ms", &Scenario::loop_latency_ms, Check::kNonNegative),

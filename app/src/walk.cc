@@ -11,6 +11,20 @@
 namespace pettwin::app {
 namespace {
 
+// The subject starts from standing: the motion grows from the start pose over `fade_in_s`.
+Eigen::Isometry3d FadeIn(const Eigen::Isometry3d& start, const Eigen::Isometry3d& X, double t,
+                         double fade_in_s) {
+  if (t >= fade_in_s) return X;
+  const double u = t / fade_in_s;
+  const double w = u * u * (3 - 2 * u);  // smoothstep: no jump in velocity at either end
+  Eigen::Isometry3d faded = Eigen::Isometry3d::Identity();
+  faded.translation() = (1 - w) * start.translation() + w * X.translation();
+  faded.linear() = Eigen::Quaterniond(start.linear())
+                       .slerp(w, Eigen::Quaterniond(X.linear()))
+                       .toRotationMatrix();
+  return faded;
+}
+
 sim::RingServoParams ServoFor(const Scenario& scenario) {
   sim::RingServoParams servo =
       scenario.robot == "heavy" ? sim::HeavyRingServo() : sim::Ur5RingServo();
@@ -64,7 +78,8 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
 
   // The world frame is the walking frame moved so that the helmet starts centred in the ring,
   // which starts at the origin.
-  const Eigen::Isometry3d X_world_walk = motion.X_walk_helmet(0).inverse();
+  const Eigen::Isometry3d X_walk_start = motion.X_walk_helmet(0);
+  const Eigen::Isometry3d X_world_walk = X_walk_start.inverse();
   result.motion_duration_s = scenario.duration_s > 0
                                  ? std::min(scenario.duration_s, motion.duration_s)
                                  : motion.duration_s;
@@ -84,7 +99,8 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
       break;
     }
     const double t = static_cast<double>(k) * dt;
-    const Eigen::Isometry3d X_world_helmet = X_world_walk * motion.X_walk_helmet(t);
+    const Eigen::Isometry3d X_world_helmet =
+        X_world_walk * FadeIn(X_walk_start, motion.X_walk_helmet(t), t, scenario.motion_fade_in_s);
     WalkSample sample;
     sample.time_s = t;
     robot.Read(now_s, &sample.X_world_ring);
@@ -110,6 +126,7 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
       ++result.safety_events[static_cast<std::size_t>(event.condition)];
       callbacks.on_event(event);
     }
+    if (robot.stopped() && result.robot_stopped_s < 0) result.robot_stopped_s = t;
     sample.X_world_ring_command = cycle.X_world_ring_command;
     sample.action = cycle.action;
     sample.predicting = loop.compensator().predictor().locked();

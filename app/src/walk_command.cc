@@ -58,6 +58,8 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
         {"max_rotation_deg", r.max_relative_rotation_rad * kRadToDeg}}},
       {"clearance", {{"min_mm", r.min_clearance_m * 1e3}, {"collisions", r.collisions}}},
       {"safety_events", events},
+      {"robot_stopped_s", r.robot_stopped_s < 0 ? nlohmann::ordered_json(nullptr)
+                                                : nlohmann::ordered_json(r.robot_stopped_s)},
       {"realtime_factor", wall_time_s > 0 ? r.samples / scenario.sample_rate_hz / wall_time_s : 0},
   };
 }
@@ -85,6 +87,9 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
     }
   }
   fmt::print(out, "safety events       {}\n", events.empty() ? "none" : events);
+  if (r.robot_stopped_s >= 0) {
+    fmt::print(out, "robot stopped       at {:.3f} s by the safety monitor\n", r.robot_stopped_s);
+  }
   PrintSolves(out, r.fk);
   fmt::print(out, "{:.1f}x real time\n", realtime_factor);
 }

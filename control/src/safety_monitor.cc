@@ -110,15 +110,26 @@ double HelmetClearance(const ClearanceGeometry& geometry, const Eigen::Isometry3
     return bore_radius - X_ring_helmet.translation().head<2>().norm() -
            0.5 * geometry.helmet_sphere_m;
   }
-  const double a = 0.5 * geometry.helmet_length_m;
-  const double b = 0.5 * geometry.helmet_width_m;
-  double farthest = 0;
-  for (int k = 0; k < kOutlinePoints; ++k) {
-    const double theta = 2 * kPi * k / kOutlinePoints;
-    const Eigen::Vector3d p =
-        X_ring_helmet * Eigen::Vector3d(a * std::cos(theta), b * std::sin(theta), 0);
-    farthest = std::max(farthest, p.head<2>().norm());
+  // The outline's directions, once: sines and cosines would otherwise dominate a 1 kHz cycle.
+  static const std::array<Eigen::Vector2d, kOutlinePoints> kCircle = [] {
+    std::array<Eigen::Vector2d, kOutlinePoints> circle;
+    for (int k = 0; k < kOutlinePoints; ++k) {
+      const double theta = 2 * kPi * k / kOutlinePoints;
+      circle[static_cast<std::size_t>(k)] = {std::cos(theta), std::sin(theta)};
+    }
+    return circle;
+  }();
+  // Only the x-y plane of the ring matters: the helmet frame's x and y axes scaled by the
+  // semi-axes, projected.
+  const Eigen::Matrix2d axes =
+      X_ring_helmet.linear().topLeftCorner<2, 2>() *
+      Eigen::Vector2d(0.5 * geometry.helmet_length_m, 0.5 * geometry.helmet_width_m).asDiagonal();
+  const Eigen::Vector2d centre = X_ring_helmet.translation().head<2>();
+  double farthest_squared = 0;
+  for (const Eigen::Vector2d& direction : kCircle) {
+    farthest_squared = std::max(farthest_squared, (centre + axes * direction).squaredNorm());
   }
+  const double farthest = std::sqrt(farthest_squared);
   return bore_radius - farthest;
 }
 
@@ -170,7 +181,8 @@ void SafetyMonitor::Raise(SafetyCondition condition, bool active, double value, 
   const auto i = static_cast<std::size_t>(condition);
   if (active && !active_[i]) {
     ++counts_[i];
-    events->push_back({time_s, condition, value, params_.action});
+    const bool acts = condition != SafetyCondition::kAccurateRegion;
+    events->push_back({time_s, condition, value, acts ? params_.action : SafetyAction::kWarn});
   }
   active_[i] = active;
 }
@@ -236,8 +248,13 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
     have_previous_ = true;
   }
 
-  for (bool active : active_) {
-    if (active) return params_.action;
+  // Outside the accurate region the estimate is still usable, only less accurate: logged, and
+  // the loop carries on.
+  for (int c = 0; c < kSafetyConditionCount; ++c) {
+    if (active_[static_cast<std::size_t>(c)] &&
+        static_cast<SafetyCondition>(c) != SafetyCondition::kAccurateRegion) {
+      return params_.action;
+    }
   }
   return SafetyAction::kWarn;
 }

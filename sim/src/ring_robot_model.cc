@@ -8,6 +8,8 @@ namespace pettwin::sim {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
+// The velocity loop's gain over the position loop's: 4 makes the pair critically damped.
+constexpr double kVelocityLoopRatio = 4;
 
 using estimator::Vector6d;
 
@@ -26,13 +28,12 @@ bool RingServoParams::Valid(std::string* why) const {
   };
   if (!(latency_s >= 0)) return fail("latency must be >= 0");
   if (!(bandwidth_hz > 0)) return fail("bandwidth must be > 0");
-  if (!(damping_ratio > 0)) return fail("damping ratio must be > 0");
   if (!(max_speed_m_s > 0 && max_accel_m_s2 > 0))
     return fail("speed and acceleration limits must be > 0");
   if (!(max_angular_speed_rad_s > 0 && max_angular_accel_rad_s2 > 0)) {
     return fail("angular speed and acceleration limits must be > 0");
   }
-  if (!(step_s > 0 && step_s * bandwidth_hz < 0.05)) {
+  if (!(step_s > 0 && step_s * bandwidth_hz * kVelocityLoopRatio < 0.05)) {
     return fail("integration step must be > 0 and well below the servo period");
   }
   return true;
@@ -115,8 +116,15 @@ void SimRingRobot::Step() {
       target_ = pending_.front().target;
       pending_.pop_front();
     }
-    const double w = 2 * kPi * params_.bandwidth_hz;
-    accel = w * w * (target_ - x_) + 2 * params_.damping_ratio * w * (target_velocity_ - v_);
+    // Cascaded servo: the position loop asks for a velocity (with the command's own velocity
+    // fed forward) within the speed limits, and a velocity loop four times faster reaches it
+    // within the acceleration limits; critically damped where nothing saturates, and it does
+    // not overshoot when something does.
+    const double position_gain = 2 * kPi * params_.bandwidth_hz;
+    Vector6d wanted = target_velocity_ + position_gain * (target_ - x_);
+    wanted.head<3>() = Clamp(wanted.head<3>(), params_.max_speed_m_s);
+    wanted.tail<3>() = Clamp(wanted.tail<3>(), params_.max_angular_speed_rad_s);
+    accel = kVelocityLoopRatio * position_gain * (wanted - v_);
     // A held command has no velocity: the feedforward lasts one step.
     target_velocity_.setZero();
   }

@@ -29,8 +29,9 @@ int CountLines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
 }
 
-// A head swaying 90 mm peak to peak at the stride frequency and bobbing 42 mm at the step
-// frequency, with a little turning: the treadmill recording's amplitudes without its wander.
+// A head swaying 90 mm peak to peak at the stride frequency, moving 40 mm fore-aft and bobbing
+// 42 mm at the step frequency, with a little turning: about the treadmill recording's largest
+// per-stride amplitudes, without its wander.
 HeadMotion Sway(double duration_s) {
   HeadMotion motion;
   motion.duration_s = duration_s;
@@ -38,7 +39,7 @@ HeadMotion Sway(double duration_s) {
   motion.X_walk_helmet = [](double t) {
     const double w = 2 * kPi * 0.82;
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.translation() << 0.0075 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
+    X.translation() << 0.020 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
         0.021 * std::sin(2 * w * t + 1);
     X.linear() = Eigen::AngleAxisd(0.045 * std::sin(w * t + 0.5), Eigen::Vector3d::UnitZ())
                      .toRotationMatrix();
@@ -47,36 +48,52 @@ HeadMotion Sway(double duration_s) {
   return motion;
 }
 
-WalkResult Walk(const std::string& predictor, double latency_ms, double duration_s = 14) {
+// Scored after the motion has faded in and the predictor has locked.
+constexpr double kSteadyAfterS = 8;
+
+struct Steady {
+  double max_offset_m = 0;
+  double min_clearance_m = 1;
+};
+
+WalkResult Walk(const std::string& predictor, double latency_ms, Steady* steady) {
   Scenario scenario;
   scenario.kind = ScenarioKind::kWalk;
   scenario.predictor = predictor;
   scenario.loop_latency_ms = latency_ms;
+  scenario.string_offset_mm = 1.5;  // the twin's best constant offset
   WalkCallbacks callbacks;
-  callbacks.on_sample = [](const WalkSample&) {};
+  callbacks.on_sample = [&](const WalkSample& s) {
+    if (s.time_s < kSteadyAfterS) return;
+    steady->max_offset_m =
+        std::max(steady->max_offset_m, s.X_ring_helmet_true.translation().norm());
+    steady->min_clearance_m = std::min(steady->min_clearance_m, s.clearance_m);
+  };
   callbacks.on_event = [](const control::SafetyEvent&) {};
   callbacks.on_progress = [](double, double) {};
   callbacks.stop_requested = [] { return false; };
-  return RunWalk(scenario, estimator::LoadRigGeometry(ShippedRigPath()), Sway(duration_s),
-                 callbacks);
+  return RunWalk(scenario, estimator::LoadRigGeometry(ShippedRigPath()), Sway(16), callbacks);
 }
 
 TEST(Walk, PredictionKeepsTheHelmetClearWhereTheFollowerTouches) {
-  const WalkResult follower = Walk("none", 100);
-  const WalkResult predictive = Walk("gait_phase", 100);
-  // 100 ms behind the sway the helmet reaches the bore; predicting the stride keeps it clear.
-  EXPECT_GT(follower.max_relative_translation_m, 0.020);
+  Steady follower_steady, predictive_steady;
+  const WalkResult follower = Walk("none", 100, &follower_steady);
+  const WalkResult predictive = Walk("gait_phase", 100, &predictive_steady);
+  // 100 ms behind the fore-aft motion the helmet reaches the bore; predicting the stride keeps
+  // it well clear and near the centre.
   EXPECT_GT(follower.collisions, 0);
+  EXPECT_LT(follower_steady.min_clearance_m, 0);
   EXPECT_EQ(predictive.collisions, 0);
-  EXPECT_GT(predictive.min_clearance_m, follower.min_clearance_m + 0.005);
-  EXPECT_LT(predictive.max_relative_translation_m, 0.5 * follower.max_relative_translation_m);
+  EXPECT_GT(predictive_steady.min_clearance_m, 0.010);
+  EXPECT_LT(predictive_steady.max_offset_m, 0.2 * follower_steady.max_offset_m);
   EXPECT_GT(predictive.gait_period_s, 1 / 0.82 - 0.02);
   EXPECT_LT(predictive.gait_period_s, 1 / 0.82 + 0.02);
 }
 
 TEST(Walk, TheEstimateTracksTheTruthThroughTheLoop) {
-  const WalkResult r = Walk("gait_phase", 50);
-  EXPECT_EQ(r.samples, 14001);
+  Steady steady;
+  const WalkResult r = Walk("gait_phase", 50, &steady);
+  EXPECT_EQ(r.samples, 16001);
   EXPECT_EQ(r.fk.failures, 0);
   // The twin's guide channels and as-built deviations, at small relative motion: well under a
   // millimetre, and not zero (the estimator sees only counts).

@@ -173,7 +173,16 @@ TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {
   params.jump_translation_m = 1;
   SafetyMonitor slow(rig_, params);
   EXPECT_EQ(slow.Check(0, near, LengthsAt(rig_, near), true, &events_), SafetyAction::kHold);
-  EXPECT_EQ(events_.back().action, SafetyAction::kHold);
+  for (const SafetyEvent& e : events_) {
+    // Leaving the accurate region is logged but asks for nothing.
+    EXPECT_EQ(e.action, e.condition == SafetyCondition::kAccurateRegion ? SafetyAction::kWarn
+                                                                        : SafetyAction::kHold)
+        << ToString(e.condition);
+  }
+  SafetyMonitor outside(rig_, params);
+  const Eigen::Isometry3d off = Translated(0, 0, 0.012);
+  EXPECT_EQ(outside.Check(0, off, LengthsAt(rig_, off), true, &events_), SafetyAction::kWarn);
+  EXPECT_EQ(outside.counts()[static_cast<std::size_t>(SafetyCondition::kAccurateRegion)], 1);
   EXPECT_EQ(ParseSafetyAction("stop"), SafetyAction::kStop);
   EXPECT_THROW(ParseSafetyAction("panic"), std::invalid_argument);
 }

@@ -66,7 +66,7 @@ struct SweepResult {
   bool interrupted = false;
   std::array<estimator::ErrorStats, 6> translation_error_m;  // |dP| per axis, kAllAxes order
   std::array<estimator::ErrorStats, 6> rotation_error_rad;
-  SolveStats fk;  // every sample the estimator solved
+  SolveStats fk;                           // every sample the estimator solved
   std::vector<OffsetResult> offset_sweep;  // offset_sweep runs only
   double best_offset_mm = 0;               // least RMS among the offsets that solved every step
   std::string homing;                      // what homing did, for the log

@@ -49,7 +49,8 @@ struct WalkResult {
   double min_clearance_m = 0;
   int collisions = 0;  // onsets of a negative true clearance
   std::array<int, control::kSafetyConditionCount> safety_events{};
-  double gait_period_s = 0;  // the predictor's last stride period (0: none found)
+  double gait_period_s = 0;     // the predictor's last stride period (0: none found)
+  double robot_stopped_s = -1;  // when the safety monitor stopped the robot (-1: never)
   std::uint64_t dropped_samples = 0;
   std::uint64_t out_of_range_samples = 0;
 };

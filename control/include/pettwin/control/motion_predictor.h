@@ -26,8 +26,8 @@ struct PredictorParams {
   double velocity_window_s = 0.033;  // backward difference of the constant-velocity predictor
   // Gait period search (the stride: lateral sway repeats once per stride, vertical bob twice).
   double min_period_s = 0.5;
-  double max_period_s = 1.8;
-  double correlation_window_s = 3.0;
+  double max_period_s = 1.6;
+  double correlation_window_s = 2.5;
   double period_update_s = 0.1;
   int cycles = 3;                // past cycles averaged
   double min_periodicity = 0.5;  // normalised autocorrelation at the period needed to lock

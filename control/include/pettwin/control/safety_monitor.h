@@ -84,7 +84,8 @@ class SafetyMonitor {
  public:
   SafetyMonitor(const estimator::RigGeometry& rig, const SafetyParams& params);
 
-  // Returns the action to take this cycle; new onsets are appended to `events`.
+  // Returns the action to take this cycle: the configured one while any condition but
+  // kAccurateRegion lasts, else kWarn. New onsets are appended to `events`.
   SafetyAction Check(double time_s, const Eigen::Isometry3d& X_ring_helmet_est,
                      const estimator::StringVector& lengths_m, bool estimate_valid,
                      std::vector<SafetyEvent>* events);

@@ -9,12 +9,11 @@
 namespace pettwin::sim {
 
 // A pose servo for the robot that carries the ring: each command takes effect after a pure
-// delay, then a critically damped tracker with velocity feedforward follows it within speed and
-// acceleration limits (translation and rotation limited separately, by vector norm).
+// delay, then a cascaded position and velocity loop with velocity feedforward follows it within
+// speed and acceleration limits (translation and rotation limited separately, by vector norm).
 struct RingServoParams {
   double latency_s = 0.1;   // command to motion: transport, planning, servo delay
-  double bandwidth_hz = 8;  // natural frequency of the tracker
-  double damping_ratio = 1;
+  double bandwidth_hz = 8;  // the position loop's gain / 2 pi
   double max_speed_m_s = 1.0;
   double max_accel_m_s2 = 6.0;
   double max_angular_speed_rad_s = 3.14159265358979323846;       // 180 deg/s

@@ -12,3 +12,6 @@ robot: ur5
 loop_latency_ms: 100
 predictor: gait_phase
 string_offset_mm: 1.5  # the twin's best constant offset (scenarios/offset_sweep.yaml)
+# The generator's full amplitude with its stride-to-stride variability: the gait-phase predictor
+# must have locked (about 4.5 s of motion) before the motion reaches it.
+motion_fade_in_s: 8

@@ -86,7 +86,6 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
   const long cycles = static_cast<long>(std::floor(result.motion_duration_s / dt + 1e-9)) + 1;
 
   Eigen::Isometry3d estimate = estimator::ForwardKinematics::NominalPose();
-  bool estimate_valid = true;
   estimator::StringVector lengths;
   hw::EncoderFrame frame;
   hw::EncoderFrame last_frame;
@@ -108,20 +107,21 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
     built.twin.SetPoses(sample.X_world_ring, sample.X_ring_helmet_true);
 
     sample.delivered = built.bus.Read(now_s, &frame) == hw::BusStatus::kOk;
+    bool fresh = false;  // a converged estimate from this cycle's counts
     if (sample.delivered) {
       last_frame = frame;
       ToLengths(rig, frame, conversions, offset_m, &lengths);
       Eigen::Isometry3d solved;
       sample.fk = fk->Solve(lengths, estimate, &solved);
       result.fk.Add(sample.fk);
-      estimate_valid = sample.fk.converged();
-      if (estimate_valid) estimate = solved;
+      fresh = sample.fk.converged();
+      if (fresh) estimate = solved;
     }
     sample.X_ring_helmet_est = estimate;
 
     events.clear();
     const control::CompensationCycle cycle =
-        loop.Cycle(now_s, estimate, lengths, estimate_valid, &robot, &events);
+        loop.Cycle(now_s, estimate, lengths, fresh, &robot, &events);
     for (const auto& event : events) {
       ++result.safety_events[static_cast<std::size_t>(event.condition)];
       callbacks.on_event(event);

@@ -10,8 +10,9 @@ RingCompensator::RingCompensator(const PredictorParams& predictor,
     : predictor_(predictor), X_helmet_ring_centred_(X_ring_helmet_centred.inverse()) {}
 
 Eigen::Isometry3d RingCompensator::Update(const Eigen::Isometry3d& X_world_ring,
-                                          const Eigen::Isometry3d& X_ring_helmet_est) {
-  const Eigen::Isometry3d X_world_helmet = X_world_ring * X_ring_helmet_est;
+                                          const Eigen::Isometry3d& X_ring_helmet_est, bool fresh) {
+  if (fresh || !R_world_reference_) X_world_helmet_seen_ = X_world_ring * X_ring_helmet_est;
+  const Eigen::Isometry3d& X_world_helmet = X_world_helmet_seen_;
   if (!R_world_reference_) R_world_reference_ = X_world_helmet.linear();
   // Head rotations stay well inside +-90 deg of the first pose, where rotation vectors are
   // smooth and can be extrapolated component by component.
@@ -39,8 +40,10 @@ CompensationCycle CompensationLoop::Cycle(double now_s, const Eigen::Isometry3d&
   cycle.robot = robot->Read(now_s, &cycle.X_world_ring);
   cycle.action = monitor_.Check(now_s, X_ring_helmet_est, lengths_m, estimate_valid, events);
   if (cycle.robot != hw::RobotStatus::kOk) return cycle;
-  // The predictor sees every cycle, so its history stays evenly spaced through holds.
-  cycle.X_world_ring_command = compensator_.Update(cycle.X_world_ring, X_ring_helmet_est);
+  // The predictor sees every cycle, so its history stays evenly spaced through holds; an
+  // estimate the monitor distrusts counts as no estimate.
+  cycle.X_world_ring_command = compensator_.Update(cycle.X_world_ring, X_ring_helmet_est,
+                                                   estimate_valid && monitor_.estimate_trusted());
   if (cycle.action == SafetyAction::kStop && !stopped_) {
     robot->Stop(now_s);
     stopped_ = true;

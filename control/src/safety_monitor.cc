@@ -170,6 +170,14 @@ SafetyMonitor::SafetyMonitor(const estimator::RigGeometry& rig, const SafetyPara
   if (!params_.Valid(&why)) throw std::invalid_argument("safety monitor: " + why);
 }
 
+bool SafetyMonitor::estimate_trusted() const {
+  for (SafetyCondition c : {SafetyCondition::kEstimateInvalid, SafetyCondition::kImplausibleJump,
+                            SafetyCondition::kStringRange}) {
+    if (active_[static_cast<std::size_t>(c)]) return false;
+  }
+  return true;
+}
+
 int SafetyMonitor::total() const {
   int sum = 0;
   for (int c : counts_) sum += c;

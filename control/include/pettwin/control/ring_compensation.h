@@ -18,8 +18,11 @@ class RingCompensator {
   // `X_ring_helmet_centred`: the relative pose to hold (the rig's nominal pose).
   RingCompensator(const PredictorParams& predictor, const Eigen::Isometry3d& X_ring_helmet_centred);
 
+  // `fresh`: the estimate is this cycle's. A stale one is relative to where the ring was, so
+  // the helmet is taken to stay where it was last seen: following the ring's own motion back
+  // into the command would run away.
   Eigen::Isometry3d Update(const Eigen::Isometry3d& X_world_ring,
-                           const Eigen::Isometry3d& X_ring_helmet_est);
+                           const Eigen::Isometry3d& X_ring_helmet_est, bool fresh);
 
   const MotionPredictor& predictor() const { return predictor_; }
 
@@ -27,6 +30,7 @@ class RingCompensator {
   MotionPredictor predictor_;
   Eigen::Isometry3d X_helmet_ring_centred_;
   std::optional<Eigen::Matrix3d> R_world_reference_;  // rotation vectors are taken from here
+  Eigen::Isometry3d X_world_helmet_seen_ = Eigen::Isometry3d::Identity();
 };
 
 // What one cycle did.
@@ -39,13 +43,16 @@ struct CompensationCycle {
 };
 
 // One cycle of the closed loop after the estimator: safety check, prediction, robot command.
-// Backend-agnostic, so the twin and the real UR5 run this same code.
+// An estimate the monitor distrusts is not followed, whatever the safety action: the helmet is
+// taken to be where it was last seen. Backend-agnostic, so the twin and the real UR5 run this
+// same code.
 class CompensationLoop {
  public:
   CompensationLoop(const estimator::RigGeometry& rig, const PredictorParams& predictor,
                    const SafetyParams& safety);
 
-  // `estimate_valid`: the estimator converged this cycle (else the last estimate is kept).
+  // `estimate_valid`: the estimator gave a converged estimate this cycle (else
+  // `X_ring_helmet_est` is the last one, kept).
   CompensationCycle Cycle(double now_s, const Eigen::Isometry3d& X_ring_helmet_est,
                           const estimator::StringVector& lengths_m, bool estimate_valid,
                           hw::RingRobot* robot, std::vector<SafetyEvent>* events);

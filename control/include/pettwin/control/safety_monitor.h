@@ -90,6 +90,10 @@ class SafetyMonitor {
                      const estimator::StringVector& lengths_m, bool estimate_valid,
                      std::vector<SafetyEvent>* events);
 
+  // False while a condition says the estimate itself is wrong (no estimate, an implausible
+  // jump, a string out of range): a controller must not follow it.
+  bool estimate_trusted() const;
+
   // Onsets so far, by condition.
   const std::array<int, kSafetyConditionCount>& counts() const { return counts_; }
   int total() const;

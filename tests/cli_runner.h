@@ -1,7 +1,15 @@
 #pragma once
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <chrono>
+#include <filesystem>
 #include <sstream>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include "pettwin/app/cli.h"
@@ -21,5 +29,36 @@ inline CliResult RunPettwin(const std::vector<std::string>& args) {
   const int code = app::RunCli(args, out, err);
   return {code, out.str(), err.str()};
 }
+
+#ifdef PETTWIN_CLI
+// Runs the pettwin executable with `args` in a child process, sends it SIGTERM once `file` has
+// grown past `bytes` (or after 60 s), and returns its exit code (-1: it did not exit normally).
+inline int RunUntilFileGrowsThenTerminate(const std::vector<std::string>& args,
+                                          const std::filesystem::path& file, std::uintmax_t bytes) {
+  std::vector<std::string> argv_strings = {PETTWIN_CLI};
+  argv_strings.insert(argv_strings.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (auto& a : argv_strings) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  const pid_t child = fork();
+  if (child < 0) return -1;
+  if (child == 0) {
+    const int null = open("/dev/null", O_WRONLY);
+    dup2(null, 1);
+    dup2(null, 2);
+    execv(PETTWIN_CLI, argv.data());
+    _exit(127);
+  }
+  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
+  while (std::chrono::steady_clock::now() < deadline &&
+         (!std::filesystem::exists(file) || std::filesystem::file_size(file) < bytes)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  kill(child, SIGTERM);
+  int status = 0;
+  waitpid(child, &status, 0);
+  return WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+}
+#endif
 
 }  // namespace pettwin::testing

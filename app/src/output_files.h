@@ -1,14 +1,10 @@
 #pragma once
 
-#include <atomic>
-#include <filesystem>
-#include <string>
+#include "pettwin/hw/atomic_file.h"
 
 namespace pettwin::app {
 
-// Writes `content` to a temporary file beside `path` and renames it over `path`, so a reader
-// sees the old file or the whole new one, never half of it.
-void WriteFileAtomically(const std::filesystem::path& path, const std::string& content);
+using hw::WriteFileAtomically;
 
 // SIGINT and SIGTERM set the flag instead of killing the process while this object lives, so a
 // run can close its logs and say it was interrupted.

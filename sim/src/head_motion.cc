@@ -1,13 +1,11 @@
 #include "pettwin/sim/head_motion.h"
 
 #include <fmt/format.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cmath>
-#include <fstream>
-#include <system_error>
 
+#include "pettwin/hw/atomic_file.h"
 #include "src/head_motion_text.h"
 
 namespace pettwin::sim {
@@ -152,24 +150,10 @@ std::string FormatHeadCsv(const HeadTrajectory& trajectory,
 
 void WriteHeadCsv(const std::filesystem::path& path, const HeadTrajectory& trajectory,
                   const std::vector<std::string>& comments) {
-  const std::string content = FormatHeadCsv(trajectory, comments);
-  const std::filesystem::path temporary =
-      path.string() + ".tmp." + std::to_string(static_cast<long>(::getpid()));
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    out << content;
-    out.flush();
-    if (!out) {
-      std::error_code ignored;
-      std::filesystem::remove(temporary, ignored);
-      throw HeadMotionError(path.string() + ": cannot write");
-    }
-  }
-  std::error_code error;
-  std::filesystem::rename(temporary, path, error);
-  if (error) {
-    std::filesystem::remove(temporary, error);
-    throw HeadMotionError(path.string() + ": cannot write: " + error.message());
+  try {
+    hw::WriteFileAtomically(path, FormatHeadCsv(trajectory, comments));
+  } catch (const std::runtime_error& e) {
+    throw HeadMotionError(e.what());
   }
 }
 

@@ -1,13 +1,7 @@
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "cli_runner.h"
 
@@ -282,29 +276,12 @@ TEST(RunCommand, BadOverrideIsRefused) {
 TEST(RunCommand, SigtermLeavesCompleteLogsAndSaysSo) {
   // A twin sweep long enough to be stopped: 126 steps of 5 s.
   TempDir dir;
-  const std::string out = (dir.path() / "out").string();
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, 1);
-    dup2(null, 2);
-    execl(PETTWIN_CLI, PETTWIN_CLI, "run", "--out", out.c_str(), "--set", "step_duration_s=5",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto csv = dir.path() / "out" / "samples.csv";
   const auto steps_csv = dir.path() / "out" / "steps.csv";
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(30);
-  while (std::chrono::steady_clock::now() < deadline &&
-         (!std::filesystem::exists(csv) || std::filesystem::file_size(csv) < 100'000)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  kill(child, SIGTERM);
-  int status = 0;
-  waitpid(child, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted);
+  EXPECT_EQ(testing::RunUntilFileGrowsThenTerminate(
+                {"run", "--out", (dir.path() / "out").string(), "--set", "step_duration_s=5"}, csv,
+                100'000),
+            kExitInterrupted);
   const auto summary = nlohmann::json::parse(ReadText(dir.path() / "out" / "summary.json"));
   EXPECT_EQ(summary["status"], "interrupted");
   const int samples = summary["samples"];

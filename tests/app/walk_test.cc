@@ -1,16 +1,10 @@
 #include "pettwin/app/walk.h"
 
-#include <fcntl.h>
 #include <gtest/gtest.h>
-#include <signal.h>
-#include <sys/wait.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <nlohmann/json.hpp>
-#include <thread>
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
@@ -160,28 +154,12 @@ TEST(WalkCommand, BadMotionFileNamesItAndWritesNothing) {
 
 TEST(WalkCommand, SigtermLeavesCompleteLogsAndSaysSo) {
   TempDir dir;
-  const std::string out = (dir.path() / "out").string();
-  const pid_t child = fork();
-  ASSERT_GE(child, 0);
-  if (child == 0) {
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, 1);
-    dup2(null, 2);
-    execl(PETTWIN_CLI, PETTWIN_CLI, "run", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--out",
-          out.c_str(), "--set", "duration_s=120", static_cast<char*>(nullptr));
-    _exit(127);
-  }
   const auto csv = dir.path() / "out" / "samples.csv";
-  const auto deadline = std::chrono::steady_clock::now() + std::chrono::seconds(60);
-  while (std::chrono::steady_clock::now() < deadline &&
-         (!std::filesystem::exists(csv) || std::filesystem::file_size(csv) < 200'000)) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(1));
-  }
-  kill(child, SIGTERM);
-  int status = 0;
-  waitpid(child, &status, 0);
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted);
+  EXPECT_EQ(testing::RunUntilFileGrowsThenTerminate(
+                {"run", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--out",
+                 (dir.path() / "out").string(), "--set", "duration_s=120"},
+                csv, 200'000),
+            kExitInterrupted);
   const auto summary = nlohmann::json::parse(ReadText(dir.path() / "out" / "summary.json"));
   EXPECT_EQ(summary["status"], "interrupted");
   const int samples = summary["samples"];

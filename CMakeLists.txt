@@ -20,6 +20,10 @@ find_package(yaml-cpp 0.7 REQUIRED)
 find_package(CLI11 2.1 REQUIRED)
 find_package(nlohmann_json 3.11 REQUIRED)
 find_package(fmt 9 REQUIRED)
+# Offscreen rendering (software OpenGL) and video encoding for sim/'s renderer.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(OSMESA REQUIRED IMPORTED_TARGET osmesa)
+pkg_check_modules(FFMPEG REQUIRED IMPORTED_TARGET libavcodec libavformat libswscale libavutil)
 
 # Warnings live on an INTERFACE target that every project target links PRIVATE.
 add_library(pettwin_warnings INTERFACE)

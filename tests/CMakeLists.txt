@@ -49,3 +49,12 @@ pettwin_add_test(hw_tests unit
 pettwin_add_test(control_tests unit
   SOURCES control/homing_procedure_test.cc
   LIBS pettwin::control pettwin_test_support)
+
+# The renderer, the PNG codec and the video writer; the MP4s are checked with FFmpeg's demuxer.
+pettwin_add_test(render_tests unit
+  SOURCES
+    sim/renderer_test.cc
+    sim/video_writer_test.cc
+  LIBS pettwin::sim PkgConfig::FFMPEG pettwin_test_support)
+target_compile_definitions(render_tests PRIVATE
+  PETTWIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")

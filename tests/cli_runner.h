@@ -2,12 +2,12 @@
 
 #include <filesystem>
 #include <fstream>
-#include <random>
 #include <sstream>
 #include <string>
 #include <vector>
 
 #include "pettwin/app/cli.h"
+#include "temp_dir.h"
 
 namespace pettwin::testing {
 
@@ -23,22 +23,6 @@ inline CliResult RunPettwin(const std::vector<std::string>& args) {
   const int code = app::RunCli(args, out, err);
   return {code, out.str(), err.str()};
 }
-
-// A fresh, empty folder under the system temporary folder, removed with the object.
-class TempDir {
- public:
-  TempDir() {
-    std::random_device device;
-    path_ = std::filesystem::temp_directory_path() /
-            ("pettwin_test_" + std::to_string(device()) + std::to_string(device()));
-    std::filesystem::create_directories(path_);
-  }
-  ~TempDir() { std::filesystem::remove_all(path_); }
-  const std::filesystem::path& path() const { return path_; }
-
- private:
-  std::filesystem::path path_;
-};
 
 inline std::string ReadText(const std::filesystem::path& path) {
   std::ifstream in(path);

@@ -10,15 +10,22 @@ void ThrowingErrorHandler(const char* message) {
   throw MujocoError(std::string("MuJoCo: ") + message);
 }
 
-void InstallErrorHandler() {
-  static std::once_flag once;
-  std::call_once(once, [] { mju_user_error = ThrowingErrorHandler; });
+void ThrowingWarningHandler(const char* message) {
+  throw MujocoError(std::string("MuJoCo warning: ") + message);
 }
 
 }  // namespace
 
+void InstallErrorHandlers() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    mju_user_error = ThrowingErrorHandler;
+    mju_user_warning = ThrowingWarningHandler;
+  });
+}
+
 ModelPtr CompileMjcf(const std::string& mjcf, const std::string& name) {
-  InstallErrorHandler();
+  InstallErrorHandlers();
   // MuJoCo 2.2 compiles XML from a file name; a virtual file system holds the text in memory.
   const std::string file = name.empty() ? "model.xml" : name;
   // mjVFS holds 2000 file names: too large for the stack.
@@ -38,7 +45,7 @@ ModelPtr CompileMjcf(const std::string& mjcf, const std::string& name) {
 }
 
 DataPtr MakeData(const mjModel* model) {
-  InstallErrorHandler();
+  InstallErrorHandlers();
   mjData* data = mj_makeData(model);
   if (data == nullptr) throw MujocoError("MuJoCo: cannot allocate model data");
   return DataPtr(data);

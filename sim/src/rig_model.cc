@@ -21,21 +21,38 @@ std::string Vec(const Eigen::Vector3d& v) {
   return fmt::format("{:.12g} {:.12g} {:.12g}", v.x(), v.y(), v.z());
 }
 
-// A ring of capsules: the visual of an annular plate.
-std::string CapsuleRing(const std::string& prefix, double radius, double z, double thickness,
-                        const std::string& rgba) {
-  constexpr int kSegments = 32;
-  std::string xml;
-  for (int k = 0; k < kSegments; ++k) {
-    const double a0 = 2 * kPi * k / kSegments;
-    const double a1 = 2 * kPi * (k + 1) / kSegments;
-    xml += fmt::format(
-        "      <geom name=\"{}_{}\" type=\"capsule\" size=\"{:.6g}\" fromto=\"{:.6g} {:.6g} {:.6g} "
-        "{:.6g} {:.6g} {:.6g}\" rgba=\"{}\" contype=\"0\" conaffinity=\"0\"/>\n",
-        prefix, k, thickness, radius * std::cos(a0), radius * std::sin(a0), z,
-        radius * std::cos(a1), radius * std::sin(a1), z, rgba);
+// The visual of an annular plate: a torus mesh asset and the geom that shows it. One mesh draws
+// several times faster than the ring of capsules it replaced (docs/benchmarks.md).
+struct Torus {
+  std::string asset;
+  std::string geom;
+};
+
+Torus TorusRing(const std::string& name, double radius, double z, double thickness,
+                const std::string& rgba, int group) {
+  constexpr int kAround = 48;
+  constexpr int kTube = 10;
+  std::string vertices;
+  std::string faces;
+  for (int i = 0; i < kAround; ++i) {
+    const double u = 2 * kPi * i / kAround;
+    for (int j = 0; j < kTube; ++j) {
+      const double v = 2 * kPi * j / kTube;
+      const double r = radius + thickness * std::cos(v);
+      vertices += fmt::format("{}{:.5g} {:.5g} {:.5g}", vertices.empty() ? "" : " ",
+                              r * std::cos(u), r * std::sin(u), z + thickness * std::sin(v));
+      // Two triangles per quad, counter-clockwise seen from outside.
+      const int a = i * kTube + j;
+      const int b = ((i + 1) % kAround) * kTube + j;
+      const int c = ((i + 1) % kAround) * kTube + (j + 1) % kTube;
+      const int d = i * kTube + (j + 1) % kTube;
+      faces += fmt::format("{}{} {} {} {} {} {}", faces.empty() ? "" : " ", a, b, c, a, c, d);
+    }
   }
-  return xml;
+  return {fmt::format("    <mesh name=\"{}\" vertex=\"{}\" face=\"{}\"/>\n", name, vertices, faces),
+          fmt::format("      <geom name=\"{}\" type=\"mesh\" mesh=\"{}\" rgba=\"{}\" group=\"{}\" "
+                      "contype=\"0\" conaffinity=\"0\"/>\n",
+                      name, name, rgba, group)};
 }
 
 void CheckSizes(const AsBuiltDeviations& d, int n) {
@@ -103,12 +120,15 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
                                 t + channel.spool_distance_m * std::cos(channel.encoder_tilt_rad));
     encoders += fmt::format(
         "    <body name=\"encoder_{0}\" pos=\"{1}\" quat=\"{2}\">\n"
-        "      <site name=\"B_{0}\" size=\"0.0008\" rgba=\"1 0.2 0.2 1\"/>\n"
+        "      <site name=\"B_{0}\" size=\"0.0008\" rgba=\"1 0.2 0.2 1\" group=\"{12}\"/>\n"
         "      <geom name=\"encoder_{0}_housing\" type=\"box\" size=\"0.012 0.012 0.015\" "
         "pos=\"{3:.6g} 0 {4:.6g}\" rgba=\"0.25 0.25 0.3 1\" contype=\"0\" conaffinity=\"0\"/>\n"
         "      <site name=\"{5}_bore\" type=\"cylinder\" size=\"{6:.6g} {7:.6g}\" pos=\"0 0 "
         "{7:.6g}\" "
         "rgba=\"0.9 0.9 0.2 0.35\"/>\n"
+        // The close-up: on the channel axis on the helmet side, looking into the outer face.
+        "      <camera name=\"channel_{0}\" pos=\"0 0 -0.02\" xyaxes=\"-1 0 0 0 1 0\" "
+        "fovy=\"15\"/>\n"
         "      <site name=\"{5}_spool\" pos=\"{8}\" size=\"0.0005\"/>\n"
         "      <body name=\"{5}_channel_in\" pos=\"0 0 {9:.12g}\">\n"
         "        <inertial pos=\"0 0 0\" mass=\"1e-5\" diaginertia=\"1e-12 1e-12 1e-12\"/>\n"
@@ -128,7 +148,7 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
         "      </body>\n"
         "    </body>\n",
         s.id, Vec(B), Quat(R), 0.006, t + 0.02, name, 0.5 * bore, 0.5 * t, Vec(spool), t,
-        -clearance, clearance);
+        -clearance, clearance, kCloseUpHiddenGroup);
     eyelets += fmt::format(
         "    <body name=\"{0}_eyelet\" pos=\"{1}\">\n"
         "      <site name=\"H_{2}\" size=\"0.0008\" rgba=\"0.2 0.4 1 1\"/>\n"
@@ -160,6 +180,13 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
     helmet_radius += s.p_helmet_H.head<2>().norm() / n;
     helmet_z += s.p_helmet_H.z() / n;
   }
+  const Torus imaging_ring =
+      TorusRing("imaging_ring", 0.150, ring_z + 0.02, 0.01, "0.6 0.65 0.7 0.5", 0);
+  const Torus ring_plate =
+      TorusRing("ring_plate", ring_radius, ring_z + channel.plate_thickness_m / 2, 0.004,
+                "0.55 0.6 0.65 1", kCloseUpHiddenGroup);
+  const Torus helmet_ring =
+      TorusRing("helmet_ring", helmet_radius, helmet_z, 0.003, "0.8 0.6 0.3 1", 0);
   return fmt::format(
       "<!-- Generated by pettwin from the rig geometry '{0}' (pettwin model). Do not edit. -->\n"
       "<mujoco model=\"pettwin_rig\">\n"
@@ -167,11 +194,16 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
       "  <option timestep=\"0.001\" jacobian=\"dense\">\n"
       "    <flag contact=\"disable\" gravity=\"disable\"/>\n"
       "  </option>\n"
-      "  <visual>\n    <global offwidth=\"1920\" offheight=\"1080\"/>\n  </visual>\n"
+      "  <visual>\n"
+      "    <global offwidth=\"{6}\" offheight=\"{7}\"/>\n"
+      "    <quality numslices=\"16\" numstacks=\"8\"/>\n"
+      "  </visual>\n"
+      "  <asset>\n{8}  </asset>\n"
       "  <worldbody>\n"
       "    <light name=\"top\" pos=\"0 0 1.0\" dir=\"0 0 -1\" diffuse=\"0.8 0.8 0.8\"/>\n"
-      "    <camera name=\"overview\" pos=\"0.45 -0.45 0.35\" xyaxes=\"0.707 0.707 0 -0.35 0.35 "
-      "0.87\"/>\n"
+      "    <camera name=\"overview\" pos=\"0.27 -0.27 0.22\" xyaxes=\"0.7071 0.7071 0 -0.3408 "
+      "0.3408 0.8762\"/>\n"
+      "    <camera name=\"side\" pos=\"0 -0.5 0.12\" xyaxes=\"1 0 0 0 0.158 0.9874\"/>\n"
       "    <body name=\"ring\" mocap=\"true\">\n"
       "{1}"
       "{2}"
@@ -179,18 +211,17 @@ std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& 
       "    <body name=\"helmet\" mocap=\"true\">\n"
       "      <geom name=\"helmet_shell\" type=\"ellipsoid\" size=\"0.1315 0.1075 0.10\" "
       "rgba=\"0.85 0.75 0.55 0.45\" contype=\"0\" conaffinity=\"0\"/>\n"
+      "      <camera name=\"follow\" mode=\"track\" pos=\"0.34 -0.2 0.09\" "
+      "xyaxes=\"0.5812 0.8137 0 -0.117 0.08358 0.9896\"/>\n"
       "{3}"
       "{4}"
       "    </body>\n"
       "  </worldbody>\n"
       "  <tendon>\n{5}  </tendon>\n"
       "</mujoco>\n",
-      nominal.name,
-      CapsuleRing("imaging_ring", 0.150, ring_z + 0.02, 0.01, "0.6 0.65 0.7 0.5") +
-          CapsuleRing("ring_plate", ring_radius, ring_z + channel.plate_thickness_m / 2, 0.004,
-                      "0.55 0.6 0.65 1"),
-      encoders, CapsuleRing("helmet_ring", helmet_radius, helmet_z, 0.003, "0.8 0.6 0.3 1"),
-      eyelets, tendons);
+      nominal.name, imaging_ring.geom + ring_plate.geom, encoders, helmet_ring.geom, eyelets,
+      tendons, kOffscreenWidth, kOffscreenHeight,
+      imaging_ring.asset + ring_plate.asset + helmet_ring.asset);
 }
 
 }  // namespace pettwin::sim

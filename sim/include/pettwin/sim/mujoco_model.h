@@ -24,10 +24,14 @@ struct DataDeleter {
 using ModelPtr = std::unique_ptr<mjModel, ModelDeleter>;
 using DataPtr = std::unique_ptr<mjData, DataDeleter>;
 
+// Makes MuJoCo's errors and warnings throw MujocoError; its own handlers print, write
+// MUJOCO_LOG.TXT and (for errors) wait for Enter. Idempotent.
+void InstallErrorHandlers();
+
 // Compiles MJCF text; `name` labels it in error messages. Throws MujocoError.
 ModelPtr CompileMjcf(const std::string& mjcf, const std::string& name);
 
-// Fresh data for `model`, after installing the throwing error handler.
+// Fresh data for `model`, after installing the throwing error handlers.
 DataPtr MakeData(const mjModel* model);
 
 // MuJoCo object id by name, or MujocoError naming what is missing.

@@ -44,9 +44,20 @@ struct AsBuiltTolerances {
 
 AsBuiltDeviations DrawAsBuilt(const AsBuiltTolerances& tolerances, int strings, std::uint64_t seed);
 
+// The offscreen buffer the model declares (<visual><global offwidth offheight>): the largest
+// frame the renderer draws.
+inline constexpr int kOffscreenWidth = 1920;
+inline constexpr int kOffscreenHeight = 1080;
+
+// Geom and site group of what the guide-channel close-up hides: the ring plate, which surrounds
+// the channels, and the B_i markers at the channel centres.
+inline constexpr int kCloseUpHiddenGroup = 1;
+
 // The rig as MJCF: a mocap ring body carrying the encoder bodies with their guide channels, a
 // mocap helmet body carrying the eyelets, and one spatial tendon `string_i` per string from the
-// spool through the channel's two faces to the measuring end. Metres and radians.
+// spool through the channel's two faces to the measuring end; cameras `overview`, `side`,
+// `follow` (tracks the helmet) and `channel_<id>` (each guide channel's close-up). Metres and
+// radians.
 std::string RigMjcf(const estimator::RigGeometry& nominal, const ChannelParams& channel,
                     const AsBuiltDeviations& as_built);
 

@@ -22,6 +22,9 @@ class RigTwin {
 
   int string_count() const { return static_cast<int>(tendon_ids_.size()); }
 
+  // MuJoCo's id of string i's tendon (rig order).
+  int tendon_id(int i) const { return tendon_ids_[i]; }
+
   // The relative pose last set: the truth the scoring compares against.
   const Eigen::Isometry3d& X_ring_helmet() const { return X_ring_helmet_; }
 

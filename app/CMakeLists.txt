@@ -4,11 +4,13 @@ add_library(pettwin_app
   src/ideal_sweep.cc
   src/model_commands.cc
   src/output_files.cc
+  src/render_command.cc
   src/run_command.cc
   src/scenario.cc
   src/solve_command.cc
   src/sweep.cc
   src/twin_sweep.cc
+  src/video_recorder.cc
 )
 add_library(pettwin::app ALIAS pettwin_app)
 target_include_directories(pettwin_app

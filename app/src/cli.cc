@@ -46,6 +46,21 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   run_cmd->add_option("scenario", scenario, "Scenario file (YAML); none: the built-in default");
   run_cmd->add_option("--out", out_dir, "Output folder (default: results/<scenario name>/)");
   run_cmd->add_option("--set", run.set, "Override a scenario key: --set key=value (repeatable)");
+  std::string video;
+  std::string run_size;
+  std::string run_camera;
+  double run_fps = 0;
+  auto* video_opt = run_cmd->add_option(
+      "--video", video, "Also write an H.264 MP4 of the twin (docs/rendering.md), e.g. out.mp4");
+  run_cmd->add_option("--size", run_size, "Video size WxH (scenario key video_size, 640x480)")
+      ->needs(video_opt);
+  auto* fps_opt =
+      run_cmd->add_option("--fps", run_fps, "Video frame rate (scenario key video_fps, 30)")
+          ->needs(video_opt);
+  run_cmd
+      ->add_option("--camera", run_camera,
+                   "overview, side, follow or channel[:N] (scenario key video_camera)")
+      ->needs(video_opt);
 
   RunOptions validate;
   std::string validate_file;
@@ -67,6 +82,25 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   model_cmd->add_flag("--as-built", model.as_built,
                       "The rig as built, with the scenario seed's deviations");
 
+  RenderOptions render;
+  std::string render_scenario;
+  std::string render_png;
+  std::string render_size;
+  std::string render_camera;
+  CLI::App* render_cmd =
+      cli.add_subcommand("render",
+                         "Run a scenario up to a time and write a PNG of the twin at that moment "
+                         "(docs/rendering.md)");
+  render_cmd->add_option("scenario", render_scenario,
+                         "Scenario file (YAML); none: the built-in default");
+  render_cmd->add_option("--at", render.at_s, "Run time in seconds (as in samples.csv)")
+      ->required();
+  render_cmd->add_option("--png", render_png, "PNG file to write")->required();
+  render_cmd->add_option("--size", render_size, "Picture size WxH (scenario key video_size)");
+  render_cmd->add_option("--camera", render_camera,
+                         "overview, side, follow or channel[:N] (scenario key video_camera)");
+  render_cmd->add_option("--set", render.scenario.set, "Override a scenario key: --set key=value");
+
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     cli.parse(reversed);
@@ -77,7 +111,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     // Subcommand help goes through the same path with a zero exit code.
     if (e.get_exit_code() == 0) {
       const CLI::App* sub = &cli;
-      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd}) {
+      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd, render_cmd}) {
         if (command->parsed()) sub = command;
       }
       out << sub->help();
@@ -104,8 +138,21 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       if (!model_out.empty()) model.scenario.out = model_out;
       return ModelCommand(model, out, err);
     }
+    const auto optional = [](const std::string& text) {
+      return text.empty() ? std::nullopt : std::optional<std::string>(text);
+    };
+    if (render_cmd->parsed()) {
+      if (!render_scenario.empty()) render.scenario.scenario = render_scenario;
+      render.png = render_png;
+      render.scenario.video_flags = {optional(render_size), std::nullopt, optional(render_camera)};
+      return RenderCommand(render, out, err);
+    }
     if (!scenario.empty()) run.scenario = scenario;
     if (!out_dir.empty()) run.out = out_dir;
+    if (!video.empty()) run.video = video;
+    run.video_flags = {optional(run_size),
+                       fps_opt->count() > 0 ? std::optional<double>(run_fps) : std::nullopt,
+                       optional(run_camera)};
     return RunCommand(run, out, err);
   } catch (const estimator::RigGeometryError& e) {
     fmt::print(err, "pettwin: rig geometry: {}\n", e.what());

@@ -7,7 +7,9 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/sweep.h"
+#include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/sim/encoder_model.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 
@@ -32,11 +34,15 @@ std::string PoseHeader(const char* which) {
 class Progress {
  public:
   explicit Progress(std::ostream& err) : err_(err), start_(Clock::now()) {}
-  void Update(int done, int total) {
+  void Update(int done, int total, const VideoRecorder* video) {
     const auto now = Clock::now();
     if (now - last_ < std::chrono::seconds(1)) return;
     last_ = now;
-    fmt::print(err_, "pettwin run: step {}/{} ({:.0f}%)\n", done, total, 100.0 * done / total);
+    fmt::print(err_, "pettwin run: step {}/{} ({:.0f}%)", done, total, 100.0 * done / total);
+    if (video != nullptr) {
+      fmt::print(err_, ", video {} frames ({:.1f} s)", video->frames(), video->duration_s());
+    }
+    fmt::print(err_, "\n");
   }
   double elapsed_s() const { return std::chrono::duration<double>(Clock::now() - start_).count(); }
 
@@ -64,7 +70,7 @@ class CsvLog {
 };
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& result,
-                               double wall_time_s) {
+                               double wall_time_s, const VideoRecorder* video) {
   nlohmann::ordered_json per_axis;
   for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
     per_axis[std::string(estimator::ToString(estimator::kAllAxes[a]))] = {
@@ -103,6 +109,11 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& resu
     }
     summary["offset_sweep"] = sweep;
     summary["best_offset_mm"] = result.best_offset_mm;
+  }
+  if (video != nullptr) {
+    summary["video"] = {{"path", video->path().string()},    {"frames", video->frames()},
+                        {"duration_s", video->duration_s()}, {"size", scenario.video_size},
+                        {"fps", scenario.video_fps},         {"camera", scenario.video_camera}};
   }
   return summary;
 }
@@ -147,11 +158,51 @@ ScenarioOverrides ParseOverrides(const std::vector<std::string>& set) {
   return overrides;
 }
 
+void ApplyVideoFlags(const VideoFlags& flags, Scenario* scenario) {
+  const auto checked = [](const char* flag, const std::string& value, auto parse) {
+    try {
+      parse(value);
+    } catch (const sim::RenderError& e) {
+      throw ScenarioError(std::string(flag) + " " + value + ": " + e.what());
+    }
+    return value;
+  };
+  if (flags.size) scenario->video_size = checked("--size", *flags.size, sim::ParseFrameSize);
+  if (flags.camera) {
+    scenario->video_camera = checked("--camera", *flags.camera, sim::ParseCameraPreset);
+  }
+  if (flags.fps) {
+    if (!(*flags.fps > 0 && *flags.fps <= sim::VideoWriter::kMaxFps)) {
+      throw ScenarioError(fmt::format("--fps {}: must lie in (0, {}] frames per second", *flags.fps,
+                                      sim::VideoWriter::kMaxFps));
+    }
+    scenario->video_fps = *flags.fps;
+  }
+}
+
 }  // namespace
 
 Scenario ResolveScenario(const RunOptions& options) {
   const ScenarioOverrides overrides = ParseOverrides(options.set);
-  return options.scenario ? LoadScenario(*options.scenario, overrides) : DefaultScenario(overrides);
+  Scenario scenario =
+      options.scenario ? LoadScenario(*options.scenario, overrides) : DefaultScenario(overrides);
+  ApplyVideoFlags(options.video_flags, &scenario);
+  return scenario;
+}
+
+sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator::RigGeometry& rig) {
+  sim::RenderSettings settings;
+  settings.size = sim::ParseFrameSize(scenario.video_size);
+  settings.camera = scenario.video_camera;
+  settings.ghost_error_scale = scenario.video_ghost_scale;
+  settings.string_range_m = sim::EncoderModelParams{}.range_m;
+  const int id = sim::ParseCameraPreset(scenario.video_camera).channel_string_id;
+  if (id != 0 && std::none_of(rig.strings.begin(), rig.strings.end(),
+                              [id](const auto& s) { return s.id == id; })) {
+    throw ScenarioError(fmt::format("video_camera: {}: the rig '{}' has no string {}",
+                                    scenario.video_camera, rig.name, id));
+  }
+  return settings;
 }
 
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) {
@@ -160,6 +211,16 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   const std::filesystem::path dir =
       options.out ? *options.out : std::filesystem::path("results") / scenario.name;
+  // The video's file opens (as a temporary beside it) before the results folder: a bad path
+  // stops the run with nothing written.
+  std::optional<VideoRecorder> video;
+  if (options.video) {
+    if (scenario.kind == ScenarioKind::kIdealRigSweep) {
+      throw ScenarioError("--video: kind ideal_rig_sweep has no twin to film");
+    }
+    video.emplace(
+        VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
+  }
 
   std::error_code error;
   std::filesystem::create_directories(dir, error);
@@ -203,8 +264,16 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
                               PoseColumns(s.X_ring_helmet_est),
                               s.delivered ? estimator::ToString(s.fk.status) : "dropped"));
   };
-  callbacks.on_progress = [&](int done, int total) { progress.Update(done, total); };
+  callbacks.on_progress = [&](int done, int total) {
+    progress.Update(done, total, video ? &*video : nullptr);
+  };
   callbacks.stop_requested = [] { return InterruptGuard::requested(); };
+  if (video) {
+    callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& twin,
+                                  const sim::RenderOverlay& overlay) {
+      video->Offer(t_s, twin, overlay);
+    };
+  }
 
   SweepResult result;
   try {
@@ -218,13 +287,26 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
                                                                      {"error", e.what()}}
                                                       .dump(2) +
                                                   "\n");
-    fmt::print(err, "pettwin run: failed: {}; logs so far in {}\n", e.what(), dir.string());
+    fmt::print(err, "pettwin run: failed: {}; logs so far in {}{}\n", e.what(), dir.string(),
+               video ? ", no video" : "");
     return kExitFailed;
   }
 
+  // Interrupted or not, the video so far becomes a complete MP4.
+  const bool no_frames = video && !video->Finish();
+  if (no_frames) video.reset();
   const double wall_time_s = progress.elapsed_s();
-  WriteFileAtomically(dir / "summary.json", Summary(scenario, result, wall_time_s).dump(2) + "\n");
+  WriteFileAtomically(
+      dir / "summary.json",
+      Summary(scenario, result, wall_time_s, video ? &*video : nullptr).dump(2) + "\n");
   PrintTables(out, scenario, result);
+  if (video) {
+    fmt::print(err, "pettwin run: video {}: {} frames, {:.2f} s at {} fps, {}, camera {}{}\n",
+               video->path().string(), video->frames(), video->duration_s(), scenario.video_fps,
+               scenario.video_size, scenario.video_camera,
+               result.interrupted ? ", up to the interruption" : "");
+  }
+  if (no_frames) fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   if (result.interrupted) {
     fmt::print(err,
                "pettwin run: interrupted by signal {} after {} steps; {} holds complete "

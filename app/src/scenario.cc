@@ -10,6 +10,8 @@
 #include <sstream>
 #include <vector>
 
+#include "pettwin/sim/renderer.h"
+#include "pettwin/sim/video_writer.h"
 #include "src/parse_number.h"
 
 namespace pettwin::app {
@@ -156,6 +158,37 @@ const std::vector<Field>& Fields() {
       Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm, Check::kNonNegative),
       Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg, Check::kNonNegative),
       Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm, Check::kNonNegative),
+      {"video_size",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         try {
+           sim::ParseFrameSize(v);
+         } catch (const sim::RenderError& e) {
+           Fail(o, e.what());
+         }
+         s.video_size = v;
+       },
+       [](const Scenario& s) { return s.video_size; }},
+      {"video_fps",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         const double fps = ToNumber(v, o);
+         if (!(fps > 0 && fps <= sim::VideoWriter::kMaxFps)) {
+           Fail(o, fmt::format("must lie in (0, {}] frames per second, got '{}'",
+                               sim::VideoWriter::kMaxFps, v));
+         }
+         s.video_fps = fps;
+       },
+       [](const Scenario& s) { return fmt::format("{}", s.video_fps); }},
+      {"video_camera",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         try {
+           sim::ParseCameraPreset(v);
+         } catch (const sim::RenderError& e) {
+           Fail(o, e.what());
+         }
+         s.video_camera = v;
+       },
+       [](const Scenario& s) { return s.video_camera; }},
+      Number("video_ghost_scale", &Scenario::video_ghost_scale, Check::kPositive),
   };
   return fields;
 }

@@ -194,6 +194,14 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
       break;
     }
     const Eigen::Isometry3d start = X_now;
+    sim::RenderOverlay overlay;
+    if (callbacks.on_twin_state) {
+      const bool deg = estimator::IsRotation(poses[k].axis);
+      overlay.caption =
+          fmt::format("{} '{}', step {}/{}: {} {:+g} {}", ToString(scenario.kind), scenario.name,
+                      k + 1, poses.size(), estimator::ToString(poses[k].axis),
+                      poses[k].displacement, deg ? "deg" : "mm");
+    }
     for (int j = 0; j < per_step; ++j) {
       // Move in the first half of the step, hold in the second.
       const double alpha = std::min(1.0, (j + 1.0) / (0.5 * per_step));
@@ -219,6 +227,10 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
       sample.X_ring_helmet_est = estimate;
       ++result.samples;
       callbacks.on_sample(sample);
+      if (callbacks.on_twin_state) {
+        overlay.X_ring_helmet_est = estimate;
+        callbacks.on_twin_state(time_s, twin, overlay);
+      }
       time_s += dt;
     }
     StepResult step;

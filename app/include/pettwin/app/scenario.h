@@ -76,6 +76,12 @@ struct Scenario {
   double helmet_tolerance_mm = 0.3;
   double mount_tolerance_deg = 1;
   double bore_tolerance_mm = 0.05;
+
+  // Pictures of twin runs (pettwin run --video, pettwin render; docs/rendering.md).
+  std::string video_size = "640x480";
+  double video_fps = 30;
+  std::string video_camera = "overview";  // overview | side | follow | channel[:N]
+  double video_ghost_scale = 10;          // the estimate's ghost shows its error this many times
 };
 
 std::string ToString(ScenarioKind kind);

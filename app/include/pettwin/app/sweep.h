@@ -9,6 +9,8 @@
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose_error.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/sim/renderer.h"
+#include "pettwin/sim/rig_twin.h"
 
 namespace pettwin::app {
 
@@ -74,6 +76,9 @@ struct SweepCallbacks {
   std::function<void(const TwinSample&)> on_sample;  // twin runs only
   std::function<void(int done, int total)> on_progress;
   std::function<bool()> stop_requested;  // polled before each step
+  // Twin runs, optional: the twin after each sample and what the run knows beyond it, for
+  // pictures (VideoRecorder::Offer).
+  std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
 };
 
 // Steps of the sweep (and the 1 kHz samples a twin run logs).

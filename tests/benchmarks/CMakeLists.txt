@@ -18,3 +18,9 @@ target_link_libraries(twin_benchmark PRIVATE pettwin::sim benchmark::benchmark p
 target_compile_definitions(twin_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 add_test(NAME Benchmark.TwinRuns COMMAND twin_benchmark --benchmark_min_time=0.01)
 set_tests_properties(Benchmark.TwinRuns PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+add_executable(render_benchmark render_benchmark.cc)
+target_link_libraries(render_benchmark PRIVATE pettwin::sim benchmark::benchmark pettwin::warnings)
+target_compile_definitions(render_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+add_test(NAME Benchmark.RenderRuns COMMAND render_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.RenderRuns PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

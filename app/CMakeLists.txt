@@ -5,6 +5,7 @@ add_library(pettwin_app
   src/import_command.cc
   src/model_commands.cc
   src/output_files.cc
+  src/render_command.cc
   src/run_command.cc
   src/run_logs.cc
   src/scenario.cc
@@ -12,6 +13,7 @@ add_library(pettwin_app
   src/twin_setup.cc
   src/sweep.cc
   src/twin_sweep.cc
+  src/video_recorder.cc
   src/walk.cc
   src/walk_command.cc
 )

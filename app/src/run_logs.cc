@@ -28,12 +28,12 @@ std::string PoseHeader(const char* which) {
 
 Progress::Progress(std::ostream& err) : err_(err), start_(Clock::now()), last_(start_) {}
 
-void Progress::Update(double done, double total, const char* what) {
+void Progress::Update(double done, double total, const char* what, const std::string& extra) {
   const auto now = Clock::now();
   if (now - last_ < std::chrono::seconds(1)) return;
   last_ = now;
-  fmt::print(err_, "pettwin run: {:g}/{:g} {} ({:.0f}%)\n", done, total, what,
-             100.0 * done / total);
+  fmt::print(err_, "pettwin run: {:g}/{:g} {} ({:.0f}%){}\n", done, total, what,
+             100.0 * done / total, extra);
 }
 
 double Progress::elapsed_s() const {
@@ -63,14 +63,14 @@ void PrintSolves(std::ostream& out, const SolveStats& fk) {
 }
 
 int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
-                  const std::string& what, std::ostream& err) {
+                  const std::string& what, std::ostream& err, const std::string& extra) {
   WriteFileAtomically(dir / "summary.json", nlohmann::ordered_json{{"scenario", scenario.name},
                                                                    {"seed", scenario.seed},
                                                                    {"status", "failed"},
                                                                    {"error", what}}
                                                     .dump(2) +
                                                 "\n");
-  fmt::print(err, "pettwin run: failed: {}; logs so far in {}\n", what, dir.string());
+  fmt::print(err, "pettwin run: failed: {}; logs so far in {}{}\n", what, dir.string(), extra);
   return kExitFailed;
 }
 

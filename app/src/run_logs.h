@@ -21,8 +21,8 @@ std::string PoseHeader(const char* which);
 class Progress {
  public:
   explicit Progress(std::ostream& err);
-  // `what`: "step" or "s", printed after the numbers.
-  void Update(double done, double total, const char* what);
+  // `what`: "steps" or "s of motion", printed after the numbers; `extra` ends the line.
+  void Update(double done, double total, const char* what, const std::string& extra = "");
   double elapsed_s() const;
 
  private:
@@ -46,7 +46,8 @@ nlohmann::ordered_json FkJson(const SolveStats& fk);
 void PrintSolves(std::ostream& out, const SolveStats& fk);
 
 // A run that threw: the logs so far stay, and the summary says it failed and why.
+// `extra` ends the message (what else was lost).
 int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
-                  const std::string& what, std::ostream& err);
+                  const std::string& what, std::ostream& err, const std::string& extra = "");
 
 }  // namespace pettwin::app

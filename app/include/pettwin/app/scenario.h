@@ -100,6 +100,12 @@ struct Scenario {
   double helmet_width_mm = 215;
   double helmet_sphere_mm = 250;
   double clearance_margin_mm = 3;
+
+  // Pictures of twin runs (pettwin run --video, pettwin render; docs/rendering.md).
+  std::string video_size = "640x480";
+  double video_fps = 30;
+  std::string video_camera = "overview";  // overview | side | follow | channel[:N]
+  double video_ghost_scale = 10;          // the estimate's ghost shows its error this many times
 };
 
 std::string ToString(ScenarioKind kind);

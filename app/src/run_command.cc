@@ -52,11 +52,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& resu
     summary["offset_sweep"] = sweep;
     summary["best_offset_mm"] = result.best_offset_mm;
   }
-  if (video != nullptr) {
-    summary["video"] = {{"path", video->path().string()},    {"frames", video->frames()},
-                        {"duration_s", video->duration_s()}, {"size", scenario.video_size},
-                        {"fps", scenario.video_fps},         {"camera", scenario.video_camera}};
-  }
+  if (video != nullptr) summary["video"] = VideoJson(scenario, *video);
   return summary;
 }
 
@@ -171,7 +167,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   // A summary from an earlier run in the same folder must not pass for this one's.
   std::filesystem::remove(dir / "summary.json", error);
   WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
-  if (motion) return RunWalkScenario(scenario, rig, *motion, dir, out, err);
+  if (motion) return RunWalkScenario(scenario, rig, *motion, dir, video, out, err);
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +
@@ -236,12 +232,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
       dir / "summary.json",
       Summary(scenario, result, wall_time_s, video ? &*video : nullptr).dump(2) + "\n");
   PrintTables(out, scenario, result);
-  if (video) {
-    fmt::print(err, "pettwin run: video {}: {} frames, {:.2f} s at {} fps, {}, camera {}{}\n",
-               video->path().string(), video->frames(), video->duration_s(), scenario.video_fps,
-               scenario.video_size, scenario.video_camera,
-               result.interrupted ? ", up to the interruption" : "");
-  }
+  if (video) ReportVideo(err, scenario, *video, result.interrupted);
   if (no_frames) fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   if (result.interrupted) {
     fmt::print(err,

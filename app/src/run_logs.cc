@@ -62,6 +62,20 @@ void PrintSolves(std::ostream& out, const SolveStats& fk) {
              fk.iterations_mean(), fk.iterations_max, fk.failures);
 }
 
+nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video) {
+  return {{"path", video.path().string()},    {"frames", video.frames()},
+          {"duration_s", video.duration_s()}, {"size", scenario.video_size},
+          {"fps", scenario.video_fps},        {"camera", scenario.video_camera}};
+}
+
+void ReportVideo(std::ostream& err, const Scenario& scenario, const VideoRecorder& video,
+                 bool interrupted) {
+  fmt::print(err, "pettwin run: video {}: {} frames, {:.2f} s at {} fps, {}, camera {}{}\n",
+             video.path().string(), video.frames(), video.duration_s(), scenario.video_fps,
+             scenario.video_size, scenario.video_camera,
+             interrupted ? ", up to the interruption" : "");
+}
+
 int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
                   const std::string& what, std::ostream& err, const std::string& extra) {
   WriteFileAtomically(dir / "summary.json", nlohmann::ordered_json{{"scenario", scenario.name},

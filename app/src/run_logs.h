@@ -10,6 +10,7 @@
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/app/sweep.h"
+#include "pettwin/app/video_recorder.h"
 
 namespace pettwin::app {
 
@@ -44,6 +45,11 @@ class CsvLog {
 
 nlohmann::ordered_json FkJson(const SolveStats& fk);
 void PrintSolves(std::ostream& out, const SolveStats& fk);
+
+// summary.json's `video` entry, and the line that reports the MP4 on stderr.
+nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video);
+void ReportVideo(std::ostream& err, const Scenario& scenario, const VideoRecorder& video,
+                 bool interrupted);
 
 // A run that threw: the logs so far stay, and the summary says it failed and why.
 // `extra` ends the message (what else was lost).

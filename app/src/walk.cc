@@ -1,5 +1,7 @@
 #include "pettwin/app/walk.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
@@ -92,6 +94,9 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
   std::vector<control::SafetyEvent> events;
   bool touching = false;
   result.min_clearance_m = std::numeric_limits<double>::infinity();
+  const std::string caption =
+      fmt::format("walk '{}': {}, {} ms loop, {}", scenario.name, motion.source,
+                  scenario.loop_latency_ms, scenario.predictor);
   for (long k = 0; k < cycles; ++k) {
     if (k % 100 == 0 && callbacks.stop_requested()) {
       result.interrupted = true;
@@ -146,6 +151,13 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
     if (sample.clearance_m < 0 && !touching) ++result.collisions;
     touching = sample.clearance_m < 0;
 
+    if (callbacks.on_twin_state) {
+      sim::RenderOverlay overlay;
+      overlay.X_ring_helmet_est = estimate;
+      overlay.clearance_mm = sample.clearance_m * 1e3;
+      overlay.caption = caption;
+      callbacks.on_twin_state(t, built.twin, overlay);
+    }
     sample.counts_by_string.resize(rig.string_count());
     for (int i = 0; i < rig.string_count(); ++i) {
       sample.counts_by_string[i] =

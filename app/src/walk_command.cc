@@ -21,7 +21,8 @@ namespace {
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
-                               const WalkResult& r, double wall_time_s) {
+                               const WalkResult& r, double wall_time_s,
+                               const VideoRecorder* video) {
   nlohmann::ordered_json events;
   int total = 0;
   for (int c = 0; c < control::kSafetyConditionCount; ++c) {
@@ -30,7 +31,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
     total += count;
   }
   events["total"] = total;
-  return {
+  nlohmann::ordered_json summary = {
       {"scenario", scenario.name},
       {"kind", ToString(scenario.kind)},
       {"seed", scenario.seed},
@@ -62,6 +63,8 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
                                                 : nlohmann::ordered_json(r.robot_stopped_s)},
       {"realtime_factor", wall_time_s > 0 ? r.samples / scenario.sample_rate_hz / wall_time_s : 0},
   };
+  if (video != nullptr) summary["video"] = VideoJson(scenario, *video);
+  return summary;
 }
 
 void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& motion,
@@ -141,8 +144,8 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
 }
 
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                    const HeadMotion& motion, const std::filesystem::path& dir, std::ostream& out,
-                    std::ostream& err) {
+                    const HeadMotion& motion, const std::filesystem::path& dir,
+                    std::optional<VideoRecorder>& video, std::ostream& out, std::ostream& err) {
   std::string counts_header;
   for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
   CsvLog samples(dir / "samples.csv", "time_s,delivered" + counts_header + "," +
@@ -175,17 +178,30 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
     progress.Update(done_s, total_s, "s of motion");
   };
   callbacks.stop_requested = [] { return InterruptGuard::requested(); };
+  if (video) {
+    callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& twin,
+                                  const sim::RenderOverlay& overlay) {
+      video->Offer(t_s, twin, overlay);
+    };
+  }
 
   WalkResult result;
   try {
     result = RunWalk(scenario, rig, motion, callbacks);
   } catch (const std::exception& e) {
-    return ReportFailure(scenario, dir, e.what(), err);
+    return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
+  }
+  // Interrupted or not, the video so far becomes a complete MP4.
+  if (video && !video->Finish()) {
+    video.reset();
+    fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   }
   const double wall_time_s = progress.elapsed_s();
-  const nlohmann::ordered_json summary = Summary(scenario, motion, result, wall_time_s);
+  const nlohmann::ordered_json summary =
+      Summary(scenario, motion, result, wall_time_s, video ? &*video : nullptr);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTable(out, scenario, motion, result, summary["realtime_factor"].get<double>());
+  if (video) ReportVideo(err, scenario, *video, result.interrupted);
   if (result.interrupted) {
     fmt::print(err,
                "pettwin run: interrupted by signal {} at {:.3f} s of motion; {} holds complete "

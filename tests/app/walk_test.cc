@@ -135,6 +135,17 @@ TEST(WalkCommand, SameSeedSameRun) {
   EXPECT_EQ(ReadText(a.path() / "samples.csv"), ReadText(b.path() / "samples.csv"));
 }
 
+TEST(WalkCommand, WritesAVideoOfTheWalk) {
+  TempDir dir;
+  const auto mp4 = dir.path() / "walk.mp4";
+  const nlohmann::json summary =
+      RunSynthetic(dir, {"--set", "duration_s=1", "--video", mp4.string(), "--size", "320x240"});
+  ASSERT_TRUE(summary.contains("video"));
+  // 1 s of motion at 30 fps.
+  EXPECT_NEAR(summary["video"]["frames"].get<int>(), 30, 1);
+  EXPECT_GT(std::filesystem::file_size(mp4), 1000u);
+}
+
 TEST(WalkCommand, BadMotionFileNamesItAndWritesNothing) {
   TempDir dir;
   const auto motion = dir.path() / "head.csv";

@@ -10,6 +10,7 @@
 #include "pettwin/control/ring_compensation.h"
 #include "pettwin/control/safety_monitor.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/sim/renderer.h"
 
 namespace pettwin::app {
 
@@ -60,6 +61,8 @@ struct WalkCallbacks {
   std::function<void(const control::SafetyEvent&)> on_event;
   std::function<void(double done_s, double total_s)> on_progress;
   std::function<bool()> stop_requested;
+  // Optional: the twin after each cycle, with what the picture shows beside it (video).
+  std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
 };
 
 // The parameters the scenario gives the controller, predictor and safety monitor.

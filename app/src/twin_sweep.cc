@@ -1,8 +1,6 @@
 #include <fmt/format.h>
 
-#include <array>
 #include <cmath>
-#include <random>
 #include <stdexcept>
 
 #include "pettwin/app/sweep.h"

@@ -1,5 +1,6 @@
 #include "pettwin/hw/fpga_protocol.h"
 
+#include <algorithm>
 #include <cmath>
 
 namespace pettwin::hw {
@@ -83,6 +84,17 @@ EncodeStatus IntoVector(std::size_t capacity, std::vector<std::uint8_t>* out, Bu
 bool CrcMatches(std::uint32_t stored, std::span<const std::uint8_t> covered, CrcCheck check) {
   if (stored == 0 && check == CrcCheck::kZeroOrValid) return true;
   return stored == Crc32Bzip2(covered);
+}
+
+void PutExtra(const ExtraData& extra, std::uint8_t* out) {
+  out[0] = extra.flags;
+  out[1] = extra.generation;
+  out[2] = extra.glitches;
+  out[3] = extra.packet_errors;
+  out[4] = static_cast<std::uint8_t>(extra.receive_ticks >> 8);
+  out[5] = static_cast<std::uint8_t>(extra.receive_ticks);
+  out[6] = static_cast<std::uint8_t>(extra.total_ticks >> 8);
+  out[7] = static_cast<std::uint8_t>(extra.total_ticks);
 }
 
 ExtraData DecodeExtra(const std::uint8_t* in) {
@@ -375,6 +387,133 @@ DecodeStatus DecodeBlockReadResponse(std::span<const std::uint8_t> datagram,
   return DecodeStatus::kOk;
 }
 
+// --- The board's side ---
+
+DecodeStatus DecodeRequest(std::span<const std::uint8_t> datagram, CrcCheck crc, Request* request) {
+  // The tcode fixes the size, so it is the one field read before the size and CRC checks.
+  if (datagram.size() < kControlBytes + 4) return DecodeStatus::kTooShort;
+  const std::uint8_t* packet = datagram.data() + kControlBytes;
+  const std::uint32_t q0 = GetQuadlet(packet);
+  const auto tcode = static_cast<TransactionCode>((q0 >> 4) & 0xF);
+  std::size_t expected = 0;
+  std::size_t header_bytes = 16;  // covered by the header CRC
+  switch (tcode) {
+    case TransactionCode::kQuadletRead:
+      expected = kQuadletReadRequestBytes;
+      header_bytes = kHeaderBytes;
+      break;
+    case TransactionCode::kQuadletWrite:
+      expected = kQuadletWriteRequestBytes;
+      break;
+    case TransactionCode::kBlockRead:
+      expected = kBlockReadRequestBytes;
+      break;
+    case TransactionCode::kBlockWrite:
+      if (datagram.size() < kBlockReadRequestBytes) return DecodeStatus::kTooShort;
+      expected = BlockWriteRequestBytes(GetQuadlet(packet + 12) >> 16);
+      break;
+    default:
+      return DecodeStatus::kWrongTransaction;
+  }
+  const DecodeStatus size_status = CheckSize(datagram.size(), expected);
+  if (size_status != DecodeStatus::kOk) return size_status;
+  if (!CrcMatches(GetQuadlet(packet + header_bytes), datagram.subspan(kControlBytes, header_bytes),
+                  crc)) {
+    return DecodeStatus::kBadHeaderCrc;
+  }
+  const std::uint32_t q1 = GetQuadlet(packet + 4);
+  const auto destination = static_cast<std::uint16_t>(q0 >> 16);
+  const auto source = static_cast<std::uint16_t>(q1 >> 16);
+  if ((destination & kBusIdBits) != kBusIdBits) return DecodeStatus::kWrongDestination;
+  if ((source & kBusIdBits) != kBusIdBits) return DecodeStatus::kWrongSource;
+  if ((datagram[0] & ~kNoForwardFlag) != 0 || (q0 & 0x30F) != 0 || (q1 & 0xFFFF) != 0) {
+    return DecodeStatus::kReservedBitsSet;
+  }
+  Request decoded;
+  decoded.no_forward = (datagram[0] & kNoForwardFlag) != 0;
+  decoded.generation = datagram[1];
+  decoded.node = static_cast<std::uint8_t>(destination & 0x3F);
+  decoded.label = static_cast<std::uint8_t>((q0 >> 10) & 0x3F);
+  decoded.tcode = tcode;
+  decoded.source_id = source;
+  decoded.address = GetQuadlet(packet + 8);
+  if (tcode == TransactionCode::kQuadletWrite) decoded.value = GetQuadlet(packet + 12);
+  if (tcode == TransactionCode::kBlockRead || tcode == TransactionCode::kBlockWrite) {
+    const std::uint32_t q3 = GetQuadlet(packet + 12);
+    decoded.data_bytes = q3 >> 16;
+    if (!ValidBlockLength(decoded.data_bytes) || (q3 & 0xFFFF) != 0) {
+      return DecodeStatus::kWrongLength;
+    }
+  }
+  if (tcode == TransactionCode::kBlockWrite) {
+    decoded.data = datagram.subspan(kControlBytes + 20, decoded.data_bytes);
+    if (!CrcMatches(GetQuadlet(packet + 20 + decoded.data_bytes), decoded.data, crc)) {
+      return DecodeStatus::kBadDataCrc;
+    }
+  }
+  *request = decoded;
+  return DecodeStatus::kOk;
+}
+
+namespace {
+
+EncodeStatus CheckReply(const ReplyHeader& header) {
+  if (header.node > kBroadcastNode) return EncodeStatus::kBadNode;
+  if (header.label > kMaxLabel) return EncodeStatus::kBadLabel;
+  return EncodeStatus::kOk;
+}
+
+// Writes q0..q2 of a reply.
+void PutReplyHeader(const ReplyHeader& header, TransactionCode tcode, std::uint8_t* out) {
+  PutQuadlet(static_cast<std::uint32_t>(header.destination) << 16 |
+                 static_cast<std::uint32_t>(header.label) << 10 |
+                 static_cast<std::uint32_t>(tcode) << 4,
+             out);
+  PutQuadlet(static_cast<std::uint32_t>(kBusIdBits | header.node) << 16, out + 4);  // rcode 0
+  PutQuadlet(0, out + 8);
+}
+
+void PutReplyCrc(bool with_crc, const std::uint8_t* begin, std::size_t count, std::uint8_t* out) {
+  PutQuadlet(with_crc ? Crc32Bzip2(std::span<const std::uint8_t>(begin, count)) : 0, out);
+}
+
+}  // namespace
+
+EncodeStatus EncodeQuadletReadResponse(const ReplyHeader& header, std::uint32_t data,
+                                       std::span<std::uint8_t> out, std::size_t* size) {
+  EncodeStatus status = CheckReply(header);
+  if (status == EncodeStatus::kOk && out.size() < kQuadletReadResponseBytes) {
+    status = EncodeStatus::kBufferTooSmall;
+  }
+  if (status != EncodeStatus::kOk) return Finish(status, 0, size);
+  std::uint8_t* packet = out.data();
+  PutReplyHeader(header, TransactionCode::kQuadletReadResponse, packet);
+  PutQuadlet(data, packet + 12);
+  PutReplyCrc(header.crc, packet, 16, packet + 16);
+  PutExtra(header.extra, packet + 20);
+  return Finish(status, kQuadletReadResponseBytes, size);
+}
+
+EncodeStatus EncodeBlockReadResponse(const ReplyHeader& header, std::span<const std::uint8_t> data,
+                                     std::span<std::uint8_t> out, std::size_t* size) {
+  EncodeStatus status = CheckReply(header);
+  if (status == EncodeStatus::kOk && !ValidBlockLength(data.size())) {
+    status = EncodeStatus::kBadLength;
+  }
+  if (status == EncodeStatus::kOk && out.size() < BlockReadResponseBytes(data.size())) {
+    status = EncodeStatus::kBufferTooSmall;
+  }
+  if (status != EncodeStatus::kOk) return Finish(status, 0, size);
+  std::uint8_t* packet = out.data();
+  PutReplyHeader(header, TransactionCode::kBlockReadResponse, packet);
+  PutQuadlet(static_cast<std::uint32_t>(data.size()) << 16, packet + 12);
+  PutReplyCrc(header.crc, packet, 16, packet + 16);
+  std::copy(data.begin(), data.end(), packet + 20);
+  PutReplyCrc(header.crc, packet + 20, data.size(), packet + 20 + data.size());
+  PutExtra(header.extra, packet + 24 + data.size());
+  return Finish(status, BlockReadResponseBytes(data.size()), size);
+}
+
 // --- Real-time block ---
 
 namespace {
@@ -395,17 +534,21 @@ std::size_t PositionGroup(const RtBlockLayout& layout) {
   return 4 + static_cast<std::size_t>(first_group);
 }
 
+// Quadlets of the standard block, where the latch quadlets of the extension begin.
+std::size_t StandardQuadlets(const RtBlockLayout& layout) {
+  const auto nm = static_cast<std::size_t>(layout.motor_count);
+  const auto ne = static_cast<std::size_t>(layout.encoder_count);
+  return layout.revision == RtRevision::kRev8Plus ? 4 + 2 * nm + 5 * ne : 4 + 6 * ne;
+}
+
 constexpr std::uint32_t kPositionReservedBits = 0x8E000000u;  // bits 31 and 27..25
 
 }  // namespace
 
 std::size_t RtBlockBytes(const RtBlockLayout& layout) {
   if (!ValidLayout(layout)) return 0;
-  const auto nm = static_cast<std::size_t>(layout.motor_count);
-  const auto ne = static_cast<std::size_t>(layout.encoder_count);
-  const std::size_t quadlets =
-      layout.revision == RtRevision::kRev8Plus ? 4 + 2 * nm + 5 * ne : 4 + 6 * ne;
-  return 4 * quadlets;
+  const std::size_t latch = layout.index_latch ? static_cast<std::size_t>(layout.encoder_count) : 0;
+  return 4 * (StandardQuadlets(layout) + latch);
 }
 
 DecodeStatus DecodeRtBlock(std::span<const std::uint8_t> payload, const RtBlockLayout& layout,
@@ -418,11 +561,13 @@ DecodeStatus DecodeRtBlock(std::span<const std::uint8_t> payload, const RtBlockL
   const bool rev8 = layout.revision == RtRevision::kRev8Plus;
   const auto ne = static_cast<std::size_t>(layout.encoder_count);
   const std::size_t position = PositionGroup(layout);
-  if (rev8) {
-    for (std::size_t i = 0; i < ne; ++i) {
-      if ((QuadletAt(payload, position + i) & kPositionReservedBits) != 0) {
-        return DecodeStatus::kReservedBitsSet;
-      }
+  const std::size_t latch = StandardQuadlets(layout);
+  for (std::size_t i = 0; i < ne; ++i) {
+    if (rev8 && (QuadletAt(payload, position + i) & kPositionReservedBits) != 0) {
+      return DecodeStatus::kReservedBitsSet;
+    }
+    if (layout.index_latch && (QuadletAt(payload, latch + i) & kIndexLatchReservedBits) != 0) {
+      return DecodeStatus::kReservedBitsSet;
     }
   }
 
@@ -433,6 +578,7 @@ DecodeStatus DecodeRtBlock(std::span<const std::uint8_t> payload, const RtBlockL
   decoded.digital_inputs = QuadletAt(payload, 2);
   decoded.temperature = QuadletAt(payload, 3);
   decoded.has_levels = rev8;
+  decoded.has_index_latch = layout.index_latch;
   decoded.encoder_count = layout.encoder_count;
   for (std::size_t i = 0; i < ne; ++i) {
     RtEncoderChannel& channel = decoded.encoders[i];
@@ -448,9 +594,47 @@ DecodeStatus DecodeRtBlock(std::span<const std::uint8_t> payload, const RtBlockL
     channel.qtr1 = QuadletAt(payload, position + 2 * ne + i);
     channel.qtr5 = QuadletAt(payload, position + 3 * ne + i);
     channel.running = QuadletAt(payload, position + 4 * ne + i);
+    if (layout.index_latch) channel.index_latch = QuadletAt(payload, latch + i);
   }
   *block = decoded;
   return DecodeStatus::kOk;
+}
+
+EncodeStatus EncodeRtBlock(const RtBlock& block, const RtBlockLayout& layout,
+                           std::span<std::uint8_t> out, std::size_t* size) {
+  const std::size_t bytes = RtBlockBytes(layout);
+  if (bytes == 0) return Finish(EncodeStatus::kBadLength, 0, size);
+  if (block.elapsed_ticks < 1 || block.elapsed_ticks > std::uint64_t{1} << 32) {
+    return Finish(EncodeStatus::kBadValue, 0, size);
+  }
+  const bool rev8 = layout.revision == RtRevision::kRev8Plus;
+  const auto ne = static_cast<std::size_t>(layout.encoder_count);
+  for (std::size_t i = 0; i < ne; ++i) {
+    const RtEncoderChannel& channel = block.encoders[i];
+    if ((rev8 && (channel.raw & kPositionReservedBits) != 0) ||
+        (layout.index_latch && (channel.index_latch & kIndexLatchReservedBits) != 0)) {
+      return Finish(EncodeStatus::kBadValue, 0, size);
+    }
+  }
+  if (out.size() < bytes) return Finish(EncodeStatus::kBufferTooSmall, 0, size);
+  std::uint8_t* q = out.data();
+  std::fill(q, q + bytes, std::uint8_t{0});
+  PutQuadlet(static_cast<std::uint32_t>(block.elapsed_ticks - 1), q);
+  PutQuadlet(block.status, q + 4);
+  PutQuadlet(block.digital_inputs, q + 8);
+  PutQuadlet(block.temperature, q + 12);
+  const std::size_t position = PositionGroup(layout);
+  const std::size_t latch = StandardQuadlets(layout);
+  for (std::size_t i = 0; i < ne; ++i) {
+    const RtEncoderChannel& channel = block.encoders[i];
+    PutQuadlet(channel.raw, q + 4 * (position + i));
+    PutQuadlet(channel.period, q + 4 * (position + ne + i));
+    PutQuadlet(channel.qtr1, q + 4 * (position + 2 * ne + i));
+    PutQuadlet(channel.qtr5, q + 4 * (position + 3 * ne + i));
+    PutQuadlet(channel.running, q + 4 * (position + 4 * ne + i));
+    if (layout.index_latch) PutQuadlet(channel.index_latch, q + 4 * (latch + i));
+  }
+  return Finish(EncodeStatus::kOk, bytes, size);
 }
 
 void FillEncoderFrame(const RtBlock& block, double previous_timestamp_s, EncoderFrame* frame) {
@@ -475,7 +659,7 @@ FpgaVersion FpgaVersionFromEthStatus(std::uint32_t eth_status) {
 
 BoardIdentity DecodeBoardIdentity(std::uint32_t hardware_version, std::uint32_t firmware_version,
                                   std::uint32_t eth_status, std::uint32_t status,
-                                  std::uint32_t git_desc) {
+                                  std::uint32_t git_desc, std::uint32_t pet_extension) {
   BoardIdentity identity;
   identity.hardware_version = hardware_version;
   for (std::size_t i = 0; i < 4; ++i) {
@@ -493,6 +677,9 @@ BoardIdentity DecodeBoardIdentity(std::uint32_t hardware_version, std::uint32_t 
   identity.git_dirty = (git_desc >> 3 & 1) != 0;
   identity.git_commits_since_tag = (git_desc >> 2 & 1) != 0;
   identity.git_release = static_cast<int>(git_desc & 0x3);
+  identity.pet_extension = pet_extension;
+  identity.index_latch =
+      (pet_extension >> 8) == kPetExtensionMagic && (pet_extension & kPetCapabilityIndexLatch) != 0;
   return identity;
 }
 
@@ -518,6 +705,7 @@ DecodeStatus RtBlockLayoutFor(const BoardIdentity& identity, RtBlockLayout* layo
   }
   if (identity.firmware_version < 7) return DecodeStatus::kInvalidArgument;
   result.revision = identity.firmware_version == 7 ? RtRevision::kRev7 : RtRevision::kRev8Plus;
+  result.index_latch = identity.index_latch;
   if (RtBlockBytes(result) == 0) return DecodeStatus::kInvalidArgument;
   *layout = result;
   return DecodeStatus::kOk;

@@ -655,6 +655,262 @@ TEST(FpgaProtocol, FillEncoderFrameAddsElapsedBoardTime) {
   EXPECT_FALSE(frame.index_active[1]);
 }
 
+// --- The board's side ---
+
+ReplyHeader LibraryHeader(const Reply& reply) {
+  ReplyHeader header;
+  header.destination = static_cast<std::uint16_t>(reply.destination);
+  header.label = reply.label;
+  header.node = reply.node;
+  header.crc = !reply.zero_crc;
+  header.extra = {.flags = reply.flags,
+                  .generation = reply.generation,
+                  .glitches = 0,
+                  .packet_errors = 7,
+                  .receive_ticks = 0x0123,
+                  .total_ticks = 0x4567};
+  return header;
+}
+
+TEST(FpgaProtocol, LibraryRepliesMatchTheIndependentBoard) {
+  for (const bool zero_crc : {false, true}) {
+    Reply reply;
+    reply.label = 45;
+    reply.node = 6;
+    reply.zero_crc = zero_crc;
+    std::array<std::uint8_t, 400> buffer{};
+    std::size_t size = 0;
+    ASSERT_EQ(EncodeQuadletReadResponse(LibraryHeader(reply), 0xCAFEF00D, buffer, &size),
+              EncodeStatus::kOk);
+    EXPECT_EQ(Bytes(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(size)),
+              BoardQuadletReply(0xCAFEF00D, reply));
+    const std::vector<std::uint32_t> quadlets = DqlaBlock({0x800000 + 77});
+    const Bytes data = ToBytes(quadlets);
+    ASSERT_EQ(EncodeBlockReadResponse(LibraryHeader(reply), data, buffer, &size),
+              EncodeStatus::kOk);
+    EXPECT_EQ(Bytes(buffer.begin(), buffer.begin() + static_cast<std::ptrdiff_t>(size)),
+              BoardBlockReply(quadlets, reply));
+  }
+}
+
+TEST(FpgaProtocol, ReplyEncodersRejectBadArgumentsAndWriteNothing) {
+  std::array<std::uint8_t, 400> buffer{};
+  std::size_t size = 99;
+  ReplyHeader header;
+  header.label = 64;
+  EXPECT_EQ(EncodeQuadletReadResponse(header, 0, buffer, &size), EncodeStatus::kBadLabel);
+  EXPECT_EQ(size, 0u);
+  header = ReplyHeader{};
+  header.node = 64;
+  EXPECT_EQ(EncodeQuadletReadResponse(header, 0, buffer, &size), EncodeStatus::kBadNode);
+  const Bytes six(6, 0);
+  EXPECT_EQ(EncodeBlockReadResponse(ReplyHeader{}, six, buffer, &size), EncodeStatus::kBadLength);
+  EXPECT_EQ(EncodeBlockReadResponse(ReplyHeader{}, {}, buffer, &size), EncodeStatus::kBadLength);
+  const Bytes eight(8, 0);
+  EXPECT_EQ(EncodeBlockReadResponse(ReplyHeader{}, eight, std::span(buffer).first(39), &size),
+            EncodeStatus::kBufferTooSmall);
+  EXPECT_EQ(EncodeBlockReadResponse(ReplyHeader{}, eight, std::span(buffer).first(40), &size),
+            EncodeStatus::kOk);
+  EXPECT_EQ(EncodeQuadletReadResponse(ReplyHeader{}, 0, std::span(buffer).first(27), &size),
+            EncodeStatus::kBufferTooSmall);
+  EXPECT_EQ(size, 0u);
+}
+
+TEST(FpgaProtocol, RequestDecoderReadsBackEveryRequestBuilder) {
+  RequestTarget target;
+  target.node = 5;
+  target.generation = 0x21;
+  Bytes out;
+  Request request;
+  ASSERT_EQ(EncodeQuadletRead(target, 33, kRegFirmwareVersion, &out), EncodeStatus::kOk);
+  ASSERT_EQ(DecodeRequest(out, CrcCheck::kRequireValid, &request), DecodeStatus::kOk);
+  EXPECT_TRUE(request.no_forward);
+  EXPECT_EQ(request.generation, 0x21);
+  EXPECT_EQ(request.node, 5);
+  EXPECT_EQ(request.label, 33);
+  EXPECT_EQ(request.tcode, TransactionCode::kQuadletRead);
+  EXPECT_EQ(request.source_id, kPcNodeId);
+  EXPECT_EQ(request.address, kRegFirmwareVersion);
+
+  ASSERT_EQ(EncodeEncoderPreload(target, 34, 5, 4000, &out), EncodeStatus::kOk);
+  ASSERT_EQ(DecodeRequest(out, CrcCheck::kRequireValid, &request), DecodeStatus::kOk);
+  EXPECT_EQ(request.tcode, TransactionCode::kQuadletWrite);
+  EXPECT_EQ(request.address, 0x64u);
+  EXPECT_EQ(request.value, 0x800000u + 4000);
+
+  target.node = kBroadcastNode;
+  target.no_forward = false;
+  ASSERT_EQ(EncodeBlockRead(target, 35, kRtBlockAddress, 240, &out), EncodeStatus::kOk);
+  ASSERT_EQ(DecodeRequest(out, CrcCheck::kRequireValid, &request), DecodeStatus::kOk);
+  EXPECT_FALSE(request.no_forward);
+  EXPECT_EQ(request.node, kBroadcastNode);
+  EXPECT_EQ(request.tcode, TransactionCode::kBlockRead);
+  EXPECT_EQ(request.data_bytes, 240u);
+
+  const std::vector<std::uint32_t> data = {0x0000050A, 0x11223344, 0xDEADBEEF};
+  ASSERT_EQ(EncodeBlockWrite(target, 36, 0, data, &out), EncodeStatus::kOk);
+  ASSERT_EQ(DecodeRequest(out, CrcCheck::kRequireValid, &request), DecodeStatus::kOk);
+  EXPECT_EQ(request.tcode, TransactionCode::kBlockWrite);
+  EXPECT_EQ(request.data_bytes, 12u);
+  EXPECT_EQ(Bytes(request.data.begin(), request.data.end()), ToBytes(data));
+}
+
+TEST(FpgaProtocol, RequestDecoderRejectsEveryTruncationFlipAndReservedBit) {
+  Bytes quadlet_read;
+  Bytes block_write;
+  ASSERT_EQ(EncodeQuadletRead(RequestTarget{}, 1, kRegStatus, &quadlet_read), EncodeStatus::kOk);
+  ASSERT_EQ(EncodeBlockWrite(RequestTarget{}, 2, 0, std::vector<std::uint32_t>{1, 2}, &block_write),
+            EncodeStatus::kOk);
+  for (const Bytes& datagram : {quadlet_read, block_write}) {
+    Request request;
+    request.label = 99;  // a sentinel: failures leave the request alone
+    for (std::size_t n = 0; n < datagram.size(); ++n) {
+      const Bytes truncated(datagram.begin(), datagram.begin() + static_cast<std::ptrdiff_t>(n));
+      EXPECT_EQ(DecodeRequest(truncated, CrcCheck::kZeroOrValid, &request), DecodeStatus::kTooShort)
+          << n;
+    }
+    Bytes longer = datagram;
+    longer.push_back(0);
+    EXPECT_EQ(DecodeRequest(longer, CrcCheck::kZeroOrValid, &request), DecodeStatus::kTooLong);
+    // Every bit of the 1394 packet is covered by a CRC.
+    for (std::size_t i = 2; i < datagram.size(); ++i) {
+      Bytes corrupted = datagram;
+      corrupted[i] ^= 0x04;
+      EXPECT_NE(DecodeRequest(corrupted, CrcCheck::kRequireValid, &request), DecodeStatus::kOk)
+          << "byte " << i;
+    }
+    EXPECT_EQ(request.label, 99);
+  }
+  Request request;
+  Bytes flags = quadlet_read;
+  flags[0] |= 0x02;
+  EXPECT_EQ(DecodeRequest(flags, CrcCheck::kRequireValid, &request),
+            DecodeStatus::kReservedBitsSet);
+  // Header fields checked under a zero CRC (what the firmware itself would accept).
+  const auto with_zero_crc = [](Bytes bytes, std::size_t crc_at) {
+    for (std::size_t k = 0; k < 4; ++k) bytes[crc_at + k] = 0;
+    return bytes;
+  };
+  Bytes zero = with_zero_crc(quadlet_read, 14);
+  EXPECT_EQ(DecodeRequest(zero, CrcCheck::kZeroOrValid, &request), DecodeStatus::kOk);
+  EXPECT_EQ(DecodeRequest(zero, CrcCheck::kRequireValid, &request), DecodeStatus::kBadHeaderCrc);
+  Bytes bus = zero;
+  bus[2] = 0x7F;  // destination bus bits not 0x3FF
+  EXPECT_EQ(DecodeRequest(bus, CrcCheck::kZeroOrValid, &request), DecodeStatus::kWrongDestination);
+  Bytes source = zero;
+  source[6] = 0x7F;
+  EXPECT_EQ(DecodeRequest(source, CrcCheck::kZeroOrValid, &request), DecodeStatus::kWrongSource);
+  Bytes offset_high = zero;
+  offset_high[9] = 0x01;
+  EXPECT_EQ(DecodeRequest(offset_high, CrcCheck::kZeroOrValid, &request),
+            DecodeStatus::kReservedBitsSet);
+  Bytes response_tcode = zero;
+  response_tcode[5] = static_cast<std::uint8_t>((response_tcode[5] & 0x0F) | 6 << 4);
+  EXPECT_EQ(DecodeRequest(response_tcode, CrcCheck::kZeroOrValid, &request),
+            DecodeStatus::kWrongTransaction);
+  Bytes block_read;
+  ASSERT_EQ(EncodeBlockRead(RequestTarget{}, 3, 0, 8, &block_read), EncodeStatus::kOk);
+  block_read = with_zero_crc(block_read, 18);
+  block_read[17] = 0x01;  // extended tcode
+  EXPECT_EQ(DecodeRequest(block_read, CrcCheck::kZeroOrValid, &request),
+            DecodeStatus::kWrongLength);
+  block_read[17] = 0;
+  block_read[15] = 0x00;
+  block_read[14] = 0x00;  // length 0
+  EXPECT_EQ(DecodeRequest(block_read, CrcCheck::kZeroOrValid, &request),
+            DecodeStatus::kWrongLength);
+  Bytes bad_data = block_write;
+  bad_data[23] ^= 0x01;
+  EXPECT_EQ(DecodeRequest(bad_data, CrcCheck::kRequireValid, &request), DecodeStatus::kBadDataCrc);
+}
+
+TEST(FpgaProtocol, RtBlockEncoderIsTheDecodersInverse) {
+  const RtBlockLayout layouts[] = {
+      RtBlockLayout{},
+      RtBlockLayout{.index_latch = true},
+      RtBlockLayout{.motor_count = 10, .encoder_count = 7, .index_latch = true},
+      RtBlockLayout{.revision = RtRevision::kRev7, .motor_count = 4, .encoder_count = 4},
+  };
+  for (const RtBlockLayout& layout : layouts) {
+    RtBlock block;
+    block.elapsed_ticks = 49152;
+    block.status = 0x85000000;
+    block.digital_inputs = 0x0F;
+    block.temperature = 0x3132;
+    for (std::size_t i = 0; i < 8; ++i) {
+      RtEncoderChannel& c = block.encoders[i];
+      c.raw = 0x800000u + static_cast<std::uint32_t>(i) * 1000 +
+              (layout.revision == RtRevision::kRev8Plus && i % 2 == 1 ? 0x40000000u : 0);
+      c.period = 0x80000000u;
+      c.qtr1 = 0x100u + static_cast<std::uint32_t>(i);
+      c.qtr5 = 0x200u + static_cast<std::uint32_t>(i);
+      c.running = 0x300u + static_cast<std::uint32_t>(i);
+      c.index_latch = IndexLatchQuadlet(static_cast<int>(i), -static_cast<std::int32_t>(i));
+    }
+    std::array<std::uint8_t, kMaxBlockDataBytes> buffer{};
+    std::size_t size = 0;
+    ASSERT_EQ(EncodeRtBlock(block, layout, buffer, &size), EncodeStatus::kOk);
+    ASSERT_EQ(size, RtBlockBytes(layout));
+    RtBlock decoded;
+    ASSERT_EQ(DecodeRtBlock(std::span(buffer).first(size), layout, &decoded), DecodeStatus::kOk);
+    EXPECT_EQ(decoded.elapsed_ticks, 49152u);
+    EXPECT_EQ(decoded.status, block.status);
+    EXPECT_EQ(decoded.digital_inputs, block.digital_inputs);
+    EXPECT_EQ(decoded.temperature, block.temperature);
+    EXPECT_EQ(decoded.has_index_latch, layout.index_latch);
+    for (std::size_t i = 0; i < static_cast<std::size_t>(layout.encoder_count); ++i) {
+      EXPECT_EQ(decoded.encoders[i].raw, block.encoders[i].raw);
+      EXPECT_EQ(decoded.encoders[i].position, static_cast<std::int32_t>(i) * 1000);
+      EXPECT_EQ(decoded.encoders[i].qtr5, block.encoders[i].qtr5);
+      EXPECT_EQ(decoded.encoders[i].running, block.encoders[i].running);
+      EXPECT_EQ(decoded.encoders[i].index_latch,
+                layout.index_latch ? block.encoders[i].index_latch : 0u);
+    }
+  }
+  // The DQLA block with the extension: 240 bytes and eight latch quadlets.
+  EXPECT_EQ(RtBlockBytes(RtBlockLayout{.index_latch = true}), 272u);
+}
+
+TEST(FpgaProtocol, RtBlockEncoderRefusesWhatNoBoardSends) {
+  std::array<std::uint8_t, kMaxBlockDataBytes> buffer{};
+  std::size_t size = 99;
+  RtBlock block;
+  block.elapsed_ticks = 0;
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{}, buffer, &size), EncodeStatus::kBadValue);
+  block.elapsed_ticks = (std::uint64_t{1} << 32) + 1;
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{}, buffer, &size), EncodeStatus::kBadValue);
+  block.elapsed_ticks = std::uint64_t{1} << 32;
+  ASSERT_EQ(EncodeRtBlock(block, RtBlockLayout{}, buffer, &size), EncodeStatus::kOk);
+  EXPECT_EQ(QuadletAt(buffer, 0), 0xFFFFFFFFu);
+  block.encoders[2].raw = 0x02800000;  // bit 25
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{}, buffer, &size), EncodeStatus::kBadValue);
+  block.encoders[2].raw = 0x800000;
+  block.encoders[3].index_latch = 0x04000000;  // bit 26
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{.index_latch = true}, buffer, &size),
+            EncodeStatus::kBadValue);
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{}, buffer, &size), EncodeStatus::kOk);
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{.encoder_count = 9}, buffer, &size),
+            EncodeStatus::kBadLength);
+  EXPECT_EQ(EncodeRtBlock(block, RtBlockLayout{}, std::span(buffer).first(239), &size),
+            EncodeStatus::kBufferTooSmall);
+  EXPECT_EQ(size, 0u);
+}
+
+TEST(FpgaProtocol, IndexLatchQuadletIsPackedAsCtrlEnc) {
+  EXPECT_EQ(IndexLatchQuadlet(1, 0), 0x10800000u);
+  EXPECT_EQ(IndexLatchQuadlet(15, -1), 0xF07FFFFFu);
+  EXPECT_EQ(IndexLatchQuadlet(16, 12000), 0x00800000u + 12000);  // the count wraps at 16
+  EXPECT_EQ(IndexLatchPulses(0xF07FFFFFu), 15);
+  EXPECT_EQ(SignedPosition(IndexLatchQuadlet(3, -12345)), -12345);
+  // Latch quadlets in the block must keep bits 27..26 clear.
+  std::vector<std::uint32_t> q = DqlaBlock({});
+  q.resize(68, 0);
+  q[60 + 4] = 0x08000000;
+  RtBlock block;
+  EXPECT_EQ(DecodeRtBlock(ToBytes(q), RtBlockLayout{.index_latch = true}, &block),
+            DecodeStatus::kReservedBitsSet);
+}
+
 // --- Identification ---
 
 TEST(FpgaProtocol, BoardIdentityOfAnEthernetOnlyDqla) {
@@ -703,6 +959,18 @@ TEST(FpgaProtocol, BoardIdentityVersionsAndLayouts) {
   EXPECT_FALSE(custom.known_hardware);
   ASSERT_EQ(RtBlockLayoutFor(custom, &layout), DecodeStatus::kOk);
   EXPECT_EQ(layout.encoder_count, 4);  // as the official host: unknown codes get 4/4
+
+  const BoardIdentity pet =
+      DecodeBoardIdentity(kHardwareDqla, 9, 0x40000000u, 0x80000000u, 0, 0x50455401u);
+  EXPECT_TRUE(pet.index_latch);
+  ASSERT_EQ(RtBlockLayoutFor(pet, &layout), DecodeStatus::kOk);
+  EXPECT_TRUE(layout.index_latch);
+  EXPECT_EQ(RtBlockBytes(layout), 272u);
+  // Another magic, or the magic without the capability bit, is no extension.
+  EXPECT_FALSE(DecodeBoardIdentity(kHardwareDqla, 9, 0, 0, 0, 0x50455501u).index_latch);
+  EXPECT_FALSE(DecodeBoardIdentity(kHardwareDqla, 9, 0, 0, 0, 0x50455400u).index_latch);
+  EXPECT_FALSE(DecodeBoardIdentity(kHardwareDqla, 9, 0, 0, 0, 0xCCCCu).index_latch);
+  EXPECT_FALSE(qla.index_latch);
 
   const BoardIdentity old = DecodeBoardIdentity(kHardwareQla1, 6, 0, 0, 0);
   layout.encoder_count = 3;

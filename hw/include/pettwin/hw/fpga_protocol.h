@@ -27,6 +27,9 @@ enum class TransactionCode : std::uint8_t {
   kBlockReadResponse = 7,
 };
 
+// The board's fixed UDP port (section 1); below 1024, so an emulator there needs privileges.
+inline constexpr std::uint16_t kBoardUdpPort = 1394;
+
 inline constexpr std::uint8_t kBroadcastNode = 63;
 inline constexpr std::uint8_t kMaxLabel = 63;        // the transaction label is 6 bits
 inline constexpr std::uint16_t kBusIdBits = 0xFFC0;  // bus 0x3FF in the top 10 bits of a node id
@@ -62,6 +65,26 @@ inline constexpr std::uint32_t kOffsetEncoderPreload = 4;
 inline constexpr std::uint32_t kOffsetEncoderPosition = 5;
 // Main space has channels 1..15 for axis indices 0..14.
 inline constexpr int kMaxAddressableChannels = 15;
+
+// --- Project-defined index-latch extension (docs/hardware.md) ---
+// Not in any standard firmware. A board with the extension answers a quadlet read of
+// kRegPetExtension with kPetExtensionMagic in bits 31..8 and capability bits in 7..0; address
+// space 0xC is unused by the standard firmware, so a standard board never reports the magic.
+inline constexpr std::uint32_t kRegPetExtension = 0xC000;
+inline constexpr std::uint32_t kPetExtensionMagic = 0x504554;  // "PET"
+inline constexpr std::uint32_t kPetCapabilityIndexLatch = 0x01;
+// Channel register of the index latch, ((index + 1) << 4) | 13: offset 13 is unused in the
+// standard firmware's channel map. The latch quadlet is packed as CtrlEnc's reg_index_data:
+// bits 31..28 rising edges seen (mod 16), bits 27..26 zero, bit 25 direction, bit 24 overflow,
+// bits 23..0 the counter at the latest rising edge.
+inline constexpr std::uint32_t kOffsetIndexLatch = 13;
+inline constexpr std::uint32_t kIndexLatchReservedBits = 0x0C000000u;
+inline constexpr int IndexLatchPulses(std::uint32_t latch) { return static_cast<int>(latch >> 28); }
+inline constexpr std::uint32_t IndexLatchQuadlet(int pulses, std::int32_t position) {
+  return (static_cast<std::uint32_t>(pulses) & 0xF) << 28 |
+         ((static_cast<std::uint32_t>(position) + static_cast<std::uint32_t>(kEncoderMidrange)) &
+          kEncoderCounterMask);
+}
 
 // Address of register `offset` of axis `index` (0-based): ((index + 1) << 4) | offset. The caller
 // keeps index in [0, kMaxAddressableChannels) and offset in [0, 15].
@@ -215,6 +238,44 @@ DecodeStatus DecodeBlockReadResponse(std::span<const std::uint8_t> datagram,
 // Big-endian quadlet `index` of `bytes`; the caller keeps 4 * index + 4 <= bytes.size().
 std::uint32_t QuadletAt(std::span<const std::uint8_t> bytes, std::size_t index);
 
+// --- The board's side: requests in, replies out (the emulator) ------------------------------
+
+struct Request {
+  bool no_forward = false;
+  std::uint8_t generation = 0;
+  std::uint8_t node = 0;  // the destination node; kBroadcastNode = every board
+  std::uint8_t label = 0;
+  TransactionCode tcode = TransactionCode::kQuadletRead;
+  std::uint16_t source_id = 0;         // who asked (the PC: kPcNodeId); the reply goes there
+  std::uint32_t address = 0;           // destination offset bits 31..0
+  std::uint32_t value = 0;             // quadlet write: the data
+  std::size_t data_bytes = 0;          // block read and write: the length
+  std::span<const std::uint8_t> data;  // block write: the data, a view into the datagram
+};
+
+// Strict decoder of one request datagram: exact size for its tcode, header CRC and, for block
+// writes, data CRC (as `crc` says), the bus bits of both node ids, a block length the protocol
+// allows with extended tcode 0, and zero in every bit it defines as 0 (flags other than
+// no-forward, rt, pri, offset bits 47..32). kWrongTransaction for a tcode that is no request.
+// On failure *request is left as is; never reads past the end of `datagram`.
+DecodeStatus DecodeRequest(std::span<const std::uint8_t> datagram, CrcCheck crc, Request* request);
+
+// How a board answers one read.
+struct ReplyHeader {
+  std::uint16_t destination = kPcNodeId;  // the request's source id
+  std::uint8_t label = 0;                 // the request's tl
+  std::uint8_t node = 0;                  // the answering board's node
+  bool crc = true;                        // false: 0 in both CRC fields, as real boards send
+  ExtraData extra{};
+};
+
+// Reply builders, the inverse of the decoders above; the same contract as the request builders
+// (kBadNode, kBadLabel, kBadLength, kBufferTooSmall; nothing written on failure).
+EncodeStatus EncodeQuadletReadResponse(const ReplyHeader& header, std::uint32_t data,
+                                       std::span<std::uint8_t> out, std::size_t* size);
+EncodeStatus EncodeBlockReadResponse(const ReplyHeader& header, std::span<const std::uint8_t> data,
+                                     std::span<std::uint8_t> out, std::size_t* size);
+
 // --- Real-time status block (sections 5 and 9) ----------------------------------------------
 
 enum class RtRevision {
@@ -229,6 +290,8 @@ struct RtBlockLayout {
   int motor_count = 8;         // NM; Rev 7 has no motor groups
   int encoder_count = 8;       // NE, at most kMaxEncoderChannels
   double clock_hz = 49.152e6;  // the timestamp's clock
+  // The project's extension: NE index-latch quadlets follow the standard block.
+  bool index_latch = false;
 };
 
 // Block size in bytes, or 0 for a layout out of range.
@@ -245,6 +308,7 @@ struct RtEncoderChannel {
   std::uint32_t qtr1 = 0;
   std::uint32_t qtr5 = 0;
   std::uint32_t running = 0;
+  std::uint32_t index_latch = 0;  // the latch quadlet (layout.index_latch), raw
 };
 
 struct RtBlock {
@@ -253,15 +317,25 @@ struct RtBlock {
   std::uint32_t status = 0;
   std::uint32_t digital_inputs = 0;
   std::uint32_t temperature = 0;
-  bool has_levels = false;  // a, b and index are valid (Rev 8+)
+  bool has_levels = false;       // a, b and index are valid (Rev 8+)
+  bool has_index_latch = false;  // index_latch is valid (the project's extension)
   int encoder_count = 0;
   std::array<RtEncoderChannel, kMaxEncoderChannels> encoders{};
 };
 
 // Decodes the block-read payload (`payload` must be exactly RtBlockBytes(layout) long). Rev 8+
-// position quadlets must have bits 31 and 27..25 clear. On failure *block is left as is.
+// position quadlets must have bits 31 and 27..25 clear, latch quadlets bits 27..26. On failure
+// *block is left as is.
 DecodeStatus DecodeRtBlock(std::span<const std::uint8_t> payload, const RtBlockLayout& layout,
                            RtBlock* block);
+
+// The inverse, as a board builds it: quadlet 0 is elapsed_ticks - 1 (elapsed_ticks in
+// [1, 2^32]), then status, digital inputs, temperature and the encoder groups; the ADC and
+// motor-status groups, which RtBlock does not hold, are 0. Levels are taken from the raw
+// position quadlets. kBadValue for ticks out of range or reserved bits set in a position or
+// latch quadlet, kBadLength for a layout out of range, kBufferTooSmall.
+EncodeStatus EncodeRtBlock(const RtBlock& block, const RtBlockLayout& layout,
+                           std::span<std::uint8_t> out, std::size_t* size);
 
 // The board's timestamp is the time since the previous RT read, so the frame's time is
 // previous_timestamp_s + block.elapsed_s. Sets counts, channel_count and index_active (false
@@ -290,19 +364,22 @@ struct BoardIdentity {
   bool git_dirty = false;              // bit 3
   bool git_commits_since_tag = false;  // bit 2
   int git_release = 0;                 // bits 1..0
+  std::uint32_t pet_extension = 0;     // kRegPetExtension as read
+  bool index_latch = false;            // the board has the project's index-latch extension
 };
 
 FpgaVersion FpgaVersionFromEthStatus(std::uint32_t eth_status);
 
-// From the quadlets of HARDWARE_VERSION, FIRMWARE_VERSION, ETH_STATUS, STATUS and GIT_DESC (pass
-// 0 for registers not read, e.g. ETH_STATUS below Rev 5).
+// From the quadlets of HARDWARE_VERSION, FIRMWARE_VERSION, ETH_STATUS, STATUS, GIT_DESC and the
+// project's kRegPetExtension (pass 0 for registers not read, e.g. ETH_STATUS below Rev 5).
 BoardIdentity DecodeBoardIdentity(std::uint32_t hardware_version, std::uint32_t firmware_version,
                                   std::uint32_t eth_status, std::uint32_t status,
-                                  std::uint32_t git_desc);
+                                  std::uint32_t git_desc, std::uint32_t pet_extension = 0);
 
 // The RT layout the host would use for this board: NM/NE from the hardware code ("dRA1" 10/7,
-// "DQLA" 8/8, "BCFG" 0/0, else 4/4) and the revision from the firmware. kInvalidArgument for
-// firmware below 7 or a channel count this codec does not hold.
+// "DQLA" 8/8, "BCFG" 0/0, else 4/4), the revision from the firmware, the latch quadlets when the
+// board has the extension. kInvalidArgument for firmware below 7 or a channel count this codec
+// does not hold.
 DecodeStatus RtBlockLayoutFor(const BoardIdentity& identity, RtBlockLayout* layout);
 
 }  // namespace pettwin::hw

@@ -1,6 +1,11 @@
-# The hardware seam: interfaces every backend implements (twin, FPGA over UDP, UR, replay), and the
-# FPGA board's UDP protocol codec.
-add_library(pettwin_hw src/encoder_bus.cc src/fpga_protocol.cc src/ring_robot.cc)
+# The hardware seam: interfaces every backend implements (twin, FPGA over UDP, UR, replay), the
+# FPGA board's UDP protocol codec and its UDP client.
+add_library(pettwin_hw
+  src/encoder_bus.cc
+  src/fpga_protocol.cc
+  src/fpga_udp_bus.cc
+  src/ring_robot.cc
+)
 add_library(pettwin::hw ALIAS pettwin_hw)
 target_include_directories(pettwin_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_hw PUBLIC Eigen3::Eigen PRIVATE pettwin::warnings)

@@ -2,6 +2,7 @@
 # estimator/ or control/ may depend on this.
 add_library(pettwin_sim
   src/encoder_model.cc
+  src/fpga_emulator.cc
   src/mujoco_model.cc
   src/ring_robot_model.cc
   src/rig_model.cc

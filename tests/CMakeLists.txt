@@ -37,6 +37,7 @@ set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIE
 pettwin_add_test(sim_tests unit
   SOURCES
     sim/encoder_model_test.cc
+    sim/fpga_emulator_test.cc
     sim/rig_twin_test.cc
     sim/ring_robot_model_test.cc
     sim/string_path_solver_test.cc
@@ -44,7 +45,7 @@ pettwin_add_test(sim_tests unit
   LIBS pettwin::sim pettwin::control pettwin_test_support)
 
 pettwin_add_test(hw_tests unit
-  SOURCES hw/fpga_protocol_test.cc
+  SOURCES hw/fpga_protocol_test.cc hw/fpga_udp_bus_test.cc
   LIBS pettwin::hw)
 
 pettwin_add_test(control_tests unit
@@ -53,3 +54,11 @@ pettwin_add_test(control_tests unit
     control/motion_predictor_test.cc
     control/safety_monitor_test.cc
   LIBS pettwin::control pettwin_test_support)
+
+# libFuzzer targets, on request and with clang only (scripts/fuzz.sh).
+if(PETTWIN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PETTWIN_FUZZ=ON needs clang: use scripts/fuzz.sh (the fuzz preset)")
+  endif()
+  add_subdirectory(fuzz)
+endif()

@@ -1,6 +1,7 @@
 # The pettwin CLI: a thin main over a library of commands, so the commands are testable.
 add_library(pettwin_app
   src/cli.cc
+  src/emulate_command.cc
   src/ideal_sweep.cc
   src/model_commands.cc
   src/output_files.cc

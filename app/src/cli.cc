@@ -67,6 +67,47 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   model_cmd->add_flag("--as-built", model.as_built,
                       "The rig as built, with the scenario seed's deviations");
 
+  EmulateOptions emulate;
+  std::string emulate_board;
+  std::string emulate_scenario;
+  sim::FpgaFaults& faults = emulate.emulator.faults;
+  CLI::App* emulate_cmd = cli.add_subcommand(
+      "emulate",
+      "Serve the scenario's twin, static at the nominal pose, as a dVRK FPGA board over UDP on "
+      "127.0.0.1 until SIGINT/SIGTERM; prints the port, then the counters");
+  emulate_cmd->add_option("board", emulate_board, "What to emulate: fpga")
+      ->required()
+      ->check(CLI::IsMember({"fpga"}));
+  emulate_cmd->add_option("scenario", emulate_scenario,
+                          "Scenario file (YAML); none: the built-in default");
+  emulate_cmd->add_option("--set", emulate.scenario.set,
+                          "Override a scenario key: --set key=value");
+  emulate_cmd->add_option("--port", emulate.emulator.port,
+                          "UDP port on 127.0.0.1 (default 0: one the kernel picks; the board's "
+                          "1394 needs root)");
+  emulate_cmd->add_option("--board-id", emulate.emulator.board_id, "Board id, 0..15 (default 0)")
+      ->check(CLI::Range(0, 15));
+  emulate_cmd->add_option("--hardware", emulate.hardware, "Hardware code (default DQLA)")
+      ->check(CLI::IsMember(EmulatedHardwareNames()));
+  emulate_cmd
+      ->add_option("--firmware", emulate.emulator.firmware_version,
+                   "Firmware version, 7 or later (default 9)")
+      ->check(CLI::Range(7, 255));
+  emulate_cmd->add_flag("!--no-index-latch", emulate.emulator.index_latch,
+                        "Without the project's index-latch extension");
+  emulate_cmd->add_flag("!--zero-crc", emulate.emulator.reply_crc,
+                        "Send 0 in the reply CRC fields, as a real board does");
+  emulate_cmd->add_option("--drop", faults.drop, "Probability that a reply is dropped");
+  emulate_cmd->add_option("--truncate", faults.truncate, "Probability that a reply is cut short");
+  emulate_cmd->add_option("--corrupt", faults.corrupt,
+                          "Probability that a byte of a reply's 1394 packet is flipped");
+  emulate_cmd->add_option("--delay", faults.delay, "Probability that a reply is sent late");
+  emulate_cmd->add_option("--delay-ms", faults.delay_ms, "How late (default 5 ms)");
+  emulate_cmd->add_option("--reorder", faults.reorder,
+                          "Probability that a reply is swapped with the next");
+  emulate_cmd->add_option("--stop-after", faults.stop_after,
+                          "Answer this many read requests, then none");
+
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     cli.parse(reversed);
@@ -77,7 +118,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     // Subcommand help goes through the same path with a zero exit code.
     if (e.get_exit_code() == 0) {
       const CLI::App* sub = &cli;
-      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd}) {
+      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd, emulate_cmd}) {
         if (command->parsed()) sub = command;
       }
       out << sub->help();
@@ -103,6 +144,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       if (!model_scenario.empty()) model.scenario.scenario = model_scenario;
       if (!model_out.empty()) model.scenario.out = model_out;
       return ModelCommand(model, out, err);
+    }
+    if (emulate_cmd->parsed()) {
+      if (!emulate_scenario.empty()) emulate.scenario.scenario = emulate_scenario;
+      return EmulateCommand(emulate, out, err);
     }
     if (!scenario.empty()) run.scenario = scenario;
     if (!out_dir.empty()) run.out = out_dir;

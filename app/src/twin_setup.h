@@ -14,7 +14,13 @@ namespace pettwin::app {
 
 // Independent random streams from the one scenario seed, so adding a draw to one part of the
 // twin does not change the others.
-enum class Stream : std::uint64_t { kAsBuilt = 1, kEncoders = 2, kSampling = 3, kGait = 4 };
+enum class Stream : std::uint64_t {
+  kAsBuilt = 1,
+  kEncoders = 2,
+  kSampling = 3,
+  kGait = 4,
+  kFaults = 5,  // the FPGA emulator's fault injection
+};
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
 

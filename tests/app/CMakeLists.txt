@@ -1,5 +1,6 @@
 pettwin_add_test(app_tests scenario
   SOURCES
+    emulate_command_test.cc
     model_command_test.cc
     run_command_test.cc
     scenario_test.cc

@@ -12,6 +12,7 @@ endif()
 
 option(PETTWIN_BUILD_TESTS "Build the tests and benchmarks" ON)
 option(PETTWIN_WARNINGS_AS_ERRORS "Treat compiler warnings as errors" OFF)
+option(PETTWIN_FUZZ "Build the libFuzzer targets (clang only; scripts/fuzz.sh)" OFF)
 
 # Every dependency is a Debian 12 package (scripts/setup.sh installs them).
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)

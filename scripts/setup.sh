@@ -8,8 +8,10 @@ packages=(
   libeigen3-dev libmujoco-dev libqhull-dev libosmesa6-dev
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
+  clang libclang-rt-14-dev
 )
 # libqhull-dev: MuJoCo's CMake package names /usr/include/libqhull_r as an include folder.
+# clang, libclang-rt-14-dev: the libFuzzer run that .ci/run ends with (scripts/fuzz.sh).
 
 missing=()
 for package in "${packages[@]}"; do

@@ -18,3 +18,11 @@ target_link_libraries(twin_benchmark PRIVATE pettwin::sim benchmark::benchmark p
 target_compile_definitions(twin_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 add_test(NAME Benchmark.TwinRuns COMMAND twin_benchmark --benchmark_min_time=0.01)
 set_tests_properties(Benchmark.TwinRuns PROPERTIES LABELS unit FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+add_executable(fpga_benchmark fpga_benchmark.cc)
+target_link_libraries(fpga_benchmark
+  PRIVATE pettwin::sim pettwin::control benchmark::benchmark pettwin::warnings)
+target_compile_definitions(fpga_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
+add_test(NAME Benchmark.FpgaLoopbackRuns COMMAND fpga_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.FpgaLoopbackRuns PROPERTIES LABELS unit
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

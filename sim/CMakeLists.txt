@@ -2,6 +2,7 @@
 # types and the hardware interface; nothing in estimator/ or control/ may depend on this.
 add_library(pettwin_sim
   src/encoder_model.cc
+  src/fpga_emulator.cc
   src/gait_generator.cc
   src/head_motion.cc
   src/head_motion_import.cc

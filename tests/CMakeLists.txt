@@ -42,6 +42,7 @@ set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIE
 pettwin_add_test(sim_tests unit
   SOURCES
     sim/encoder_model_test.cc
+    sim/fpga_emulator_test.cc
     sim/gait_generator_test.cc
     sim/head_motion_import_test.cc
     sim/head_motion_processing_test.cc
@@ -54,7 +55,7 @@ pettwin_add_test(sim_tests unit
 target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
 
 pettwin_add_test(hw_tests unit
-  SOURCES hw/fpga_protocol_test.cc
+  SOURCES hw/fpga_protocol_test.cc hw/fpga_udp_bus_test.cc
   LIBS pettwin::hw)
 
 pettwin_add_test(control_tests unit
@@ -72,3 +73,11 @@ pettwin_add_test(render_tests unit
   LIBS pettwin::sim PkgConfig::FFMPEG pettwin_test_support)
 target_compile_definitions(render_tests PRIVATE
   PETTWIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
+
+# libFuzzer targets, on request and with clang only (scripts/fuzz.sh).
+if(PETTWIN_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID MATCHES "Clang")
+    message(FATAL_ERROR "PETTWIN_FUZZ=ON needs clang: use scripts/fuzz.sh (the fuzz preset)")
+  endif()
+  add_subdirectory(fuzz)
+endif()

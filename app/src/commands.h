@@ -9,6 +9,7 @@
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/sim/fpga_emulator.h"
 #include "pettwin/sim/renderer.h"
 
 namespace pettwin::app {
@@ -45,6 +46,13 @@ struct RenderOptions {
 struct ModelOptions {
   RunOptions scenario;    // scenario and --set; `out` is the MJCF file to write
   bool as_built = false;  // with the scenario seed's deviations instead of the drawing
+};
+
+struct EmulateOptions {
+  RunOptions scenario;                // scenario and --set; `out` is unused
+  std::string hardware = "DQLA";      // the board's hardware code, by name
+  sim::FpgaEmulatorOptions emulator;  // hardware_version comes from `hardware`; the fault seed
+                                      // from the scenario's seed
 };
 
 // `pettwin import` (docs/cli.md): a recording or a synthetic walk, through the processing of
@@ -88,5 +96,10 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& 
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
 int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);
 int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream& err);
+// The names --hardware takes: DQLA, QLA1, dRA1, TEST.
+std::vector<std::string> EmulatedHardwareNames();
+// Serves the scenario's twin, static at the nominal pose, as a dVRK FPGA board on 127.0.0.1
+// until SIGINT or SIGTERM.
+int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

@@ -216,11 +216,11 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
     Raise(SafetyCondition::kClearance, clearance < params_.clearance_margin_m, clearance * 1e3,
           time_s, events);
 
-    std::vector<Eigen::Vector3d> B(static_cast<std::size_t>(n)), H(static_cast<std::size_t>(n));
+    // Helmet points in the ring frame; a fixed array keeps the 1 kHz path free of allocation.
+    std::array<Eigen::Vector3d, estimator::kMaxStrings> H;
     double worst_angle = 0;
     for (int i = 0; i < n; ++i) {
       const auto& s = rig_.strings[static_cast<std::size_t>(i)];
-      B[static_cast<std::size_t>(i)] = s.p_ring_B;
       H[static_cast<std::size_t>(i)] = X * s.p_helmet_H;
       // The helmet's outward direction at the attachment, taken from the helmet centre.
       const Eigen::Vector3d outward = X.linear() * s.p_helmet_H.normalized();
@@ -231,9 +231,10 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
           worst_angle * kRadToDeg, time_s, events);
 
     double closest = std::numeric_limits<double>::infinity();
-    for (std::size_t i = 0; i < B.size(); ++i) {
-      for (std::size_t j = i + 1; j < B.size(); ++j) {
-        closest = std::min(closest, SegmentDistance(B[i], H[i], B[j], H[j]));
+    for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {
+      for (std::size_t j = i + 1; j < static_cast<std::size_t>(n); ++j) {
+        closest = std::min(closest, SegmentDistance(rig_.strings[i].p_ring_B, H[i],
+                                                    rig_.strings[j].p_ring_B, H[j]));
       }
     }
     Raise(SafetyCondition::kStringCrossing, closest < params_.string_separation_m, closest * 1e3,

@@ -51,6 +51,7 @@ pettwin_add_test(sim_tests unit
     sim/ring_robot_model_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
+    sim/ur3_error_model_test.cc
   LIBS pettwin::sim pettwin::control fmt::fmt pettwin_test_support)
 target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
 

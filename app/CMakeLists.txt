@@ -14,6 +14,7 @@ add_library(pettwin_app
   src/twin_setup.cc
   src/sweep.cc
   src/twin_sweep.cc
+  src/ur3_bench.cc
   src/video_recorder.cc
   src/walk.cc
   src/walk_command.cc

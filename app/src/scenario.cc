@@ -160,6 +160,9 @@ const std::vector<Field>& Fields() {
       Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm, Check::kNonNegative),
       Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg, Check::kNonNegative),
       Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm, Check::kNonNegative),
+      Number("ur3_scale_error", &Scenario::ur3_scale_error, Check::kAny),
+      Number("ur3_tcp_offset_error_mm", &Scenario::ur3_tcp_offset_error_mm, Check::kAny),
+      Number("ur3_repeatability_mm", &Scenario::ur3_repeatability_mm, Check::kNonNegative),
       {"motion", [](Scenario& s, const std::string& v, const Origin&) { s.motion = v; },
        [](const Scenario& s) {
          return IsSyntheticMotion(s)
@@ -266,6 +269,16 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
   }
   if (s.step_duration_s * s.sample_rate_hz < 2) {
     Fail({source, "step_duration_s"}, "must hold at least two samples at sample_rate_hz");
+  }
+  // The limits of sim::Ur3ErrorParams::Valid, in the scenario's units.
+  if (std::abs(s.ur3_scale_error) >= 0.5) {
+    Fail({source, "ur3_scale_error"}, "must lie within +-0.5");
+  }
+  if (std::abs(s.ur3_tcp_offset_error_mm) > 50) {
+    Fail({source, "ur3_tcp_offset_error_mm"}, "must lie within +-50 mm");
+  }
+  if (s.ur3_repeatability_mm > 10) {
+    Fail({source, "ur3_repeatability_mm"}, "must not exceed 10 mm");
   }
 }
 

@@ -129,6 +129,14 @@ estimator::ChannelConversions Home(const Scenario& scenario, const estimator::Ri
   return homing.conversions();
 }
 
+Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = (1 - t) * a.translation() + t * b.translation();
+  X.linear() =
+      Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+  return X;
+}
+
 void ToLengths(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,
                const estimator::ChannelConversions& conversions, double offset_m,
                estimator::StringVector* lengths) {

@@ -20,6 +20,7 @@ enum class Stream : std::uint64_t {
   kSampling = 3,
   kGait = 4,
   kFaults = 5,  // the FPGA emulator's fault injection
+  kUr3 = 6,     // the UR3's repeatability
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
@@ -44,6 +45,9 @@ struct TwinRig {
 // it did. Throws std::runtime_error if homing fails.
 estimator::ChannelConversions Home(const Scenario& scenario, const estimator::RigGeometry& rig,
                                    TwinRig* twin, double* time_s, std::string* report);
+
+// From `a` (t = 0) to `b` (t = 1): translation linear, rotation by slerp.
+Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t);
 
 // Counts to lengths on channels that homing has homed: anything else is a broken invariant.
 void ToLengths(const estimator::RigGeometry& rig, const hw::EncoderFrame& frame,

@@ -10,17 +10,6 @@
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
-namespace {
-
-Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.translation() = (1 - t) * a.translation() + t * b.translation();
-  X.linear() =
-      Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear())).toRotationMatrix();
-  return X;
-}
-
-}  // namespace
 
 std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig, bool as_built) {
   const int n = rig.string_count();

@@ -7,10 +7,13 @@ pettwin_add_test(app_tests scenario
     run_command_test.cc
     scenario_test.cc
     solve_command_test.cc
+    ur3_bench_test.cc
     video_recorder_test.cc
     walk_test.cc
   LIBS pettwin::app fmt::fmt nlohmann_json::nlohmann_json PkgConfig::FFMPEG pettwin_test_support)
 target_compile_definitions(app_tests PRIVATE
   PETTWIN_CLI="$<TARGET_FILE:pettwin>"
   PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
+# The bench test reaches the app's private twin setup.
+target_include_directories(app_tests PRIVATE ${PROJECT_SOURCE_DIR}/app)
 add_dependencies(app_tests pettwin)

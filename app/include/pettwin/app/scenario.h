@@ -78,6 +78,11 @@ struct Scenario {
   double mount_tolerance_deg = 1;
   double bore_tolerance_mm = 0.05;
 
+  // The UR3 that moves the helmet on the bench (its error model: sim/ur3_error_model.h).
+  double ur3_scale_error = -0.0135;  // the fit of the published dial-indicator table
+  double ur3_tcp_offset_error_mm = 0.5;
+  double ur3_repeatability_mm = 0.03;  // the UR3's specification, +-
+
   // Walk: the head motion, a recording or the synthetic gait ("synthetic").
   std::filesystem::path motion = "synthetic";
   std::string motion_format = "auto";        // auto (from the extension) | csv | trc | bvh

@@ -2,6 +2,8 @@
 add_library(pettwin_app
   src/cli.cc
   src/emulate_command.cc
+  src/hardware_backends.cc
+  src/hil_loopback.cc
   src/ideal_sweep.cc
   src/import_command.cc
   src/model_commands.cc

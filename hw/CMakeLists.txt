@@ -1,10 +1,12 @@
 # The hardware seam: interfaces every backend implements (twin, FPGA over UDP, UR, replay), the
-# FPGA board's UDP protocol codec and its UDP client.
+# FPGA board's UDP protocol codec and its UDP client, and the raw stream log that records and
+# replays what crosses the seam.
 add_library(pettwin_hw
   src/atomic_file.cc
   src/encoder_bus.cc
   src/fpga_protocol.cc
   src/fpga_udp_bus.cc
+  src/raw_log.cc
   src/ring_robot.cc
 )
 add_library(pettwin::hw ALIAS pettwin_hw)

@@ -46,6 +46,14 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   run_cmd->add_option("scenario", scenario, "Scenario file (YAML); none: the built-in default");
   run_cmd->add_option("--out", out_dir, "Output folder (default: results/<scenario name>/)");
   run_cmd->add_option("--set", run.set, "Override a scenario key: --set key=value (repeatable)");
+  run_cmd->add_option("--backend", run.backend,
+                      "Encoders: sim (the twin, default), fpga:IP[:PORT] (a dVRK FPGA board or "
+                      "pettwin emulate fpga) or replay:LOG (a raw.csv recorded with --record)");
+  run_cmd->add_option("--robot", run.robot,
+                      "Ring robot: sim (the servo model, default) or ur:IP[:PORT] (a UR5 or "
+                      "pettwin emulate ur); a replay takes it from the log");
+  run_cmd->add_flag("--record", run.record,
+                    "Log the raw stream (counts, robot states, commands, estimates) to raw.csv");
   std::string video;
   std::string run_size;
   std::string run_camera;

@@ -35,6 +35,9 @@ struct RunOptions {
   std::vector<std::string> set;                   // key=value overrides
   std::optional<std::filesystem::path> video;     // run: also write this MP4
   VideoFlags video_flags;
+  std::string backend;  // run: --backend (empty: sim)
+  std::string robot;    // run: --robot (empty: sim, or the log's in replay)
+  bool record = false;  // run: log the raw stream to raw.csv
 };
 
 struct RenderOptions {

@@ -13,7 +13,7 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&)
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   const std::string what =
-      scenario.kind == ScenarioKind::kWalk
+      IsWalkKind(scenario.kind)
           ? [&] {
               const HeadMotion motion = LoadHeadMotion(scenario);
               return fmt::format("{} ({:.2f} s)", motion.source, motion.duration_s);

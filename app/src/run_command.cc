@@ -11,6 +11,7 @@
 #include "pettwin/estimator/pose.h"
 #include "pettwin/sim/encoder_model.h"
 #include "src/commands.h"
+#include "src/hil_loopback.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/walk_command.h"
@@ -145,7 +146,20 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   std::optional<HeadMotion> motion;
-  if (scenario.kind == ScenarioKind::kWalk) motion = LoadHeadMotion(scenario);
+  if (IsWalkKind(scenario.kind)) motion = LoadHeadMotion(scenario);
+  const HardwareSpec spec = ParseHardware(options.backend, options.robot);
+  if (!motion && (!spec.sim() || options.record)) {
+    throw ScenarioError("--backend, --robot and --record: kind " + ToString(scenario.kind) +
+                        " runs on the twin only; kind walk runs on any backend");
+  }
+  if (scenario.kind == ScenarioKind::kHilLoopback && !spec.sim()) {
+    throw ScenarioError("--backend, --robot: kind hil_loopback chooses its own backends");
+  }
+  std::optional<WalkBackends> backends;
+  if (scenario.kind == ScenarioKind::kWalk) backends.emplace(spec, scenario, rig);
+  if (options.video && !spec.sim()) {
+    throw ScenarioError("--video: only the twin can be filmed (--backend sim)");
+  }
   const std::filesystem::path dir =
       options.out ? *options.out : std::filesystem::path("results") / scenario.name;
   // The video's file opens (as a temporary beside it) before the results folder: a bad path
@@ -154,6 +168,9 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   if (options.video) {
     if (scenario.kind == ScenarioKind::kIdealRigSweep) {
       throw ScenarioError("--video: kind ideal_rig_sweep has no twin to film");
+    }
+    if (scenario.kind == ScenarioKind::kHilLoopback) {
+      throw ScenarioError("--video: kind hil_loopback films nothing; film the walk instead");
     }
     video.emplace(
         VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
@@ -167,7 +184,13 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   // A summary from an earlier run in the same folder must not pass for this one's.
   std::filesystem::remove(dir / "summary.json", error);
   WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
-  if (motion) return RunWalkScenario(scenario, rig, *motion, dir, video, out, err);
+  if (scenario.kind == ScenarioKind::kHilLoopback) {
+    return RunHilLoopbackScenario(scenario, rig, *motion, options.record, dir, out, err);
+  }
+  if (motion) {
+    if (options.record) backends->Record(dir / "raw.csv");
+    return RunWalkScenario(scenario, rig, *motion, *backends, spec, dir, video, out, err);
+  }
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

@@ -84,7 +84,8 @@ const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
       {ScenarioKind::kAxisSweep, "axis_sweep"},
       {ScenarioKind::kOffsetSweep, "offset_sweep"},
       {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"},
-      {ScenarioKind::kWalk, "walk"}};
+      {ScenarioKind::kWalk, "walk"},
+      {ScenarioKind::kHilLoopback, "hil_loopback"}};
   return names;
 }
 
@@ -98,7 +99,9 @@ const std::vector<Field>& Fields() {
              return;
            }
          }
-         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
+         std::string names;
+         for (const auto& [kind, name] : KindNames()) names += (names.empty() ? "" : ", ") + name;
+         Fail(o, "unknown kind '" + v + "' (" + names + ")");
        },
        [](const Scenario& s) { return ToString(s.kind); }},
       {"name",
@@ -185,6 +188,20 @@ const std::vector<Field>& Fields() {
       Number("helmet_width_mm", &Scenario::helmet_width_mm, Check::kPositive),
       Number("helmet_sphere_mm", &Scenario::helmet_sphere_mm, Check::kPositive),
       Number("clearance_margin_mm", &Scenario::clearance_margin_mm, Check::kNonNegative),
+      Number("fpga_drop", &Scenario::fpga_drop, Check::kFraction),
+      Number("fpga_truncate", &Scenario::fpga_truncate, Check::kFraction),
+      Number("fpga_corrupt", &Scenario::fpga_corrupt, Check::kFraction),
+      Number("fpga_delay", &Scenario::fpga_delay, Check::kFraction),
+      Number("fpga_delay_ms", &Scenario::fpga_delay_ms, Check::kNonNegative),
+      Number("fpga_reorder", &Scenario::fpga_reorder, Check::kFraction),
+      {"fpga_stop_after",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         if (!std::regex_match(v, std::regex("-1|[0-9]{1,15}"))) {
+           Fail(o, "expected -1 (never) or a count of reads, got '" + v + "'");
+         }
+         s.fpga_stop_after = std::stoll(v);
+       },
+       [](const Scenario& s) { return std::to_string(s.fpga_stop_after); }},
       {"video_size",
        [](Scenario& s, const std::string& v, const Origin& o) {
          try {
@@ -266,6 +283,11 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
   }
   if (s.motion_cutoff_hz > 0 && s.motion_cutoff_hz >= 0.5 * s.sample_rate_hz) {
     Fail({source, "motion_cutoff_hz"}, "must lie below half of sample_rate_hz");
+  }
+  if (s.fpga_drop + s.fpga_truncate + s.fpga_corrupt + s.fpga_delay + s.fpga_reorder > 1) {
+    Fail({source, "fpga_drop"},
+         "fpga_drop, fpga_truncate, fpga_corrupt, fpga_delay and fpga_reorder add up to more "
+         "than 1: one draw per reply picks at most one");
   }
   if (s.step_duration_s * s.sample_rate_hz < 2) {
     Fail({source, "step_duration_s"}, "must hold at least two samples at sample_rate_hz");
@@ -374,6 +396,10 @@ std::filesystem::path ShippedRigPath() {
 
 std::filesystem::path RigPath(const Scenario& scenario) {
   return scenario.rig.empty() ? ShippedRigPath() : scenario.rig;
+}
+
+bool IsWalkKind(ScenarioKind kind) {
+  return kind == ScenarioKind::kWalk || kind == ScenarioKind::kHilLoopback;
 }
 
 bool IsSyntheticMotion(const Scenario& scenario) { return scenario.motion == "synthetic"; }

@@ -19,6 +19,16 @@ constexpr double kDegToRad = kPi / 180.0;
 constexpr double kHomingDurationS = 1.0;
 constexpr double kHomingRetractM = 1e-3;
 
+// The next delivered frame, within a second of reads; a bus that delivers none is broken.
+void ReadDelivered(hw::EncoderBus* bus, double dt, double* time_s, hw::EncoderFrame* frame) {
+  for (double waited_s = 0; waited_s < 1.0; waited_s += dt) {
+    const hw::BusStatus status = bus->Read(*time_s, frame);
+    *time_s += dt;
+    if (status == hw::BusStatus::kOk) return;
+  }
+  throw std::runtime_error("homing: the encoder bus delivered no frame in 1 s of reads");
+}
+
 }  // namespace
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream) {
@@ -80,12 +90,12 @@ TwinRig::TwinRig(const Scenario& scenario, const estimator::RigGeometry& rig)
           SeedFor(scenario.seed, Stream::kSampling)) {}
 
 estimator::ChannelConversions Home(const Scenario& scenario, const estimator::RigGeometry& rig,
-                                   TwinRig* twin_rig, double* time_s, std::string* report) {
-  const auto& encoders = twin_rig->encoders;
-  sim::TwinEncoderBus* bus = &twin_rig->bus;
-  const sim::RigTwin& twin = twin_rig->twin;
+                                   hw::EncoderBus* bus, TwinRig* twin, double* time_s,
+                                   std::string* report) {
   std::vector<estimator::EncoderIndexRecord> records;
-  for (const auto& e : encoders) records.push_back({e.first_index_m, e.range_m});
+  for (const auto& e : Encoders(scenario, rig.string_count())) {
+    records.push_back({e.first_index_m, e.range_m});
+  }
   const double counts_per_m = scenario.counts_per_mm * 1e3;
   const double dt = 1.0 / scenario.sample_rate_hz;
   hw::EncoderFrame frame;
@@ -93,8 +103,7 @@ estimator::ChannelConversions Home(const Scenario& scenario, const estimator::Ri
 
   if (scenario.homing == "fixture") {
     // The helmet is held at the nominal pose (where the twin starts).
-    while (bus->Read(*time_s, &frame) != hw::BusStatus::kOk) *time_s += dt;
-    *time_s += dt;
+    ReadDelivered(bus, dt, time_s, &frame);
     const std::string error = control::HomeAtFixture(
         rig, frame, records, counts_per_m, scenario.string_offset_mm * 1e-3, &conversions);
     if (!error.empty()) throw std::runtime_error("fixture homing failed: " + error);
@@ -105,23 +114,27 @@ estimator::ChannelConversions Home(const Scenario& scenario, const estimator::Ri
   control::IndexHoming homing(rig, records, counts_per_m);
   const int samples = static_cast<int>(std::lround(kHomingDurationS * scenario.sample_rate_hz));
   for (int k = 0; k <= samples; ++k) {
-    // In and back out again: a triangle from the attached extension to the retract point.
-    const double t = 1.0 - std::abs(2.0 * k / samples - 1.0);
-    for (int i = 0; i < rig.string_count(); ++i) {
-      bus->Unhook(i, (1 - t) * twin.Extension(i) + t * kHomingRetractM);
+    if (twin != nullptr) {
+      // In and back out again: a triangle from the attached extension to the retract point.
+      const double t = 1.0 - std::abs(2.0 * k / samples - 1.0);
+      for (int i = 0; i < rig.string_count(); ++i) {
+        twin->bus.Unhook(i, (1 - t) * twin->twin.Extension(i) + t * kHomingRetractM);
+      }
     }
     if (bus->Read(*time_s, &frame) == hw::BusStatus::kOk) homing.Feed(frame);
     *time_s += dt;
   }
-  for (int i = 0; i < rig.string_count(); ++i) bus->Reattach(i);
+  if (twin != nullptr) {
+    for (int i = 0; i < rig.string_count(); ++i) twin->bus.Reattach(i);
+  }
   if (!homing.done()) {
     std::string ids;
     for (int id : homing.missing()) ids += (ids.empty() ? "" : ", ") + std::to_string(id);
     throw std::runtime_error("index homing failed: the first index pulse of string(s) " + ids +
-                             " never fired while the measuring end was retracted");
+                             " never fired while the measuring end was retracted" +
+                             (twin == nullptr ? " (on hardware, home with homing: fixture)" : ""));
   }
-  while (bus->Read(*time_s, &frame) != hw::BusStatus::kOk) *time_s += dt;
-  *time_s += dt;
+  ReadDelivered(bus, dt, time_s, &frame);
   const std::string implausible = homing.CheckPlausible(frame);
   if (!implausible.empty()) throw std::runtime_error("index homing failed: " + implausible);
   *report =

@@ -40,11 +40,14 @@ struct TwinRig {
   sim::TwinEncoderBus bus;
 };
 
-// The homing the scenario names, through the same control code that homes the real board; the
-// twin must be at the nominal pose. Advances *time_s by the samples it reads; *report says what
-// it did. Throws std::runtime_error if homing fails.
+// The homing the scenario names, through the same control code that homes the real board,
+// reading `bus` with the helmet at the nominal pose. `twin` is the twin behind the bus, whose
+// measuring ends index homing draws in and back out; null on hardware and in replay, where
+// nothing is moved. Advances *time_s by the samples it reads; *report says what it did. Throws
+// std::runtime_error if homing fails.
 estimator::ChannelConversions Home(const Scenario& scenario, const estimator::RigGeometry& rig,
-                                   TwinRig* twin, double* time_s, std::string* report);
+                                   hw::EncoderBus* bus, TwinRig* twin, double* time_s,
+                                   std::string* report);
 
 // From `a` (t = 0) to `b` (t = 1): translation linear, rotation by slerp.
 Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t);

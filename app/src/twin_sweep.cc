@@ -31,7 +31,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   SweepResult result;
   double time_s = 0;
   const estimator::ChannelConversions conversions =
-      Home(scenario, rig, &built, &time_s, &result.homing);
+      Home(scenario, rig, &built.bus, &built, &time_s, &result.homing);
 
   const auto fk = MakeSolver(scenario.solver, rig);
   const double offset_m = scenario.string_offset_mm * 1e-3;

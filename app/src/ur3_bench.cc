@@ -36,7 +36,7 @@ Ur3Bench::Ur3Bench(const Scenario& scenario, const estimator::RigGeometry& rig)
            X_ring_base_.inverse() * estimator::ForwardKinematics::NominalPose()),
       X_ring_helmet_now_(estimator::ForwardKinematics::NominalPose()) {
   rig_.bus.Open();
-  conversions_ = Home(scenario, rig, &rig_, &time_s_, &homing_report_);
+  conversions_ = Home(scenario, rig, &rig_.bus, &rig_, &time_s_, &homing_report_);
 }
 
 Eigen::Isometry3d Ur3Bench::CommandFor(const Eigen::Isometry3d& X_ring_helmet) const {

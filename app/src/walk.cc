@@ -3,12 +3,13 @@
 #include <fmt/format.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <stdexcept>
+#include <thread>
 
 #include "pettwin/estimator/pose_error.h"
-#include "pettwin/sim/ring_robot_model.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -28,6 +29,8 @@ Eigen::Isometry3d FadeIn(const Eigen::Isometry3d& start, const Eigen::Isometry3d
   return faded;
 }
 
+}  // namespace
+
 sim::RingServoParams ServoFor(const Scenario& scenario) {
   sim::RingServoParams servo =
       scenario.robot == "heavy" ? sim::HeavyRingServo() : sim::Ur5RingServo();
@@ -37,8 +40,6 @@ sim::RingServoParams ServoFor(const Scenario& scenario) {
   if (!servo.Valid(&why)) throw std::runtime_error("ring robot: " + why);
   return servo;
 }
-
-}  // namespace
 
 control::PredictorParams PredictorFor(const Scenario& scenario) {
   control::PredictorParams p;
@@ -65,17 +66,39 @@ control::SafetyParams SafetyFor(const Scenario& scenario) {
 WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
                    const HeadMotion& motion, const WalkCallbacks& callbacks) {
   TwinRig built(scenario, rig);
-  built.bus.Open();
+  sim::SimRingRobot robot(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  WalkHardware hardware;
+  hardware.bus = &built.bus;
+  hardware.robot = &robot;
+  hardware.twin = &built;
+  hardware.ring = &robot;
+  return RunWalk(scenario, rig, motion, hardware, callbacks);
+}
+
+WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
+                   const HeadMotion& motion, WalkHardware& hardware,
+                   const WalkCallbacks& callbacks) {
+  hw::EncoderBus& bus = *hardware.bus;
+  hw::RingRobot& robot = *hardware.robot;
+  TwinRig* const twin = hardware.twin;
+  if (bus.Open() != hw::BusStatus::kOk) throw std::runtime_error("the encoder bus did not open");
+  if (robot.Open() != hw::RobotStatus::kOk) throw std::runtime_error("the ring robot did not open");
+  if (hardware.ring != nullptr && hardware.ring != hardware.robot) hardware.ring->Open();
+  using Clock = std::chrono::steady_clock;
+  const Clock::time_point clock_start = Clock::now();
+  const auto clock_s = [&] {
+    return std::chrono::duration<double>(Clock::now() - clock_start).count();
+  };
+
   WalkResult result;
+  result.scored = twin != nullptr;
   double now_s = 0;
   const estimator::ChannelConversions conversions =
-      Home(scenario, rig, &built, &now_s, &result.homing);
+      Home(scenario, rig, &bus, twin, &now_s, &result.homing);
 
   const auto fk = MakeSolver(scenario.solver, rig);
   const double offset_m = scenario.string_offset_mm * 1e-3;
   const double dt = 1.0 / scenario.sample_rate_hz;
-  sim::SimRingRobot robot(ServoFor(scenario), Eigen::Isometry3d::Identity());
-  robot.Open();
   const control::SafetyParams safety = SafetyFor(scenario);
   control::CompensationLoop loop(rig, PredictorFor(scenario), safety);
 
@@ -98,21 +121,33 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
   const std::string caption =
       fmt::format("walk '{}': {}, {} ms loop, {}", scenario.name, motion.source,
                   scenario.loop_latency_ms, scenario.predictor);
+  const double paced_start_s = now_s;
   for (long k = 0; k < cycles; ++k) {
     if (k % 100 == 0 && callbacks.stop_requested()) {
       result.interrupted = true;
       break;
     }
     const double t = static_cast<double>(k) * dt;
-    const Eigen::Isometry3d X_world_helmet =
-        X_world_walk * FadeIn(X_walk_start, motion.X_walk_helmet(t), t, scenario.motion_fade_in_s);
+    if (hardware.paced) {
+      // One cycle per sample period of the steady clock, whatever the previous one took.
+      const double due_s = paced_start_s + t;
+      while (clock_s() < due_s) std::this_thread::sleep_for(std::chrono::microseconds(50));
+      now_s = clock_s();
+    }
     WalkSample sample;
     sample.time_s = t;
-    robot.Read(now_s, &sample.X_world_ring);
-    sample.X_ring_helmet_true = sample.X_world_ring.inverse() * X_world_helmet;
-    built.twin.SetPoses(sample.X_world_ring, sample.X_ring_helmet_true);
+    sample.now_s = now_s;
+    if (twin != nullptr) {
+      const Eigen::Isometry3d X_world_helmet =
+          X_world_walk *
+          FadeIn(X_walk_start, motion.X_walk_helmet(t), t, scenario.motion_fade_in_s);
+      Eigen::Isometry3d X_world_ring;
+      hardware.ring->Read(now_s, &X_world_ring);
+      sample.X_ring_helmet_true = X_world_ring.inverse() * X_world_helmet;
+      twin->twin.SetPoses(X_world_ring, sample.X_ring_helmet_true);
+    }
 
-    sample.delivered = built.bus.Read(now_s, &frame) == hw::BusStatus::kOk;
+    sample.delivered = bus.Read(now_s, &frame) == hw::BusStatus::kOk;
     bool fresh = false;  // a converged estimate from this cycle's counts
     if (sample.delivered) {
       last_frame = frame;
@@ -128,36 +163,40 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
     events.clear();
     const control::CompensationCycle cycle =
         loop.Cycle(now_s, estimate, lengths, fresh, &robot, &events);
+    if (hardware.after_cycle) hardware.after_cycle(now_s);
     for (const auto& event : events) {
       ++result.safety_events[static_cast<std::size_t>(event.condition)];
       callbacks.on_event(event);
     }
-    if (robot.stopped() && result.robot_stopped_s < 0) result.robot_stopped_s = t;
+    if (cycle.robot != hw::RobotStatus::kOk) ++result.robot_faults;
+    if (loop.stopped() && result.robot_stopped_s < 0) result.robot_stopped_s = t;
+    sample.X_world_ring = cycle.X_world_ring;
     sample.X_world_ring_command = cycle.X_world_ring_command;
     sample.action = cycle.action;
     sample.predicting = loop.compensator().predictor().locked();
 
-    // Scoring against the truth, which nothing above has read.
-    const estimator::PoseError error =
-        estimator::ComputePoseError(estimate, sample.X_ring_helmet_true);
-    result.translation_error_m.Add(error.dP_norm_m);
-    result.rotation_error_rad.Add(error.rotation_rad);
-    result.max_relative_translation_m =
-        std::max(result.max_relative_translation_m, sample.X_ring_helmet_true.translation().norm());
-    result.max_relative_rotation_rad =
-        std::max(result.max_relative_rotation_rad,
-                 Eigen::AngleAxisd(sample.X_ring_helmet_true.linear()).angle());
-    sample.clearance_m = control::HelmetClearance(safety.geometry, sample.X_ring_helmet_true);
-    result.min_clearance_m = std::min(result.min_clearance_m, sample.clearance_m);
-    if (sample.clearance_m < 0 && !touching) ++result.collisions;
-    touching = sample.clearance_m < 0;
-
-    if (callbacks.on_twin_state) {
-      sim::RenderOverlay overlay;
-      overlay.X_ring_helmet_est = estimate;
-      overlay.clearance_mm = sample.clearance_m * 1e3;
-      overlay.caption = caption;
-      callbacks.on_twin_state(t, built.twin, overlay);
+    if (twin != nullptr) {
+      // Scoring against the truth, which nothing above has read.
+      const estimator::PoseError error =
+          estimator::ComputePoseError(estimate, sample.X_ring_helmet_true);
+      result.translation_error_m.Add(error.dP_norm_m);
+      result.rotation_error_rad.Add(error.rotation_rad);
+      result.max_relative_translation_m = std::max(result.max_relative_translation_m,
+                                                   sample.X_ring_helmet_true.translation().norm());
+      result.max_relative_rotation_rad =
+          std::max(result.max_relative_rotation_rad,
+                   Eigen::AngleAxisd(sample.X_ring_helmet_true.linear()).angle());
+      sample.clearance_m = control::HelmetClearance(safety.geometry, sample.X_ring_helmet_true);
+      result.min_clearance_m = std::min(result.min_clearance_m, sample.clearance_m);
+      if (sample.clearance_m < 0 && !touching) ++result.collisions;
+      touching = sample.clearance_m < 0;
+      if (callbacks.on_twin_state) {
+        sim::RenderOverlay overlay;
+        overlay.X_ring_helmet_est = estimate;
+        overlay.clearance_mm = sample.clearance_m * 1e3;
+        overlay.caption = caption;
+        callbacks.on_twin_state(t, twin->twin, overlay);
+      }
     }
     sample.counts_by_string.resize(rig.string_count());
     for (int i = 0; i < rig.string_count(); ++i) {
@@ -167,12 +206,13 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
     ++result.samples;
     callbacks.on_sample(sample);
     if (k % 1000 == 0) callbacks.on_progress(t, result.motion_duration_s);
-    now_s += dt;
+    if (!hardware.paced) now_s += dt;
   }
-  if (result.samples == 0) result.min_clearance_m = 0;
+  if (result.samples == 0 || !result.scored) result.min_clearance_m = 0;
   result.gait_period_s = loop.compensator().predictor().period_s();
-  result.dropped_samples = built.bus.health().dropped;
-  result.out_of_range_samples = built.bus.out_of_range_samples();
+  result.bus_health = bus.health();
+  result.dropped_samples = result.bus_health.dropped;
+  if (twin != nullptr) result.out_of_range_samples = twin->bus.out_of_range_samples();
   return result;
 }
 

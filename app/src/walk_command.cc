@@ -20,6 +20,13 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
+// Estimates of a replay against the logged ones, bit for bit.
+struct ReplayCheck {
+  std::size_t compared = 0;
+  std::size_t mismatches = 0;
+  double max_difference_m = 0;
+};
+
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
                                const WalkResult& r, double wall_time_s,
                                const VideoRecorder* video) {
@@ -31,6 +38,10 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
     total += count;
   }
   events["total"] = total;
+  // Without a twin nothing knows the truth: the scored figures are null.
+  const auto scored = [&](nlohmann::ordered_json value) {
+    return r.scored ? value : nlohmann::ordered_json(nullptr);
+  };
   nlohmann::ordered_json summary = {
       {"scenario", scenario.name},
       {"kind", ToString(scenario.kind)},
@@ -49,15 +60,13 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
       {"loop_latency_ms", scenario.loop_latency_ms},
       {"predictor", scenario.predictor},
       {"gait_period_s", r.gait_period_s},
-      {"error",
-       {{"translation_rms_mm", r.translation_error_m.rms() * 1e3},
-        {"translation_max_mm", r.translation_error_m.max() * 1e3},
-        {"rotation_rms_deg", r.rotation_error_rad.rms() * kRadToDeg},
-        {"rotation_max_deg", r.rotation_error_rad.max() * kRadToDeg}}},
-      {"relative_motion",
-       {{"max_translation_mm", r.max_relative_translation_m * 1e3},
-        {"max_rotation_deg", r.max_relative_rotation_rad * kRadToDeg}}},
-      {"clearance", {{"min_mm", r.min_clearance_m * 1e3}, {"collisions", r.collisions}}},
+      {"error", scored({{"translation_rms_mm", r.translation_error_m.rms() * 1e3},
+                        {"translation_max_mm", r.translation_error_m.max() * 1e3},
+                        {"rotation_rms_deg", r.rotation_error_rad.rms() * kRadToDeg},
+                        {"rotation_max_deg", r.rotation_error_rad.max() * kRadToDeg}})},
+      {"relative_motion", scored({{"max_translation_mm", r.max_relative_translation_m * 1e3},
+                                  {"max_rotation_deg", r.max_relative_rotation_rad * kRadToDeg}})},
+      {"clearance", scored({{"min_mm", r.min_clearance_m * 1e3}, {"collisions", r.collisions}})},
       {"safety_events", events},
       {"robot_stopped_s", r.robot_stopped_s < 0 ? nlohmann::ordered_json(nullptr)
                                                 : nlohmann::ordered_json(r.robot_stopped_s)},
@@ -73,14 +82,18 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
              "walk '{}': {} ({:.1f} s), robot {}, loop latency {} ms, predictor {}, homing {}\n",
              scenario.name, motion.source, r.motion_duration_s, scenario.robot,
              scenario.loop_latency_ms, scenario.predictor, r.homing);
-  fmt::print(out,
-             "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max\n",
-             r.translation_error_m.rms() * 1e3, r.translation_error_m.max() * 1e3,
-             r.rotation_error_rad.rms() * kRadToDeg, r.rotation_error_rad.max() * kRadToDeg);
-  fmt::print(out, "relative motion     {:8.2f} mm max {:8.2f} deg max\n",
-             r.max_relative_translation_m * 1e3, r.max_relative_rotation_rad * kRadToDeg);
-  fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n", r.min_clearance_m * 1e3,
-             r.collisions);
+  if (r.scored) {
+    fmt::print(
+        out, "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max\n",
+        r.translation_error_m.rms() * 1e3, r.translation_error_m.max() * 1e3,
+        r.rotation_error_rad.rms() * kRadToDeg, r.rotation_error_rad.max() * kRadToDeg);
+    fmt::print(out, "relative motion     {:8.2f} mm max {:8.2f} deg max\n",
+               r.max_relative_translation_m * 1e3, r.max_relative_rotation_rad * kRadToDeg);
+    fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n",
+               r.min_clearance_m * 1e3, r.collisions);
+  } else {
+    fmt::print(out, "estimate error      not scored: no twin behind the hardware\n");
+  }
   std::string events;
   for (int c = 0; c < control::kSafetyConditionCount; ++c) {
     const int count = r.safety_events[static_cast<std::size_t>(c)];
@@ -144,8 +157,9 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
 }
 
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                    const HeadMotion& motion, const std::filesystem::path& dir,
-                    std::optional<VideoRecorder>& video, std::ostream& out, std::ostream& err) {
+                    const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
+                    const std::filesystem::path& dir, std::optional<VideoRecorder>& video,
+                    std::ostream& out, std::ostream& err, const WalkExtras& extras) {
   std::string counts_header;
   for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
   CsvLog samples(dir / "samples.csv", "time_s,delivered" + counts_header + "," +
@@ -156,8 +170,25 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
 
   Progress progress(err);
   const InterruptGuard interrupts;
+  hw::RawLogWriter* const recorder = backends.recorder();
+  const hw::RawLogReplay* const replay = backends.replay();
+  ReplayCheck check;
   WalkCallbacks callbacks;
   callbacks.on_sample = [&](const WalkSample& s) {
+    if (recorder != nullptr) recorder->Estimate(s.now_s, s.X_ring_helmet_est);
+    if (replay != nullptr) {
+      const auto& logged = replay->estimates();
+      if (check.compared < logged.size()) {
+        const hw::RawRecord& e = logged[check.compared];
+        if (e.now_s != s.now_s || e.X.matrix() != s.X_ring_helmet_est.matrix()) ++check.mismatches;
+        check.max_difference_m = std::max(
+            check.max_difference_m, (e.X.translation() - s.X_ring_helmet_est.translation()).norm());
+      } else {
+        ++check.mismatches;  // an estimate the log does not have
+      }
+      ++check.compared;
+    }
+    if (extras.on_sample) extras.on_sample(s);
     std::string counts;
     for (int i = 0; i < s.counts_by_string.size(); ++i) {
       counts += fmt::format(",{}", s.counts_by_string[i]);
@@ -187,18 +218,45 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
 
   WalkResult result;
   try {
-    result = RunWalk(scenario, rig, motion, callbacks);
+    result = RunWalk(scenario, rig, motion, backends.hardware(), callbacks);
   } catch (const std::exception& e) {
     return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
   }
+  if (recorder != nullptr) recorder->Flush();
   // Interrupted or not, the video so far becomes a complete MP4.
   if (video && !video->Finish()) {
     video.reset();
     fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   }
   const double wall_time_s = progress.elapsed_s();
-  const nlohmann::ordered_json summary =
+  nlohmann::ordered_json summary =
       Summary(scenario, motion, result, wall_time_s, video ? &*video : nullptr);
+  const hw::LinkHealth& link = result.bus_health;
+  summary["hardware"] = {{"backend", spec.backend_text()},
+                         {"robot", spec.robot_text()},
+                         {"recorded", recorder != nullptr},
+                         {"bus",
+                          {{"frames", link.frames},
+                           {"dropped", link.dropped},
+                           {"timeouts", link.timeouts},
+                           {"malformed", link.malformed},
+                           {"late", link.late}}},
+                         {"robot_faults", result.robot_faults}};
+  bool replay_identical = true;
+  if (replay != nullptr) {
+    const std::size_t logged = replay->estimates().size();
+    replay_identical =
+        check.mismatches == 0 && check.compared == logged && replay->divergences() == 0;
+    summary["replay"] = {{"log", spec.log.string()},
+                         {"estimates_logged", logged},
+                         {"estimates_compared", check.compared},
+                         {"estimate_mismatches", check.mismatches},
+                         {"max_difference_mm", check.max_difference_m * 1e3},
+                         {"divergences", replay->divergences()},
+                         {"first_divergence", replay->first_divergence()},
+                         {"identical", replay_identical}};
+  }
+  if (extras.extend_summary) extras.extend_summary(&summary);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTable(out, scenario, motion, result, summary["realtime_factor"].get<double>());
   if (video) ReportVideo(err, scenario, *video, result.interrupted);
@@ -209,6 +267,21 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                InterruptGuard::signal_number(), result.samples / scenario.sample_rate_hz,
                dir.string());
     return kExitInterrupted;
+  }
+  if (replay != nullptr) {
+    if (!replay_identical) {
+      fmt::print(err,
+                 "pettwin run: the replay differs from the log: {} of {} estimates differ, {} "
+                 "divergence(s){}{}\n",
+                 check.mismatches, check.compared, replay->divergences(),
+                 replay->divergences() > 0 ? ", first: " : "", replay->first_divergence());
+      return kExitNotConverged;
+    }
+    fmt::print(err, "pettwin run: replay reproduced all {} logged estimates bit for bit\n",
+               check.compared);
+  }
+  if (recorder != nullptr) {
+    fmt::print(err, "pettwin run: raw stream recorded in {}\n", (dir / "raw.csv").string());
   }
   fmt::print(err, "pettwin run: {} samples in {:.3f} s; results in {}\n", result.samples,
              wall_time_s, dir.string());

@@ -22,6 +22,7 @@ enum class ScenarioKind {
   kOffsetSweep,    // the same poses, the constant string offset swept
   kIdealRigSweep,  // no twin: exact lengths of the nominal rig, quantized
   kWalk,           // replayed head motion, the ring robot compensating in a closed loop
+  kHilLoopback,    // the walk in-process and again through the emulators over loopback, compared
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -106,6 +107,15 @@ struct Scenario {
   double helmet_sphere_mm = 250;
   double clearance_margin_mm = 3;
 
+  // hil_loopback: faults the emulated FPGA board injects in its replies (sim/fpga_emulator.h).
+  double fpga_drop = 0;
+  double fpga_truncate = 0;
+  double fpga_corrupt = 0;
+  double fpga_delay = 0;
+  double fpga_delay_ms = 5;
+  double fpga_reorder = 0;
+  std::int64_t fpga_stop_after = -1;  // the board answers this many reads, then none; -1: never
+
   // Pictures of twin runs (pettwin run --video, pettwin render; docs/rendering.md).
   std::string video_size = "640x480";
   double video_fps = 30;
@@ -132,6 +142,9 @@ std::filesystem::path ShippedRigPath();
 
 // The rig file a scenario uses (its own or the shipped nominal rig).
 std::filesystem::path RigPath(const Scenario& scenario);
+
+// Kinds that replay head motion in the closed loop (walk, hil_loopback).
+bool IsWalkKind(ScenarioKind kind);
 
 // True when a walk replays the synthetic gait rather than a recording.
 bool IsSyntheticMotion(const Scenario& scenario);

@@ -59,6 +59,7 @@ class CompensationLoop {
 
   const SafetyMonitor& monitor() const { return monitor_; }
   const RingCompensator& compensator() const { return compensator_; }
+  bool stopped() const { return stopped_; }  // the safety monitor stopped the robot
 
  private:
   SafetyMonitor monitor_;

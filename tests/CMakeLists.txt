@@ -56,8 +56,8 @@ pettwin_add_test(sim_tests unit
 target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
 
 pettwin_add_test(hw_tests unit
-  SOURCES hw/fpga_protocol_test.cc hw/fpga_udp_bus_test.cc
-  LIBS pettwin::hw)
+  SOURCES hw/fpga_protocol_test.cc hw/fpga_udp_bus_test.cc hw/raw_log_test.cc
+  LIBS pettwin::hw pettwin_test_support)
 
 pettwin_add_test(control_tests unit
   SOURCES

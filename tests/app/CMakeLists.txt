@@ -1,6 +1,7 @@
 pettwin_add_test(app_tests scenario
   SOURCES
     emulate_command_test.cc
+    hil_test.cc
     import_command_test.cc
     model_command_test.cc
     render_command_test.cc

@@ -1,11 +1,13 @@
 # The hardware seam: interfaces every backend implements (twin, FPGA over UDP, UR, replay), the
-# FPGA board's UDP protocol codec and its UDP client.
+# FPGA board's UDP protocol codec and its UDP client, the UR kinematics and real-time client.
 add_library(pettwin_hw
   src/atomic_file.cc
   src/encoder_bus.cc
   src/fpga_protocol.cc
   src/fpga_udp_bus.cc
   src/ring_robot.cc
+  src/ur_kinematics.cc
+  src/ur_realtime.cc
 )
 add_library(pettwin::hw ALIAS pettwin_hw)
 target_include_directories(pettwin_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -51,11 +51,16 @@ pettwin_add_test(sim_tests unit
     sim/ring_robot_model_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
+    sim/ur_emulator_test.cc
   LIBS pettwin::sim pettwin::control fmt::fmt pettwin_test_support)
 target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
 
 pettwin_add_test(hw_tests unit
-  SOURCES hw/fpga_protocol_test.cc hw/fpga_udp_bus_test.cc
+  SOURCES
+    hw/fpga_protocol_test.cc
+    hw/fpga_udp_bus_test.cc
+    hw/ur_kinematics_test.cc
+    hw/ur_realtime_test.cc
   LIBS pettwin::hw)
 
 pettwin_add_test(control_tests unit

@@ -14,6 +14,8 @@ std::string_view ToString(RobotStatus status) {
       return "timeout";
     case RobotStatus::kLinkError:
       return "link_error";
+    case RobotStatus::kUnreachable:
+      return "unreachable";
   }
   return "unknown";
 }

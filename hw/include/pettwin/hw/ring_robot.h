@@ -11,6 +11,7 @@ enum class RobotStatus {
   kStopped,  // after Stop(): commands are refused until the robot is opened again
   kTimeout,
   kLinkError,
+  kUnreachable,  // the commanded pose is out of the robot's reach or joint limits: nothing sent
 };
 
 std::string_view ToString(RobotStatus status);

@@ -152,45 +152,68 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   render_cmd->add_option("--set", render.scenario.set, "Override a scenario key: --set key=value");
 
   EmulateOptions emulate;
-  std::string emulate_board;
   std::string emulate_scenario;
   sim::FpgaFaults& faults = emulate.emulator.faults;
+  sim::UrFaults& ur_faults = emulate.ur.faults;
   CLI::App* emulate_cmd = cli.add_subcommand(
       "emulate",
-      "Serve the scenario's twin, static at the nominal pose, as a dVRK FPGA board over UDP on "
-      "127.0.0.1 until SIGINT/SIGTERM; prints the port, then the counters");
-  emulate_cmd->add_option("board", emulate_board, "What to emulate: fpga")
+      "Serve the scenario's twin on 127.0.0.1 until SIGINT/SIGTERM: as a dVRK FPGA board over UDP "
+      "(fpga, static at the nominal pose) or as the ring robot's UR5 real-time interface over "
+      "TCP (ur); prints the port, then the counters");
+  emulate_cmd->add_option("board", emulate.board, "What to emulate: fpga or ur")
       ->required()
-      ->check(CLI::IsMember({"fpga"}));
+      ->check(CLI::IsMember({"fpga", "ur"}));
   emulate_cmd->add_option("scenario", emulate_scenario,
                           "Scenario file (YAML); none: the built-in default");
   emulate_cmd->add_option("--set", emulate.scenario.set,
                           "Override a scenario key: --set key=value");
   emulate_cmd->add_option("--port", emulate.emulator.port,
-                          "UDP port on 127.0.0.1 (default 0: one the kernel picks; the board's "
-                          "1394 needs root)");
-  emulate_cmd->add_option("--board-id", emulate.emulator.board_id, "Board id, 0..15 (default 0)")
-      ->check(CLI::Range(0, 15));
-  emulate_cmd->add_option("--hardware", emulate.hardware, "Hardware code (default DQLA)")
-      ->check(CLI::IsMember(EmulatedHardwareNames()));
-  emulate_cmd
-      ->add_option("--firmware", emulate.emulator.firmware_version,
-                   "Firmware version, 7 or later (default 9)")
-      ->check(CLI::Range(7, 255));
-  emulate_cmd->add_flag("!--no-index-latch", emulate.emulator.index_latch,
-                        "Without the project's index-latch extension");
-  emulate_cmd->add_flag("!--zero-crc", emulate.emulator.reply_crc,
-                        "Send 0 in the reply CRC fields, as a real board does");
-  emulate_cmd->add_option("--drop", faults.drop, "Probability that a reply is dropped");
-  emulate_cmd->add_option("--truncate", faults.truncate, "Probability that a reply is cut short");
-  emulate_cmd->add_option("--corrupt", faults.corrupt,
-                          "Probability that a byte of a reply's 1394 packet is flipped");
-  emulate_cmd->add_option("--delay", faults.delay, "Probability that a reply is sent late");
-  emulate_cmd->add_option("--delay-ms", faults.delay_ms, "How late (default 5 ms)");
-  emulate_cmd->add_option("--reorder", faults.reorder,
-                          "Probability that a reply is swapped with the next");
-  emulate_cmd->add_option("--stop-after", faults.stop_after,
-                          "Answer this many read requests, then none");
+                          "Port on 127.0.0.1 (default 0: one the kernel picks; the board's 1394 "
+                          "needs root)");
+  const std::vector<CLI::Option*> fpga_only = {
+      emulate_cmd
+          ->add_option("--board-id", emulate.emulator.board_id, "fpga: board id, 0..15 (default 0)")
+          ->check(CLI::Range(0, 15)),
+      emulate_cmd->add_option("--hardware", emulate.hardware, "fpga: hardware code (default DQLA)")
+          ->check(CLI::IsMember(EmulatedHardwareNames())),
+      emulate_cmd
+          ->add_option("--firmware", emulate.emulator.firmware_version,
+                       "fpga: firmware version, 7 or later (default 9)")
+          ->check(CLI::Range(7, 255)),
+      emulate_cmd->add_flag("!--no-index-latch", emulate.emulator.index_latch,
+                            "fpga: without the project's index-latch extension"),
+      emulate_cmd->add_flag("!--zero-crc", emulate.emulator.reply_crc,
+                            "fpga: send 0 in the reply CRC fields, as a real board does"),
+      emulate_cmd->add_option("--drop", faults.drop, "fpga: probability that a reply is dropped"),
+      emulate_cmd->add_option("--truncate", faults.truncate,
+                              "fpga: probability that a reply is cut short"),
+      emulate_cmd->add_option("--corrupt", faults.corrupt,
+                              "fpga: probability that a byte of a reply's 1394 packet is flipped"),
+      emulate_cmd->add_option("--delay", faults.delay,
+                              "fpga: probability that a reply is sent late"),
+      emulate_cmd->add_option("--delay-ms", faults.delay_ms, "fpga: how late (default 5 ms)"),
+      emulate_cmd->add_option("--reorder", faults.reorder,
+                              "fpga: probability that a reply is swapped with the next"),
+      emulate_cmd->add_option("--stop-after", faults.stop_after,
+                              "fpga: answer this many read requests, then none"),
+  };
+  const std::vector<CLI::Option*> ur_only = {
+      emulate_cmd
+          ->add_option("--size", emulate.ur.message_bytes,
+                       "ur: message size in bytes, 1060 (software 3.2-3.4) or 1116 (3.10+, 5.4+; "
+                       "default)")
+          ->check(CLI::IsMember(std::vector<std::size_t>{1060, 1116})),
+      emulate_cmd->add_option("--rate", emulate.ur.rate_hz,
+                              "ur: messages per second, 125 (CB3) or 500 (e-Series; default)"),
+      emulate_cmd->add_option("--split", ur_faults.split,
+                              "ur: probability that a message goes out in several writes"),
+      emulate_cmd->add_option("--oversize", ur_faults.oversize,
+                              "ur: probability that a message's size field is too large"),
+      emulate_cmd->add_option("--stall-after", ur_faults.stall_after,
+                              "ur: send this many messages per connection, then none"),
+      emulate_cmd->add_option("--close-after", ur_faults.close_after,
+                              "ur: send this many messages per connection, then close it"),
+  };
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
@@ -246,6 +269,14 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     }
     if (emulate_cmd->parsed()) {
       if (!emulate_scenario.empty()) emulate.scenario.scenario = emulate_scenario;
+      // An option of the other board would be silently ignored: refuse it.
+      for (const CLI::Option* option : emulate.board == "ur" ? fpga_only : ur_only) {
+        if (option->count() > 0) {
+          fmt::print(err, "pettwin emulate {}: {} applies to {} only\n", emulate.board,
+                     option->get_name(), emulate.board == "ur" ? "fpga" : "ur");
+          return kExitBadInput;
+        }
+      }
       return EmulateCommand(emulate, out, err);
     }
     if (!scenario.empty()) run.scenario = scenario;

@@ -11,6 +11,7 @@
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/sim/fpga_emulator.h"
 #include "pettwin/sim/renderer.h"
+#include "pettwin/sim/ur_emulator.h"
 
 namespace pettwin::app {
 
@@ -49,10 +50,13 @@ struct ModelOptions {
 };
 
 struct EmulateOptions {
+  std::string board = "fpga";         // what to emulate: fpga or ur
   RunOptions scenario;                // scenario and --set; `out` is unused
   std::string hardware = "DQLA";      // the board's hardware code, by name
   sim::FpgaEmulatorOptions emulator;  // hardware_version comes from `hardware`; the fault seed
-                                      // from the scenario's seed
+                                      // from the scenario's seed; `port` serves both boards
+  sim::UrEmulatorOptions ur;          // the UR5's stream; port, base pose and fault seed are set
+                                      // by the command
 };
 
 // `pettwin import` (docs/cli.md): a recording or a synthetic walk, through the processing of
@@ -99,7 +103,8 @@ int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream&
 // The names --hardware takes: DQLA, QLA1, dRA1, TEST.
 std::vector<std::string> EmulatedHardwareNames();
 // Serves the scenario's twin, static at the nominal pose, as a dVRK FPGA board on 127.0.0.1
-// until SIGINT or SIGTERM.
+// until SIGINT or SIGTERM; or (board ur) the scenario's ring robot as a UR5's real-time
+// interface.
 int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

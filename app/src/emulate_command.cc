@@ -7,6 +7,9 @@
 #include <thread>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/app/walk.h"
+#include "pettwin/hw/ur_kinematics.h"
+#include "pettwin/sim/ring_robot_model.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/twin_setup.h"
@@ -34,6 +37,64 @@ void PrintStats(std::ostream& out, const sim::FpgaEmulatorStats& s) {
              s.dropped, s.truncated, s.corrupted, s.delayed, s.reordered, s.unanswered);
 }
 
+void PrintStats(std::ostream& out, const sim::UrEmulatorStats& s) {
+  fmt::print(out,
+             "served: connections {}, replaced {}, closed by the client {}, messages {}, send "
+             "failures {}, unreachable poses {}\n",
+             s.connections, s.replaced, s.client_closed, s.messages, s.send_failures,
+             s.unreachable_poses);
+  fmt::print(out, "script: lines {}, servoj {}, stops {}, refused {}, unsupported {}, errors {}\n",
+             s.script_lines, s.servoj, s.stops, s.refused_commands, s.unsupported, s.script_errors);
+  fmt::print(out, "faults injected: split {}, oversize {}, withheld {}, closed {}\n", s.split,
+             s.oversize, s.withheld, s.closed_by_fault);
+}
+
+// Serves until SIGINT or SIGTERM, then stops the emulator.
+template <typename Emulator>
+void ServeUntilSignalled(Emulator* emulator, std::ostream& err) {
+  fmt::print(err, "pettwin emulate: serving until SIGINT or SIGTERM (Ctrl-C)\n");
+  while (!InterruptGuard::requested()) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  emulator->Stop();
+  fmt::print(err, "pettwin emulate: stopped by signal {}\n", InterruptGuard::signal_number());
+}
+
+// The scenario's ring robot as a UR5 on port 30003's protocol: the ring starts at the world
+// origin, as in a walk, held on the flange by a UR5 whose base is where the seed joints put it.
+int EmulateUr(const EmulateOptions& options, std::ostream& out, std::ostream& err) {
+  const Scenario scenario = ResolveScenario(options.scenario);
+  sim::UrEmulatorOptions ur = options.ur;
+  ur.port = options.emulator.port;
+  ur.model = hw::UrModel::kUr5;
+  ur.faults.seed = SeedFor(scenario.seed, Stream::kFaults);
+  ur.X_flange_ring = Eigen::Isometry3d::Identity();
+  ur.X_world_base = hw::UrForward(hw::Ur(ur.model), ur.q_seed).inverse();
+  std::string why;
+  if (!ur.Valid(&why)) {
+    fmt::print(err, "pettwin emulate: {}\n", why);
+    return kExitBadInput;
+  }
+  sim::SimRingRobot servo(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  const InterruptGuard interrupts;
+  sim::UrEmulator emulator(&servo, ur);
+  emulator.Start();
+  const hw::UrPose base = hw::ToUrPose(ur.X_world_base);
+  fmt::print(out,
+             "pettwin emulate: UR5 real-time interface, {}-byte messages at {} Hz, carrying the "
+             "ring of scenario '{}' (robot {}), base at p[{:.17g}, {:.17g}, {:.17g}, {:.17g}, "
+             "{:.17g}, {:.17g}] in the world, ring on the flange, listening on 127.0.0.1:{}\n",
+             ur.message_bytes, ur.rate_hz, scenario.name, scenario.robot, base[0], base[1], base[2],
+             base[3], base[4], base[5], emulator.port());
+  out.flush();
+  ServeUntilSignalled(&emulator, err);
+  PrintStats(out, emulator.stats());
+  if (!emulator.last_script_error().empty()) {
+    fmt::print(out, "last script error: {}\n", emulator.last_script_error());
+  }
+  return kExitOk;
+}
+
 }  // namespace
 
 std::vector<std::string> EmulatedHardwareNames() {
@@ -43,6 +104,7 @@ std::vector<std::string> EmulatedHardwareNames() {
 }
 
 int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.board == "ur") return EmulateUr(options, out, err);
   const Scenario scenario = ResolveScenario(options.scenario);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   sim::FpgaEmulatorOptions board = options.emulator;
@@ -70,12 +132,7 @@ int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostrea
              board.index_latch ? " with the index-latch extension" : "", scenario.name,
              rig.string_count(), emulator.port());
   out.flush();
-  fmt::print(err, "pettwin emulate: serving until SIGINT or SIGTERM (Ctrl-C)\n");
-  while (!InterruptGuard::requested()) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(20));
-  }
-  emulator.Stop();
-  fmt::print(err, "pettwin emulate: stopped by signal {}\n", InterruptGuard::signal_number());
+  ServeUntilSignalled(&emulator, err);
   PrintStats(out, emulator.stats());
   return kExitOk;
 }

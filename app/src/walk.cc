@@ -28,6 +28,8 @@ Eigen::Isometry3d FadeIn(const Eigen::Isometry3d& start, const Eigen::Isometry3d
   return faded;
 }
 
+}  // namespace
+
 sim::RingServoParams ServoFor(const Scenario& scenario) {
   sim::RingServoParams servo =
       scenario.robot == "heavy" ? sim::HeavyRingServo() : sim::Ur5RingServo();
@@ -37,8 +39,6 @@ sim::RingServoParams ServoFor(const Scenario& scenario) {
   if (!servo.Valid(&why)) throw std::runtime_error("ring robot: " + why);
   return servo;
 }
-
-}  // namespace
 
 control::PredictorParams PredictorFor(const Scenario& scenario) {
   control::PredictorParams p;

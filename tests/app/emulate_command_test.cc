@@ -12,6 +12,7 @@
 
 #include "cli_runner.h"
 #include "pettwin/hw/fpga_udp_bus.h"
+#include "pettwin/hw/ur_realtime.h"
 
 namespace pettwin::app {
 namespace {
@@ -117,11 +118,81 @@ TEST(EmulateCommand, BadOptionsAreRefusedBeforeServing) {
   result = RunPettwin({"emulate", "fpga", "--drop", "-1"});
   EXPECT_EQ(result.exit_code, kExitBadInput);
   EXPECT_NE(result.err.find("drop must be a probability"), std::string::npos) << result.err;
-  result = RunPettwin({"emulate", "ur"});
+  result = RunPettwin({"emulate", "ur5"});
   EXPECT_EQ(result.exit_code, kExitBadInput);
   result = RunPettwin({"emulate", "fpga", "--set", "nokey=1"});
   EXPECT_EQ(result.exit_code, kExitBadInput);
   EXPECT_NE(result.err.find("nokey"), std::string::npos) << result.err;
+}
+
+TEST(EmulateCommand, ServesTheRingRobotAsAUr5UntilSignalled) {
+  Child child({"emulate", "ur", "--size", "1060", "--rate", "125"});
+  const std::string marker = "listening on 127.0.0.1:";
+  const std::string banner = child.ReadUntil(marker);
+  const std::size_t at = banner.find(marker);
+  ASSERT_NE(at, std::string::npos) << banner;
+  const int port = std::stoi(banner.substr(at + marker.size()));
+  ASSERT_GT(port, 0);
+  EXPECT_NE(banner.find("1060-byte messages at 125 Hz"), std::string::npos) << banner;
+  // The base pose the banner gives, p[x, y, z, rx, ry, rz].
+  const std::size_t base_at = banner.find("base at p[");
+  ASSERT_NE(base_at, std::string::npos) << banner;
+  hw::UrPose base;
+  std::size_t next = base_at + std::string("base at p[").size();
+  for (int i = 0; i < 6; ++i) {
+    std::size_t used = 0;
+    base[i] = std::stod(banner.substr(next), &used);
+    next += used + 2;  // ", "
+  }
+
+  hw::UrRingRobotOptions options;
+  options.client.robot_ip = "127.0.0.1";
+  options.client.port = static_cast<std::uint16_t>(port);
+  options.client.timeout_s = 0.5;
+  options.X_world_base = hw::FromUrPose(base);
+  hw::UrRingRobot robot(options);
+  ASSERT_EQ(robot.Open(), hw::RobotStatus::kOk) << robot.client().last_error();
+  Eigen::Isometry3d X_world_ring;
+  ASSERT_EQ(robot.Read(0, &X_world_ring), hw::RobotStatus::kOk);
+  // The ring starts at the world origin.
+  EXPECT_LT(X_world_ring.translation().norm(), 1e-9);
+  Eigen::Isometry3d target = Eigen::Isometry3d::Identity();
+  target.translation() = Eigen::Vector3d(0.001, 0, 0);
+  ASSERT_EQ(robot.Command(0, target), hw::RobotStatus::kOk);
+  // After the servo's latency the ring gets there.
+  bool arrived = false;
+  for (int k = 0; k < 500 && !arrived; ++k) {
+    ASSERT_TRUE(robot.client().WaitForState(1));
+    ASSERT_EQ(robot.Read(0, &X_world_ring), hw::RobotStatus::kOk);
+    arrived = (X_world_ring.translation() - target.translation()).norm() < 1e-6;
+  }
+  EXPECT_TRUE(arrived);
+  robot.Stop(0);
+  robot.client().WaitForState(1);
+  robot.Close();
+
+  EXPECT_EQ(child.Stop(SIGINT), kExitOk);
+  const std::string all = child.ReadUntil("faults injected");
+  EXPECT_NE(all.find("servoj 1, stops 1"), std::string::npos) << all;
+  EXPECT_NE(all.find("errors 0"), std::string::npos) << all;
+  EXPECT_NE(all.find("split 0, oversize 0"), std::string::npos) << all;
+}
+
+TEST(EmulateCommand, UrOptionsAreCheckedBeforeServing) {
+  auto result = RunPettwin({"emulate", "ur", "--size", "1000"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  result = RunPettwin({"emulate", "ur", "--split", "1.5"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  EXPECT_NE(result.err.find("split must be a probability"), std::string::npos) << result.err;
+  result = RunPettwin({"emulate", "ur", "--rate", "0"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  EXPECT_NE(result.err.find("rate"), std::string::npos) << result.err;
+  result = RunPettwin({"emulate", "ur", "--drop", "0.1"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  EXPECT_NE(result.err.find("--drop applies to fpga only"), std::string::npos) << result.err;
+  result = RunPettwin({"emulate", "fpga", "--split", "0.1"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  EXPECT_NE(result.err.find("--split applies to ur only"), std::string::npos) << result.err;
 }
 
 }  // namespace

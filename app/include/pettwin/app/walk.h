@@ -11,6 +11,7 @@
 #include "pettwin/control/safety_monitor.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/sim/renderer.h"
+#include "pettwin/sim/ring_robot_model.h"
 
 namespace pettwin::app {
 
@@ -68,6 +69,8 @@ struct WalkCallbacks {
 // The parameters the scenario gives the controller, predictor and safety monitor.
 control::PredictorParams PredictorFor(const Scenario& scenario);
 control::SafetyParams SafetyFor(const Scenario& scenario);
+// The ring robot's servo the scenario names (`robot`), with its loop latency and step.
+sim::RingServoParams ServoFor(const Scenario& scenario);
 
 // kind walk: the twin homes at the nominal pose, then the helmet follows the head motion while
 // the ring robot carries the ring after it, commanded by the compensation loop from the

@@ -32,3 +32,9 @@ target_compile_definitions(fpga_benchmark PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_
 add_test(NAME Benchmark.FpgaLoopbackRuns COMMAND fpga_benchmark --benchmark_min_time=0.01)
 set_tests_properties(Benchmark.FpgaLoopbackRuns PROPERTIES LABELS unit
   FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+add_executable(ur_benchmark ur_benchmark.cc)
+target_link_libraries(ur_benchmark PRIVATE pettwin::sim benchmark::benchmark pettwin::warnings)
+add_test(NAME Benchmark.UrLoopbackRuns COMMAND ur_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.UrLoopbackRuns PROPERTIES LABELS unit
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

@@ -9,6 +9,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cctype>
 #include <cerrno>
 #include <charconv>
 #include <cmath>
@@ -425,8 +426,8 @@ bool UrEmulator::ServeCommands(double timeout_s, std::uint64_t until_received) {
     int client = -1;
     {
       const std::lock_guard lock(mutex_);
-      if (client_ >= 0 && !ReadCommands(now_s_)) return commands_received_ >= until_received;
-      if (commands_received_ >= until_received) return true;
+      if (client_ >= 0 && !ReadCommands(now_s_)) return stats_.script_lines >= until_received;
+      if (stats_.script_lines >= until_received) return true;
       client = client_;
     }
     const double remaining_s = deadline_s - SteadyNow();
@@ -454,7 +455,6 @@ bool UrEmulator::ReadCommands(double now_s) {
     }
     lines_.erase(0, start);
     if (lines_.size() > kMaxLineBytes) {
-      ++commands_received_;
       ++stats_.script_lines;
       ScriptError(lines_, "no newline within " + std::to_string(kMaxLineBytes) + " bytes");
       lines_.clear();
@@ -470,7 +470,6 @@ void UrEmulator::ScriptError(std::string_view line, const std::string& why) {
 }
 
 void UrEmulator::HandleLine(std::string_view line, double now_s) {
-  ++commands_received_;
   ++stats_.script_lines;
   CallParser parser(line);
   const std::string name(parser.Name());
@@ -530,7 +529,7 @@ void UrEmulator::HandleLine(std::string_view line, double now_s) {
 
 std::uint64_t UrEmulator::commands_received() const {
   const std::lock_guard lock(mutex_);
-  return commands_received_;
+  return stats_.script_lines;
 }
 
 bool UrEmulator::has_client() const {

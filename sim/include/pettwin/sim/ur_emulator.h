@@ -14,6 +14,7 @@
 #include <functional>
 #include <mutex>
 #include <random>
+#include <span>
 #include <string>
 #include <string_view>
 #include <thread>
@@ -112,6 +113,7 @@ class UrEmulator {
   bool Publish(double now_s);
   bool ServeCommands(double timeout_s, std::uint64_t until_received);
 
+  // Script lines received since construction, good or bad (stats().script_lines).
   std::uint64_t commands_received() const;
   bool has_client() const;
   UrEmulatorStats stats() const;
@@ -161,7 +163,6 @@ class UrEmulator {
   std::uint64_t sent_on_connection_ = 0;
   std::vector<std::uint8_t> message_;
   std::string lines_;  // received, not yet a whole line
-  std::uint64_t commands_received_ = 0;
 
   mutable std::mutex mutex_;  // guards the stats, the counters and the state others read
   UrEmulatorStats stats_;

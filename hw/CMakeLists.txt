@@ -1,6 +1,6 @@
 # The hardware seam: interfaces every backend implements (twin, FPGA over UDP, UR, replay), the
-# FPGA board's UDP protocol codec and its UDP client, and the raw stream log that records and
-# replays what crosses the seam.
+# FPGA board's UDP protocol codec and its UDP client, the UR kinematics and real-time client, and
+# the raw stream log that records and replays what crosses the seam.
 add_library(pettwin_hw
   src/atomic_file.cc
   src/encoder_bus.cc
@@ -8,6 +8,8 @@ add_library(pettwin_hw
   src/fpga_udp_bus.cc
   src/raw_log.cc
   src/ring_robot.cc
+  src/ur_kinematics.cc
+  src/ur_realtime.cc
 )
 add_library(pettwin::hw ALIAS pettwin_hw)
 target_include_directories(pettwin_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -97,6 +97,8 @@ struct WalkCallbacks {
 // The parameters the scenario gives the controller, predictor and safety monitor.
 control::PredictorParams PredictorFor(const Scenario& scenario);
 control::SafetyParams SafetyFor(const Scenario& scenario);
+// The ring robot's servo the scenario names (`robot`), with its loop latency and step.
+sim::RingServoParams ServoFor(const Scenario& scenario);
 
 // kind walk: homing at the nominal pose, then the helmet follows the head motion while the ring
 // robot carries the ring after it, commanded by the compensation loop from the estimator's

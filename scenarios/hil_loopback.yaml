@@ -1,6 +1,6 @@
 # Hardware in the loop without hardware: the synthetic walk's closed loop runs on the in-process
-# twin, then again on an identical twin behind the FPGA and UR emulators, reached through the
-# real clients over 127.0.0.1 in lockstep. summary.json `hil` reports the largest difference
+# twin and UR5 model, then again on an identical twin behind the FPGA and UR emulators, reached
+# through the real clients over 127.0.0.1 in lockstep. summary.json `hil` reports the largest difference
 # between the two estimate streams: zero with no faults injected (the fpga_* keys inject them).
 # CI runs it.
 format: pettwin-scenario

@@ -11,6 +11,7 @@
 #include "pettwin/hw/ur_kinematics.h"
 #include "pettwin/sim/ring_robot_model.h"
 #include "src/commands.h"
+#include "src/hardware_backends.h"
 #include "src/output_files.h"
 #include "src/twin_setup.h"
 
@@ -69,7 +70,7 @@ int EmulateUr(const EmulateOptions& options, std::ostream& out, std::ostream& er
   ur.model = hw::UrModel::kUr5;
   ur.faults.seed = SeedFor(scenario.seed, Stream::kFaults);
   ur.X_flange_ring = Eigen::Isometry3d::Identity();
-  ur.X_world_base = hw::UrForward(hw::Ur(ur.model), ur.q_seed).inverse();
+  ur.X_world_base = Ur5BaseInWalkWorld();
   std::string why;
   if (!ur.Valid(&why)) {
     fmt::print(err, "pettwin emulate: {}\n", why);

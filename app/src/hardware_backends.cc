@@ -32,6 +32,10 @@ constexpr double kLockstepServeS = 0.1;
 
 }  // namespace
 
+Eigen::Isometry3d Ur5BaseInWalkWorld() {
+  return hw::UrForward(hw::Ur(hw::UrModel::kUr5), sim::UrEmulatorOptions{}.q_seed).inverse();
+}
+
 sim::FpgaFaults FpgaFaultsFor(const Scenario& scenario) {
   sim::FpgaFaults faults;
   faults.drop = scenario.fpga_drop;
@@ -93,6 +97,8 @@ std::string HardwareSpec::backend_text() const {
 
 std::string HardwareSpec::robot_text() const {
   if (bus == Bus::kReplay) return "replay";
+  if (bus == Bus::kLoopback) return "loopback";
+  if (robot == Robot::kInProcessUr5) return "ur5-in-process";
   return robot == Robot::kSim ? "sim" : "ur:" + ur_ip + ":" + std::to_string(ur_port);
 }
 
@@ -128,6 +134,58 @@ HardwareSpec ParseHardware(const std::string& backend, const std::string& robot)
   return spec;
 }
 
+namespace {
+
+sim::UrEmulatorOptions LockstepArm() {
+  sim::UrEmulatorOptions options;
+  options.model = hw::UrModel::kUr5;
+  options.X_world_base = Ur5BaseInWalkWorld();
+  return options;
+}
+
+hw::UrRingRobotOptions Ur5Client(const std::string& ip, std::uint16_t port) {
+  hw::UrRingRobotOptions options;
+  options.client.robot_ip = ip;
+  options.client.port = port;
+  options.client.model = hw::UrModel::kUr5;
+  options.X_world_base = Ur5BaseInWalkWorld();
+  return options;
+}
+
+}  // namespace
+
+LockstepUrRobot::LockstepUrRobot(sim::SimRingRobot* servo) : arm_(servo, LockstepArm()) {
+  hw::UrRingRobotOptions options = Ur5Client("127.0.0.1", arm_.port());
+  options.client.wait_for_first_state = false;  // this thread serves the emulator
+  client_ = std::make_unique<hw::UrRingRobot>(options);
+}
+
+hw::RobotStatus LockstepUrRobot::Open() {
+  const hw::RobotStatus status = client_->Open();
+  if (status != hw::RobotStatus::kOk) return status;
+  return arm_.Accept(kLockstepServeS) ? status : hw::RobotStatus::kLinkError;
+}
+
+hw::RobotStatus LockstepUrRobot::Read(double now_s, Eigen::Isometry3d* X_world_ring) {
+  if (arm_.Publish(now_s)) client_->client().WaitForState(kLockstepServeS);
+  return client_->Read(now_s, X_world_ring);
+}
+
+void LockstepUrRobot::Deliver() {
+  arm_.ServeCommands(kLockstepServeS, client_->client().health().scripts_sent);
+}
+
+hw::RobotStatus LockstepUrRobot::Command(double now_s, const Eigen::Isometry3d& X_world_ring) {
+  const hw::RobotStatus status = client_->Command(now_s, X_world_ring);
+  Deliver();
+  return status;
+}
+
+void LockstepUrRobot::Stop(double now_s) {
+  client_->Stop(now_s);
+  Deliver();
+}
+
 WalkBackends::WalkBackends(const HardwareSpec& spec, const Scenario& scenario,
                            const estimator::RigGeometry& rig) {
   hw::EncoderBus* bus = nullptr;
@@ -159,13 +217,22 @@ WalkBackends::WalkBackends(const HardwareSpec& spec, const Scenario& scenario,
       bus = loopback_.get();
       break;
   }
+  if (robot == nullptr && spec.robot == HardwareSpec::Robot::kUr) {
+    ur_ = std::make_unique<hw::UrRingRobot>(Ur5Client(spec.ur_ip, spec.ur_port));
+    robot = ur_.get();
+  }
   if (robot == nullptr) {
-    if (spec.robot == HardwareSpec::Robot::kUr) {
-      throw std::runtime_error("--robot ur: the UR client is not part of this build");
-    }
     servo_.emplace(ServoFor(scenario), Eigen::Isometry3d::Identity());
     robot = &*servo_;
     if (twin_) hardware_.ring = &*servo_;
+    if (spec.bus == HardwareSpec::Bus::kLoopback) {
+      loopback_robot_ = std::make_unique<LockstepUrRobot>(&*servo_);
+      robot = loopback_robot_.get();
+    } else if (spec.robot == HardwareSpec::Robot::kInProcessUr5) {
+      in_process_ur5_ =
+          std::make_unique<sim::InProcessUr5>(&*servo_, LockstepArm(), Ur5Client("", 0));
+      robot = in_process_ur5_.get();
+    }
   }
   hardware_.bus = bus;
   hardware_.robot = robot;

@@ -11,8 +11,10 @@
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/hw/fpga_udp_bus.h"
 #include "pettwin/hw/raw_log.h"
+#include "pettwin/hw/ur_realtime.h"
 #include "pettwin/sim/fpga_emulator.h"
 #include "pettwin/sim/ring_robot_model.h"
+#include "pettwin/sim/ur_emulator.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -22,7 +24,9 @@ struct HardwareSpec {
   // kLoopback: the twin behind in-process emulators, reached over 127.0.0.1 through the real
   // clients in lockstep (kind hil_loopback; not an option).
   enum class Bus { kSim, kFpga, kReplay, kLoopback };
-  enum class Robot { kSim, kUr };
+  // kInProcessUr5: the UR5 arm model of the UR emulator and the UR client's arithmetic, no
+  // socket (hil_loopback's in-process run; not an option).
+  enum class Robot { kSim, kUr, kInProcessUr5 };
   Bus bus = Bus::kSim;
   Robot robot = Robot::kSim;
   std::string fpga_ip;
@@ -39,6 +43,11 @@ struct HardwareSpec {
 // Parses --backend sim|fpga:IP[:PORT]|replay:LOG and --robot sim|ur:IP[:PORT] (empty: sim, or
 // the log's robot in replay). Throws std::runtime_error naming the option.
 HardwareSpec ParseHardware(const std::string& backend, const std::string& robot);
+
+// Where the UR5 that holds the ring stands in a walk's world frame: the ring starts at the world
+// origin, on the flange of a UR5 at its home joints (sim::UrEmulatorOptions::q_seed). The UR
+// client and the UR emulator share it; a real UR5 starts a walk there.
+Eigen::Isometry3d Ur5BaseInWalkWorld();
 
 // The scenario's fpga_* faults, seeded from its fault stream.
 sim::FpgaFaults FpgaFaultsFor(const Scenario& scenario);
@@ -68,6 +77,29 @@ class LockstepFpgaBus final : public hw::EncoderBus {
   std::unique_ptr<hw::FpgaUdpBus> client_;
 };
 
+// The UR5 client and an in-process UR emulator on 127.0.0.1, in one thread, as LockstepFpgaBus:
+// each read has the emulator publish the servo's state and waits for it; each command and stop
+// waits until the emulator has applied it.
+class LockstepUrRobot final : public hw::RingRobot {
+ public:
+  // `servo` is the arm the emulator carries the ring with (the twin's ring follows it).
+  explicit LockstepUrRobot(sim::SimRingRobot* servo);
+  hw::RobotStatus Open() override;
+  hw::RobotStatus Read(double now_s, Eigen::Isometry3d* X_world_ring) override;
+  hw::RobotStatus Command(double now_s, const Eigen::Isometry3d& X_world_ring) override;
+  void Stop(double now_s) override;
+  void Close() override { client_->Close(); }
+
+  const hw::UrRingRobot& client() const { return *client_; }
+  sim::UrEmulatorStats arm_stats() const { return arm_.stats(); }
+
+ private:
+  // Lets the emulator apply every script line the client has written.
+  void Deliver();
+  sim::UrEmulator arm_;
+  std::unique_ptr<hw::UrRingRobot> client_;
+};
+
 // The objects behind a walk's WalkHardware for one HardwareSpec, and the raw stream recorder
 // when the run records.
 class WalkBackends {
@@ -86,12 +118,16 @@ class WalkBackends {
   hw::RawLogWriter* recorder() { return recorder_.get(); }
   hw::FpgaUdpBus* fpga() { return fpga_.get(); }
   LockstepFpgaBus* loopback() { return loopback_.get(); }
+  LockstepUrRobot* loopback_robot() { return loopback_robot_.get(); }
 
  private:
   std::optional<TwinRig> twin_;
   std::optional<sim::SimRingRobot> servo_;
   std::unique_ptr<hw::FpgaUdpBus> fpga_;
   std::unique_ptr<LockstepFpgaBus> loopback_;
+  std::unique_ptr<hw::UrRingRobot> ur_;
+  std::unique_ptr<LockstepUrRobot> loopback_robot_;
+  std::unique_ptr<sim::InProcessUr5> in_process_ur5_;
   std::unique_ptr<hw::RawLogReplay> replay_;
   std::unique_ptr<hw::RawLogWriter> recorder_;
   std::unique_ptr<hw::RecordingBus> recording_bus_;

@@ -35,7 +35,9 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
     fmt::print(err, "pettwin run: hil_loopback: the in-process run first\n");
     Progress progress(err);
     const InterruptGuard interrupts;
-    WalkBackends in_process(HardwareSpec{}, scenario, rig);
+    HardwareSpec reference_spec;
+    reference_spec.robot = HardwareSpec::Robot::kInProcessUr5;
+    WalkBackends in_process(reference_spec, scenario, rig);
     WalkCallbacks callbacks;
     callbacks.on_sample = [&](const WalkSample& s) { reference.push_back(s.X_ring_helmet_est); };
     callbacks.on_event = [](const control::SafetyEvent&) {};
@@ -78,6 +80,7 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
   };
   extras.extend_summary = [&](nlohmann::ordered_json* summary) {
     const LockstepFpgaBus& bus = *loopback.loopback();
+    const hw::UrLinkHealth& arm = loopback.loopback_robot()->client().client().health();
     const hw::LinkHealth link = bus.health();
     const sim::FpgaEmulatorStats board = bus.board_stats();
     (*summary)["hil"] = {
@@ -90,6 +93,12 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
         {"late", link.late},
         {"rtt_p50_us", bus.client().RoundTripQuantile(0.5) * 1e6},
         {"rtt_p99_us", bus.client().RoundTripQuantile(0.99) * 1e6},
+        {"robot_link",
+         {{"messages", arm.messages},
+          {"malformed", arm.malformed},
+          {"timeouts", arm.timeouts},
+          {"disconnects", arm.disconnects},
+          {"scripts_sent", arm.scripts_sent}}},
         {"faults_injected",
          {{"dropped", board.dropped},
           {"truncated", board.truncated},

@@ -23,9 +23,9 @@ constexpr std::array<std::pair<RawRecordType, std::string_view>, 6> kTypeNames =
 constexpr std::array<BusStatus, 6> kBusStatuses = {BusStatus::kOk,      BusStatus::kNoSample,
                                                    BusStatus::kTimeout, BusStatus::kLinkError,
                                                    BusStatus::kNotOpen, BusStatus::kBadChannel};
-constexpr std::array<RobotStatus, 5> kRobotStatuses = {RobotStatus::kOk, RobotStatus::kNotOpen,
-                                                       RobotStatus::kStopped, RobotStatus::kTimeout,
-                                                       RobotStatus::kLinkError};
+constexpr std::array<RobotStatus, 6> kRobotStatuses = {
+    RobotStatus::kOk,      RobotStatus::kNotOpen,   RobotStatus::kStopped,
+    RobotStatus::kTimeout, RobotStatus::kLinkError, RobotStatus::kUnreachable};
 
 std::string_view TypeName(RawRecordType type) {
   for (const auto& [t, name] : kTypeNames) {

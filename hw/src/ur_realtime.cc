@@ -397,22 +397,30 @@ RobotStatus UrRingRobot::Open() {
 
 void UrRingRobot::Close() { client_.Close(); }
 
+Eigen::Isometry3d RingFromUrReport(const UrRingRobotOptions& options, const UrPose& flange) {
+  return options.X_world_base * FromUrPose(flange) * options.X_flange_ring;
+}
+
+bool UrJointsForRing(const UrRingRobotOptions& options, const UrParams& params,
+                     const Eigen::Isometry3d& X_world_ring, const UrJoints& q_near, UrJoints* q) {
+  const Eigen::Isometry3d X_base_flange =
+      options.X_world_base.inverse() * X_world_ring * options.X_flange_ring.inverse();
+  return UrInverseNearest(params, X_base_flange, q_near, q);
+}
+
 RobotStatus UrRingRobot::Read(double now_s, Eigen::Isometry3d* X_world_ring) {
   const RobotStatus status = client_.Poll();
   if (status != RobotStatus::kOk) return status;
   const bool fresh = client_.FreshAt(now_s);
-  *X_world_ring = options_.X_world_base * FromUrPose(client_.latest().tool_vector_actual) *
-                  options_.X_flange_ring;
+  *X_world_ring = RingFromUrReport(options_, client_.latest().tool_vector_actual);
   return fresh ? RobotStatus::kOk : RobotStatus::kTimeout;
 }
 
 RobotStatus UrRingRobot::Command(double /*now_s*/, const Eigen::Isometry3d& X_world_ring) {
   if (!client_.opened()) return RobotStatus::kNotOpen;
   if (stopped_) return RobotStatus::kStopped;
-  const Eigen::Isometry3d X_base_flange =
-      options_.X_world_base.inverse() * X_world_ring * options_.X_flange_ring.inverse();
   UrJoints q;
-  if (!UrInverseNearest(params_, X_base_flange, client_.latest().q_actual, &q)) {
+  if (!UrJointsForRing(options_, params_, X_world_ring, client_.latest().q_actual, &q)) {
     return RobotStatus::kUnreachable;
   }
   const RobotStatus status = client_.SendScript(ServojLine(q, options_.client.servoj_t_s,

@@ -159,6 +159,53 @@ bool UrEmulatorOptions::Valid(std::string* why) const {
   return problem.empty();
 }
 
+bool ArmForRing(const UrEmulatorOptions& options, const hw::UrParams& params,
+                const Eigen::Isometry3d& X_world_ring, const hw::UrJoints& q_near,
+                Eigen::Isometry3d* X_base_flange, hw::UrJoints* q) {
+  *X_base_flange = options.X_world_base.inverse() * X_world_ring * options.X_flange_ring.inverse();
+  if (hw::UrInverseNearest(params, *X_base_flange, q_near, q)) return true;
+  *q = q_near;
+  return false;
+}
+
+Eigen::Isometry3d RingForJoints(const UrEmulatorOptions& options, const hw::UrParams& params,
+                                const hw::UrJoints& q) {
+  return options.X_world_base * hw::UrForward(params, q) * options.X_flange_ring;
+}
+
+InProcessUr5::InProcessUr5(hw::RingRobot* servo, const UrEmulatorOptions& arm,
+                           const hw::UrRingRobotOptions& client)
+    : servo_(servo), arm_(arm), client_(client), params_(hw::Ur(hw::UrModel::kUr5)) {}
+
+hw::RobotStatus InProcessUr5::Open() {
+  have_state_ = false;
+  return servo_->Open();
+}
+
+hw::RobotStatus InProcessUr5::Read(double now_s, Eigen::Isometry3d* X_world_ring) {
+  Eigen::Isometry3d X_servo;
+  const hw::RobotStatus status = servo_->Read(now_s, &X_servo);
+  if (status != hw::RobotStatus::kOk) return status;
+  Eigen::Isometry3d X_base_flange;
+  const hw::UrJoints q_near = have_state_ ? q_actual_ : arm_.q_seed;  // a copy: q_actual_ is out
+  ArmForRing(arm_, params_, X_servo, q_near, &X_base_flange, &q_actual_);
+  have_state_ = true;
+  // What the message carries, then what the client makes of it.
+  *X_world_ring = hw::RingFromUrReport(client_, hw::ToUrPose(X_base_flange * arm_.X_flange_tcp));
+  return hw::RobotStatus::kOk;
+}
+
+hw::RobotStatus InProcessUr5::Command(double now_s, const Eigen::Isometry3d& X_world_ring) {
+  hw::UrJoints q;
+  if (!hw::UrJointsForRing(client_, params_, X_world_ring, q_actual_, &q)) {
+    return hw::RobotStatus::kUnreachable;
+  }
+  last_command_ = q;
+  return servo_->Command(now_s, RingForJoints(arm_, params_, q));
+}
+
+void InProcessUr5::Stop(double now_s) { servo_->Stop(now_s); }
+
 UrEmulator::UrEmulator(hw::RingRobot* servo, UrEmulatorOptions options,
                        std::function<double()> clock)
     : UrEmulator(servo, PoseSource(), std::move(options), std::move(clock)) {
@@ -305,15 +352,19 @@ bool UrEmulator::Publish(double now_s) {
 
 bool UrEmulator::PublishLocked(double now_s) {
   now_s_ = now_s;
+  const hw::UrState previous = state_;
+  const Eigen::Isometry3d X_previous = X_base_flange_;
+  const hw::UrJoints q_near = have_state_ ? previous.q_actual : options_.q_seed;
   Eigen::Isometry3d X_base_flange;
+  hw::UrJoints q = q_near;
+  bool reachable = true;
   if (servo_ != nullptr) {
     Eigen::Isometry3d X_world_ring;
     if (servo_->Read(now_s, &X_world_ring) != hw::RobotStatus::kOk) {
       ++stats_.no_pose;
       return false;
     }
-    X_base_flange =
-        options_.X_world_base.inverse() * X_world_ring * options_.X_flange_ring.inverse();
+    reachable = ArmForRing(options_, params_, X_world_ring, q_near, &X_base_flange, &q);
   } else {
     Eigen::Isometry3d X_base_tcp;
     if (!source_(now_s, &X_base_tcp)) {
@@ -321,12 +372,9 @@ bool UrEmulator::PublishLocked(double now_s) {
       return false;
     }
     X_base_flange = X_base_tcp * options_.X_flange_tcp.inverse();
+    reachable = hw::UrInverseNearest(params_, X_base_flange, q_near, &q);
   }
-  const hw::UrState previous = state_;
-  const Eigen::Isometry3d X_previous = X_base_flange_;
-  const hw::UrJoints q_near = have_state_ ? previous.q_actual : options_.q_seed;
-  hw::UrJoints q = q_near;
-  if (!hw::UrInverseNearest(params_, X_base_flange, q_near, &q)) ++stats_.unreachable_poses;
+  if (!reachable) ++stats_.unreachable_poses;
   state_.controller_time_s = now_s;
   state_.q_actual = q;
   state_.q_target = commanded_ ? q_commanded_ : q;
@@ -517,8 +565,7 @@ void UrEmulator::HandleLine(std::string_view line, double now_s) {
   }
   hw::UrJoints q;
   for (int i = 0; i < 6; ++i) q[i] = list[static_cast<std::size_t>(i)];
-  const Eigen::Isometry3d X_world_ring =
-      options_.X_world_base * hw::UrForward(params_, q) * options_.X_flange_ring;
+  const Eigen::Isometry3d X_world_ring = RingForJoints(options_, params_, q);
   if (servo_->Command(now_s, X_world_ring) != hw::RobotStatus::kOk) {
     ++stats_.refused_commands;
     return;

@@ -10,6 +10,7 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/hw/raw_log.h"
 #include "pettwin/sim/fpga_emulator.h"
+#include "src/hardware_backends.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -176,6 +177,73 @@ TEST(Backends, BadBackendsAndLogsAreRefusedBeforeAnythingIsWritten) {
   const auto sweep = RunPettwin({"run", "--out", out.string(), "--record"});
   EXPECT_EQ(sweep.exit_code, kExitBadInput);
   EXPECT_NE(sweep.err.find("runs on the twin only"), std::string::npos) << sweep.err;
+}
+
+}  // namespace
+}  // namespace pettwin::app
+
+namespace pettwin::app {
+namespace {
+
+// The in-process UR5 makes the very operations the emulator and the client make over the wire.
+TEST(Backends, InProcessUr5MatchesTheLoopbackArmBitForBit) {
+  const Scenario scenario = DefaultScenario();
+  sim::SimRingRobot servo_a(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  sim::SimRingRobot servo_b(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  hw::UrRingRobotOptions frames;
+  frames.X_world_base = Ur5BaseInWalkWorld();
+  sim::UrEmulatorOptions arm;
+  arm.X_world_base = Ur5BaseInWalkWorld();
+  sim::InProcessUr5 in_process(&servo_a, arm, frames);
+  LockstepUrRobot loopback(&servo_b);
+  ASSERT_EQ(in_process.Open(), hw::RobotStatus::kOk);
+  ASSERT_EQ(loopback.Open(), hw::RobotStatus::kOk);
+  for (int k = 0; k < 400; ++k) {
+    const double t = 1e-3 * k;
+    Eigen::Isometry3d a;
+    Eigen::Isometry3d b;
+    ASSERT_EQ(in_process.Read(t, &a), hw::RobotStatus::kOk);
+    ASSERT_EQ(loopback.Read(t, &b), hw::RobotStatus::kOk) << k;
+    ASSERT_EQ(a.matrix(), b.matrix()) << k;
+    Eigen::Isometry3d target = a;
+    target.translation() += Eigen::Vector3d(0.02 * std::sin(3 * t), 0.01 * t, -0.005 * t);
+    target.rotate(Eigen::AngleAxisd(0.05 * std::sin(2 * t), Eigen::Vector3d::UnitZ()));
+    ASSERT_EQ(in_process.Command(t, target), loopback.Command(t, target));
+    ASSERT_EQ(in_process.last_command(), loopback.client().last_command()) << k;
+  }
+}
+
+}  // namespace
+}  // namespace pettwin::app
+
+namespace pettwin::app {
+namespace {
+
+TEST(Backends, AWalkRunsAgainstAnFpgaBoardAndAUr5OverLoopback) {
+  Scenario scenario = DefaultScenario();
+  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  TwinRig twin(scenario, rig);
+  sim::FpgaEmulator board(&twin.bus, sim::FpgaEmulatorOptions{});
+  sim::SimRingRobot servo(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  sim::UrEmulatorOptions arm;
+  arm.X_world_base = Ur5BaseInWalkWorld();
+  sim::UrEmulator ur5(&servo, arm);
+  board.Start();
+  ur5.Start();
+  const TempDir dir;
+  const auto r = RunPettwin({"run", kWalk, "--out", dir.path().string(), "--backend",
+                             "fpga:127.0.0.1:" + std::to_string(board.port()), "--robot",
+                             "ur:127.0.0.1:" + std::to_string(ur5.port()), "--set",
+                             "homing=fixture", "--set", "duration_s=0.5"});
+  board.Stop();
+  ur5.Stop();
+  ASSERT_EQ(r.exit_code, kExitOk) << r.err;
+  const nlohmann::json s = Summary(dir.path());
+  EXPECT_EQ(s["hardware"]["robot"], "ur:127.0.0.1:" + std::to_string(ur5.port()));
+  EXPECT_EQ(s["samples"].get<int>(), 501);
+  // The loop commanded the arm every cycle it could read it.
+  EXPECT_GT(ur5.stats().servoj, 250u);
+  EXPECT_EQ(ur5.stats().script_errors, 0u);
 }
 
 }  // namespace

@@ -188,6 +188,14 @@ struct UrRingRobotOptions {
   Eigen::Isometry3d X_flange_ring = Eigen::Isometry3d::Identity();
 };
 
+// The client's arithmetic, shared with the twin's in-process UR5 (sim::InProcessUr5) so that
+// both make the same floating-point operations: the ring's pose from a reported
+// tool_vector_actual (the flange), and the joints that put the ring at X_world_ring, nearest
+// q_near within the limits (false: unreachable).
+Eigen::Isometry3d RingFromUrReport(const UrRingRobotOptions& options, const UrPose& flange);
+bool UrJointsForRing(const UrRingRobotOptions& options, const UrParams& params,
+                     const Eigen::Isometry3d& X_world_ring, const UrJoints& q_near, UrJoints* q);
+
 // The UR5 holding the ring behind the RingRobot seam. Read: the reported tool_vector_actual
 // (the flange) carried into the world; Command: the flange pose solved for the joints nearest
 // the latest q_actual and sent as servoj.

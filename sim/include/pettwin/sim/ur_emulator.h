@@ -80,6 +80,43 @@ struct UrEmulatorStats {
   std::uint64_t script_errors = 0;     // malformed lines and unknown functions
 };
 
+// The emulated arm's arithmetic in the ring role, shared with InProcessUr5 so that both make the
+// same floating-point operations: the flange pose and joints it reports for the ring at
+// X_world_ring (q stays q_near when the pose is out of reach: false), and the ring's pose for
+// servoj joints.
+bool ArmForRing(const UrEmulatorOptions& options, const hw::UrParams& params,
+                const Eigen::Isometry3d& X_world_ring, const hw::UrJoints& q_near,
+                Eigen::Isometry3d* X_base_flange, hw::UrJoints* q);
+Eigen::Isometry3d RingForJoints(const UrEmulatorOptions& options, const hw::UrParams& params,
+                                const hw::UrJoints& q);
+
+// The UR5 that carries the ring, in process: the emulator's arm and the client's arithmetic
+// with no socket between them, so a loop run on it and one run through UrEmulator and
+// hw::UrRingRobot over loopback see the same numbers (kind hil_loopback).
+class InProcessUr5 final : public hw::RingRobot {
+ public:
+  // `servo` carries the ring and must outlive this; `arm` and `client` as the emulator's and the
+  // client's options would be.
+  InProcessUr5(hw::RingRobot* servo, const UrEmulatorOptions& arm,
+               const hw::UrRingRobotOptions& client);
+  hw::RobotStatus Open() override;
+  hw::RobotStatus Read(double now_s, Eigen::Isometry3d* X_world_ring) override;
+  hw::RobotStatus Command(double now_s, const Eigen::Isometry3d& X_world_ring) override;
+  void Stop(double now_s) override;
+  void Close() override { servo_->Close(); }
+  const hw::UrJoints& q_actual() const { return q_actual_; }  // what the last Read reported
+  const hw::UrJoints& last_command() const { return last_command_; }
+
+ private:
+  hw::RingRobot* servo_;
+  UrEmulatorOptions arm_;
+  hw::UrRingRobotOptions client_;
+  hw::UrParams params_;
+  hw::UrJoints q_actual_ = hw::UrJoints::Zero();
+  hw::UrJoints last_command_ = hw::UrJoints::Zero();
+  bool have_state_ = false;
+};
+
 class UrEmulator {
  public:
   // Where the UR3's TCP is at `now_s`, in its base frame; false when unknown.

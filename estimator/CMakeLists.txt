@@ -7,6 +7,7 @@ add_library(pettwin_estimator
   src/inverse_kinematics.cc
   src/pose.cc
   src/pose_error.cc
+  src/registration.cc
   src/rig_geometry.cc
 )
 add_library(pettwin::estimator ALIAS pettwin_estimator)

@@ -22,6 +22,7 @@ pettwin_add_test(estimator_tests unit
     estimator/inverse_kinematics_test.cc
     estimator/pose_error_test.cc
     estimator/pose_test.cc
+    estimator/registration_test.cc
     estimator/rig_geometry_test.cc
   LIBS pettwin::estimator pettwin_test_support)
 

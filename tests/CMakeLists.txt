@@ -50,6 +50,7 @@ pettwin_add_test(sim_tests unit
     sim/head_motion_test.cc
     sim/rig_twin_test.cc
     sim/ring_robot_model_test.cc
+    sim/robot_models_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
     sim/ur3_error_model_test.cc

@@ -10,11 +10,13 @@ packages=(
   libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
+  gnuplot-nox
 )
 # libqhull-dev: MuJoCo's CMake package names /usr/include/libqhull_r as an include folder.
 # libosmesa6-dev, libav*-dev: the headless renderer (software OpenGL) and the H.264 MP4 and PNG
 # encoders (Debian's libavcodec brings libx264).
 # clang, libclang-rt-14-dev: the libFuzzer run that .ci/run ends with (scripts/fuzz.sh).
+# gnuplot-nox: the paper study's figures (docs/paper-study.md); without it they are skipped.
 
 missing=()
 for package in "${packages[@]}"; do

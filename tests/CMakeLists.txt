@@ -1,6 +1,7 @@
 # One helper registers every GoogleTest target; labels keep the fast set fast:
 #   unit      - single components
 #   scenario  - whole CLI runs end to end
+#   accuracy  - the paper study against its committed baseline (docs/paper-study.md)
 function(pettwin_add_test name label)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -32,6 +33,14 @@ get_filename_component(PETTWIN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/
                        ABSOLUTE)
 
 add_subdirectory(app)
+
+# The CI accuracy regression: the paper study against tests/data/accuracy_baseline.json; ctest
+# --preset ci runs it (no label filter). scripts/update_accuracy_baseline.sh rewrites the file.
+pettwin_add_test(accuracy_tests accuracy
+  SOURCES accuracy/accuracy_regression_test.cc
+  LIBS pettwin::app fmt::fmt nlohmann_json::nlohmann_json pettwin_test_support)
+target_compile_definitions(accuracy_tests PRIVATE
+  PETTWIN_ACCURACY_BASELINE="${CMAKE_CURRENT_SOURCE_DIR}/data/accuracy_baseline.json")
 add_subdirectory(benchmarks)
 
 # The seam of ARCHITECTURE.md at source level: no MuJoCo or sim/ header in estimator/ or control/.

@@ -2,6 +2,7 @@
 #include <fmt/ostream.h>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "src/commands.h"
 #include "src/output_files.h"
@@ -18,7 +19,8 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&)
               const HeadMotion motion = LoadHeadMotion(scenario);
               return fmt::format("{} ({:.2f} s)", motion.source, motion.duration_s);
             }()
-          : fmt::format("{} steps", StepCount(scenario));
+      : IsStudy(scenario.kind) ? fmt::format("{} robot poses", StudyReadingCount(scenario))
+                               : fmt::format("{} steps", StepCount(scenario));
   fmt::print(out, "{}: valid {} scenario '{}', {}, rig '{}' with {} strings\n",
              options.scenario ? options.scenario->string() : "<built-in default>",
              ToString(scenario.kind), scenario.name, what, rig.name, rig.string_count());

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "pettwin/sim/image.h"
 #include "src/commands.h"
@@ -35,6 +36,10 @@ int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream&
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   if (scenario.kind == ScenarioKind::kIdealRigSweep) {
     throw ScenarioError("kind ideal_rig_sweep has no twin to render");
+  }
+  if (IsStudy(scenario.kind)) {
+    throw ScenarioError("kind " + ToString(scenario.kind) +
+                        " renders nothing; render an axis_sweep scenario");
   }
   if (!(std::isfinite(options.at_s) && options.at_s >= 0)) {
     throw ScenarioError(fmt::format("--at {}: expected a run time of 0 s or more", options.at_s));

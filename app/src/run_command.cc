@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
@@ -13,6 +14,7 @@
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
+#include "src/study_command.h"
 #include "src/walk_command.h"
 
 namespace pettwin::app {
@@ -155,6 +157,10 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (scenario.kind == ScenarioKind::kIdealRigSweep) {
       throw ScenarioError("--video: kind ideal_rig_sweep has no twin to film");
     }
+    if (IsStudy(scenario.kind)) {
+      throw ScenarioError("--video: kind " + ToString(scenario.kind) +
+                          " films nothing; run an axis_sweep for a video");
+    }
     video.emplace(
         VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
   }
@@ -168,6 +174,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   std::filesystem::remove(dir / "summary.json", error);
   WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
   if (motion) return RunWalkScenario(scenario, rig, *motion, dir, video, out, err);
+  if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, out, err);
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

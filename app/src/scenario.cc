@@ -66,6 +66,30 @@ Field Number(std::string key, double Scenario::*member, Check check) {
           [member](const Scenario& s) { return fmt::format("{}", s.*member); }};
 }
 
+Field Integer(std::string key, int Scenario::*member, int min, int max) {
+  return {key,
+          [member, min, max](Scenario& s, const std::string& text, const Origin& o) {
+            if (!std::regex_match(text, std::regex("-?[0-9]{1,9}")) || std::stoi(text) < min ||
+                std::stoi(text) > max) {
+              Fail(o,
+                   fmt::format("expected a whole number from {} to {}, got '{}'", min, max, text));
+            }
+            s.*member = std::stoi(text);
+          },
+          [member](const Scenario& s) { return std::to_string(s.*member); }};
+}
+
+Field Boolean(std::string key, bool Scenario::*member) {
+  return {key,
+          [member](Scenario& s, const std::string& text, const Origin& o) {
+            if (text != "true" && text != "false") {
+              Fail(o, "expected true or false, got '" + text + "'");
+            }
+            s.*member = text == "true";
+          },
+          [member](const Scenario& s) { return std::string(s.*member ? "true" : "false"); }};
+}
+
 Field Choice(std::string key, std::string Scenario::*member, std::vector<std::string> choices) {
   return {key,
           [member, choices](Scenario& s, const std::string& text, const Origin& o) {
@@ -84,7 +108,10 @@ const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
       {ScenarioKind::kAxisSweep, "axis_sweep"},
       {ScenarioKind::kOffsetSweep, "offset_sweep"},
       {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"},
-      {ScenarioKind::kWalk, "walk"}};
+      {ScenarioKind::kWalk, "walk"},
+      {ScenarioKind::kOffsetCalibration, "offset_calibration"},
+      {ScenarioKind::kAccuracyTest, "accuracy_test"},
+      {ScenarioKind::kPaperStudy, "paper_study"}};
   return names;
 }
 
@@ -98,7 +125,9 @@ const std::vector<Field>& Fields() {
              return;
            }
          }
-         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
+         Fail(o, "unknown kind '" + v +
+                     "' (axis_sweep, offset_sweep, ideal_rig_sweep, walk, offset_calibration, "
+                     "accuracy_test or paper_study)");
        },
        [](const Scenario& s) { return ToString(s.kind); }},
       {"name",
@@ -216,6 +245,16 @@ const std::vector<Field>& Fields() {
        },
        [](const Scenario& s) { return s.video_camera; }},
       Number("video_ghost_scale", &Scenario::video_ghost_scale, Check::kPositive),
+      Number("calibration_range_mm", &Scenario::calibration_range_mm, Check::kNonNegative),
+      Number("calibration_step_mm", &Scenario::calibration_step_mm, Check::kPositive),
+      Number("calibration_range_deg", &Scenario::calibration_range_deg, Check::kNonNegative),
+      Number("calibration_step_deg", &Scenario::calibration_step_deg, Check::kPositive),
+      Boolean("use_calibrated_offset", &Scenario::use_calibrated_offset),
+      Integer("registration_readings", &Scenario::registration_readings, 1, 1000),
+      Boolean("study_tracking", &Scenario::study_tracking),
+      Integer("combined_poses", &Scenario::combined_poses, 0, 100'000),
+      Integer("monte_carlo_draws", &Scenario::monte_carlo_draws, 0, 100'000),
+      Integer("threads", &Scenario::threads, 0, 1024),
   };
   return fields;
 }
@@ -234,6 +273,12 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
   }
   if (s.range_deg / s.step_deg > kMaxStepsPerAxis) {
     Fail({source, "step_deg"}, "gives more than 10000 steps per axis");
+  }
+  if (s.calibration_range_mm / s.calibration_step_mm > kMaxStepsPerAxis) {
+    Fail({source, "calibration_step_mm"}, "gives more than 10000 steps per axis");
+  }
+  if (s.calibration_range_deg / s.calibration_step_deg > kMaxStepsPerAxis) {
+    Fail({source, "calibration_step_deg"}, "gives more than 10000 steps per axis");
   }
   if (s.offset_max_mm < s.offset_min_mm) {
     Fail({source, "offset_max_mm"}, "must not be below offset_min_mm");

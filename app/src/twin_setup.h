@@ -21,6 +21,8 @@ enum class Stream : std::uint64_t {
   kGait = 4,
   kFaults = 5,  // the FPGA emulator's fault injection
   kUr3 = 6,     // the UR3's repeatability
+  kStudy = 7,   // the paper study's combined poses
+  kMonteCarlo = 8,  // the seeds of the paper study's Monte Carlo draws
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);

@@ -38,7 +38,14 @@ ModelPtr CompileMjcf(const std::string& mjcf, const std::string& name) {
   const int index = mj_findFileVFS(vfs.get(), file.c_str());
   std::memcpy(vfs->filedata[index], mjcf.data(), mjcf.size());
   char error[1000] = "";
-  mjModel* model = mj_loadXML(file.c_str(), vfs.get(), error, sizeof(error));
+  mjModel* model = nullptr;
+  {
+    // mj_loadXML keeps the model it parsed in global state (for mj_saveLastXML): one compile at
+    // a time, so twins can be built on several threads (the paper study's Monte Carlo).
+    static std::mutex compile_mutex;
+    const std::lock_guard lock(compile_mutex);
+    model = mj_loadXML(file.c_str(), vfs.get(), error, sizeof(error));
+  }
   mj_deleteVFS(vfs.get());
   if (model == nullptr) throw MujocoError(file + ": " + error);
   return ModelPtr(model);

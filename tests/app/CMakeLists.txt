@@ -3,6 +3,7 @@ pettwin_add_test(app_tests scenario
     emulate_command_test.cc
     import_command_test.cc
     model_command_test.cc
+    paper_study_test.cc
     render_command_test.cc
     run_command_test.cc
     scenario_test.cc

@@ -41,12 +41,19 @@ TEST(RegisterRobotBase, AveragingReadingsShrinksTheNoise) {
     X.linear() = RotationFromVector({noise_rad(rng), noise_rad(rng), noise_rad(rng)}) * X.linear();
     readings.push_back(X);
   }
-  const PoseError one = ComputePoseError(RegisterRobotBase(readings[0], tcp[0]), kRingBase);
+  // The spread of single-reading registrations (rotation noise acts on the lever to the TCP too).
+  ErrorStats single_m;
+  ErrorStats single_rad;
+  for (int k = 0; k < 400; ++k) {
+    const PoseError one = ComputePoseError(RegisterRobotBase(readings[k], tcp[k]), kRingBase);
+    single_m.Add(one.dP_norm_m);
+    single_rad.Add(one.rotation_rad);
+  }
   const PoseError mean = ComputePoseError(RegisterRobotBase(readings, tcp), kRingBase);
-  // 400 readings: the spread falls by a factor of about 20.
-  EXPECT_LT(mean.dP_norm_m, 3 * 1e-4 * std::sqrt(3.0) / 20);
-  EXPECT_LT(mean.rotation_rad, 3 * 1e-3 * std::sqrt(3.0) / 20);
-  EXPECT_LT(mean.dP_norm_m, one.dP_norm_m);
+  // 400 readings: the error of the mean is about 1/20 of a single reading's.
+  EXPECT_LT(mean.dP_norm_m, 3 * single_m.rms() / 20);
+  EXPECT_LT(mean.rotation_rad, 3 * single_rad.rms() / 20);
+  EXPECT_GT(single_m.rms(), 1e-4);
 }
 
 TEST(RegisterRobotBase, QuaternionSignsDoNotCancel) {

@@ -22,6 +22,10 @@ enum class ScenarioKind {
   kOffsetSweep,    // the same poses, the constant string offset swept
   kIdealRigSweep,  // no twin: exact lengths of the nominal rig, quantized
   kWalk,           // replayed head motion, the ring robot compensating in a closed loop
+  // The published experiment on the UR3 bench (docs/paper-study.md), after a registration:
+  kOffsetCalibration,  // the string offset swept over the calibration poses
+  kAccuracyTest,       // one axis at a time, then the combined motions
+  kPaperStudy,         // offset calibration, accuracy test and combined motions in one run
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -111,6 +115,18 @@ struct Scenario {
   double video_fps = 30;
   std::string video_camera = "overview";  // overview | side | follow | channel[:N]
   double video_ghost_scale = 10;          // the estimate's ghost shows its error this many times
+
+  // The paper study (docs/paper-study.md). The accuracy test uses range_* and step_*.
+  double calibration_range_mm = 10;  // the offset calibration's poses: 6 x 11 = 66 by default
+  double calibration_step_mm = 2;
+  double calibration_range_deg = 10;
+  double calibration_step_deg = 2;
+  bool use_calibrated_offset = true;  // false: the accuracy test keeps string_offset_mm
+  int registration_readings = 1;      // readings at the registration pose, averaged
+  bool study_tracking = false;        // true: the estimator solves every sample of every move
+  int combined_poses = 50;            // simultaneous six-axis poses after the accuracy test
+  int monte_carlo_draws = 0;          // > 0: the Monte Carlo and the error budget
+  int threads = 0;                    // for the Monte Carlo; 0: every core
 };
 
 std::string ToString(ScenarioKind kind);

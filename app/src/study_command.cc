@@ -214,7 +214,9 @@ nlohmann::ordered_json Summary(const Scenario& s, const StudyResult& r, double w
     summary["rotation_error_rms_deg"] = rotation;
   }
   if (r.combined_done) {
-    summary["combined"] = {{"poses", r.combined_translation_m.count()},
+    summary["combined"] = {{"poses", r.combined.size()},
+                           {"unsolved", r.combined.size() - static_cast<std::size_t>(
+                                                                r.combined_translation_m.count())},
                            {"rms_mm", r.combined_translation_m.rms() * 1e3},
                            {"max_mm", r.combined_translation_m.max() * 1e3},
                            {"rotation_rms_deg", r.combined_rotation_rad.rms() * kRadToDeg},

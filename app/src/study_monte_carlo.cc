@@ -48,9 +48,10 @@ std::vector<FigureDistribution> Distribution(const std::vector<StudyFigures>& dr
   return out;
 }
 
-// Everything that makes the bench differ from a perfect one, off; quantization too unless
-// `keep_quantization`. Counts_per_mm x 100 leaves 1/6000 mm steps: far below any other source.
-Scenario AllOff(const Scenario& s, bool keep_quantization) {
+// Everything that makes the bench differ from a perfect one, off, except quantization: the twin
+// homes only at the encoder's 60 counts/mm (its index pulses are 4000 counts apart), so the
+// counts stay and every row of the budget includes them.
+Scenario AllOff(const Scenario& s) {
   Scenario off = s;
   off.bore_diameter_mm = s.string_diameter_mm;
   off.helmet_clearance_mm = 0;
@@ -66,7 +67,6 @@ Scenario AllOff(const Scenario& s, bool keep_quantization) {
   off.reversal_hysteresis_counts = 0;
   off.timestamp_jitter_us = 0;
   off.drop_probability = 0;
-  if (!keep_quantization) off.counts_per_mm = 100 * s.counts_per_mm;
   off.monte_carlo_draws = 0;
   return off;
 }
@@ -85,9 +85,11 @@ Scenario MonteCarloDraw(const Scenario& scenario, int k) {
 
 std::vector<std::pair<ErrorSource, Scenario>> BudgetScenarios(const Scenario& s) {
   std::vector<std::pair<ErrorSource, Scenario>> rows;
-  rows.push_back({{"none", "every source off: the estimator's own floor"}, AllOff(s, false)});
+  rows.push_back({{"quantization", fmt::format("{:g} counts/mm alone: the floor every row includes",
+                                               s.counts_per_mm)},
+                  AllOff(s)});
   {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.bore_diameter_mm = s.bore_diameter_mm;
     on.helmet_clearance_mm = s.helmet_clearance_mm;
     rows.push_back({{"channel_clearance",
@@ -97,7 +99,7 @@ std::vector<std::pair<ErrorSource, Scenario>> BudgetScenarios(const Scenario& s)
                     on});
   }
   {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.base_tolerance_mm = s.base_tolerance_mm;
     on.helmet_tolerance_mm = s.helmet_tolerance_mm;
     on.mount_tolerance_deg = s.mount_tolerance_deg;
@@ -108,40 +110,38 @@ std::vector<std::pair<ErrorSource, Scenario>> BudgetScenarios(const Scenario& s)
          on});
   }
   {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.ur3_tcp_offset_error_mm = s.ur3_tcp_offset_error_mm;
     rows.push_back({{"tcp_offset_error",
                      fmt::format("UR3 TCP {:g} mm off along tool z", s.ur3_tcp_offset_error_mm)},
                     on});
   }
   {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.ur3_scale_error = s.ur3_scale_error;
     rows.push_back({{"scale_error", fmt::format("UR3 scale error {:g}", s.ur3_scale_error)}, on});
   }
   {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.ur3_repeatability_mm = s.ur3_repeatability_mm;
     rows.push_back(
         {{"repeatability", fmt::format("UR3 repeatability +-{:g} mm", s.ur3_repeatability_mm)},
          on});
   }
-  rows.push_back(
-      {{"quantization", fmt::format("{:g} counts/mm", s.counts_per_mm)}, AllOff(s, true)});
   // Encoder artefacts only where the scenario has them.
   if (s.eccentricity_mm > 0) {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.eccentricity_mm = s.eccentricity_mm;
     rows.push_back(
         {{"eccentricity", fmt::format("spool eccentricity {:g} mm", s.eccentricity_mm)}, on});
   }
   if (s.stretch_mm_per_n > 0) {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.stretch_mm_per_n = s.stretch_mm_per_n;
     rows.push_back({{"stretch", fmt::format("string stretch {:g} mm/N", s.stretch_mm_per_n)}, on});
   }
   if (s.reversal_hysteresis_counts > 0) {
-    Scenario on = AllOff(s, false);
+    Scenario on = AllOff(s);
     on.reversal_hysteresis_counts = s.reversal_hysteresis_counts;
     rows.push_back(
         {{"hysteresis", fmt::format("reversal hysteresis {} counts", s.reversal_hysteresis_counts)},

@@ -43,7 +43,8 @@ void Flatten(const nlohmann::json& node, const std::string& prefix,
   }
 }
 
-// The figures the regression guards: every RMS and max of the registration-to-combined chain.
+// The figures the regression guards: every RMS and max of the registration-to-combined chain,
+// the registration's error, and the count of solves that did not converge.
 std::map<std::string, double> GuardedFigures(const nlohmann::json& summary) {
   std::map<std::string, double> all;
   Flatten(summary, "", &all);
@@ -56,7 +57,9 @@ std::map<std::string, double> GuardedFigures(const nlohmann::json& summary) {
     const bool figure = name.find("rms") != std::string::npos ||
                         name.find("max") != std::string::npos ||
                         name.starts_with("registration.error.");
-    if (section && figure) guarded[name] = value;
+    if ((section && figure) || name == "fk.failures" || name == "combined.unsolved") {
+      guarded[name] = value;
+    }
   }
   return guarded;
 }
@@ -97,7 +100,9 @@ nlohmann::json RunStudy(const TempDir& dir, const std::vector<std::string>& extr
   args.insert(args.end(), {"--out", dir.path().string()});
   args.insert(args.end(), extra.begin(), extra.end());
   const auto result = RunPettwin(args);
-  EXPECT_EQ(result.exit_code, kExitOk) << result.err;
+  // Exit 1: a pose the estimator could not solve; the outputs are complete and the count of
+  // those is a guarded figure.
+  EXPECT_TRUE(result.exit_code == kExitOk || result.exit_code == kExitNotConverged) << result.err;
   return nlohmann::json::parse(ReadText(dir.path() / "summary.json"));
 }
 

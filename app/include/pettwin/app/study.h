@@ -134,7 +134,8 @@ struct MonteCarloResult {
   int failed_draws = 0;  // draws whose homing or registration failed
   std::vector<FigureDistribution> distribution;
   std::vector<StudyFigures> per_draw;  // the draws that completed, in draw order
-  std::vector<BudgetRow> budget;       // "none" first, then one source at a time, then "all"
+  std::vector<BudgetRow> budget;  // "quantization" (the floor) first, then one source at a time
+                                  // on top of it, then "all"
   bool interrupted = false;
 };
 
@@ -145,7 +146,7 @@ struct MonteCarloResult {
 Scenario MonteCarloDraw(const Scenario& scenario, int k);
 
 // The error sources the budget switches on one at a time, each with the scenario that has only
-// it on (everything else off, quantization included, except for the quantization row itself).
+// it and the encoder quantization on (the twin cannot home at other resolutions).
 std::vector<std::pair<ErrorSource, Scenario>> BudgetScenarios(const Scenario& scenario);
 
 // Runs the draws and the budget on `threads` threads (0: every core), each study with its own

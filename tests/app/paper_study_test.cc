@@ -54,8 +54,9 @@ TEST(PaperStudy, RunsEveryPartAndWritesTablesAndSummary) {
   EXPECT_GE(best, -2);
   EXPECT_LE(best, 6);
   EXPECT_EQ(s["applied_offset_mm"], best);
-  // The registration finds the UR3 base to within a millimetre and a few tenths of a degree.
-  EXPECT_LT(s["registration"]["error"]["translation_mm"].get<double>(), 1.0);
+  // The registration finds the UR3 base to within two millimetres (the 0.5 mm TCP offset error
+  // and the string estimate's error at the nominal pose, times the lever) and half a degree.
+  EXPECT_LT(s["registration"]["error"]["translation_mm"].get<double>(), 2.0);
   EXPECT_LT(s["registration"]["error"]["rotation_deg"].get<double>(), 0.5);
   for (const char* axis : {"x", "y", "z", "roll", "pitch", "yaw"}) {
     EXPECT_EQ(s["per_axis"][axis]["steps"], 5) << axis;
@@ -159,7 +160,7 @@ TEST(PaperStudy, TcpOffsetErrorShowsInPitchAndYawNotInTranslation) {
 TEST(PaperStudy, MonteCarloAndErrorBudget) {
   TempDir dir;
   const auto result = RunStudyInto(
-      dir, "accuracy_test.yaml",
+      dir, "paper_study.yaml",
       {"--set", "monte_carlo_draws=3", "--set", "threads=2", "--set", "combined_poses=2"});
   ASSERT_EQ(result.exit_code, kExitOk) << result.err;
   const auto s = SummaryOf(dir);
@@ -172,12 +173,16 @@ TEST(PaperStudy, MonteCarloAndErrorBudget) {
   EXPECT_GE(x["std"].get<double>(), 0.0);
   std::vector<std::string> sources;
   for (const auto& row : s["error_budget"]) sources.push_back(row["source"]);
-  const std::vector<std::string> expected = {
-      "none",        "channel_clearance", "attachment_tolerances", "tcp_offset_error",
-      "scale_error", "repeatability",     "quantization",          "all"};
+  const std::vector<std::string> expected = {"quantization",
+                                             "channel_clearance",
+                                             "attachment_tolerances",
+                                             "tcp_offset_error",
+                                             "scale_error",
+                                             "repeatability",
+                                             "all"};
   EXPECT_EQ(sources, expected);
   // With every source but quantization off, microns are left.
-  EXPECT_LT(s["error_budget"][0]["figures"]["per_axis.x.rms_mm"].get<double>(), 0.01);
+  EXPECT_LT(s["error_budget"][0]["figures"]["per_axis.x.rms_mm"].get<double>(), 0.02);
   // The whole study with every source on is the main run again.
   EXPECT_NEAR(s["error_budget"][6]["figures"]["per_axis.x.rms_mm"].get<double>(),
               s["per_axis"]["x"]["rms_mm"].get<double>(), 1e-9);

@@ -19,9 +19,9 @@ enum class Stream : std::uint64_t {
   kEncoders = 2,
   kSampling = 3,
   kGait = 4,
-  kFaults = 5,  // the FPGA emulator's fault injection
-  kUr3 = 6,     // the UR3's repeatability
-  kStudy = 7,   // the paper study's combined poses
+  kFaults = 5,      // the FPGA emulator's fault injection
+  kUr3 = 6,         // the UR3's repeatability
+  kStudy = 7,       // the paper study's combined poses
   kMonteCarlo = 8,  // the seeds of the paper study's Monte Carlo draws
 };
 

@@ -99,9 +99,10 @@ TEST_P(RobotModel, HasJointLimitsAndSpeedLimits) {
   }
 }
 
-INSTANTIATE_TEST_SUITE_P(Arms, RobotModel, ::testing::Values(kUr3, kUr5), [](const auto& info) {
-  return std::string(info.param.file).substr(0, 3);
-});
+INSTANTIATE_TEST_SUITE_P(Arms, RobotModel, ::testing::Values(kUr3, kUr5),
+                         [](const auto& param_info) {
+                           return std::string(param_info.param.file).substr(0, 3);
+                         });
 
 }  // namespace
 }  // namespace pettwin::sim

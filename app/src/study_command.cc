@@ -116,7 +116,7 @@ std::vector<std::string> WriteTables(const std::filesystem::path& dir, const Stu
 std::string FigureScript(const StudyResult& r, const Scenario& s, std::vector<std::string>* pngs) {
   std::string script =
       "set datafile separator ','\n"
-      "set terminal pngcairo size 1200,800 font ',11'\n"
+      "set terminal pngcairo size 1200,800 font ',11' noenhanced\n"
       "set grid\n";
   if (r.calibrated) {
     pngs->push_back("offset_sweep.png");

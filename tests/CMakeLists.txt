@@ -1,6 +1,7 @@
 # One helper registers every GoogleTest target; labels keep the fast set fast:
 #   unit      - single components
 #   scenario  - whole CLI runs end to end
+#   accuracy  - the paper study against its committed baseline (docs/paper-study.md)
 function(pettwin_add_test name label)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -22,6 +23,7 @@ pettwin_add_test(estimator_tests unit
     estimator/inverse_kinematics_test.cc
     estimator/pose_error_test.cc
     estimator/pose_test.cc
+    estimator/registration_test.cc
     estimator/rig_geometry_test.cc
   LIBS pettwin::estimator pettwin_test_support)
 
@@ -31,6 +33,14 @@ get_filename_component(PETTWIN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/
                        ABSOLUTE)
 
 add_subdirectory(app)
+
+# The CI accuracy regression: the paper study against tests/data/accuracy_baseline.json; ctest
+# --preset ci runs it (no label filter). scripts/update_accuracy_baseline.sh rewrites the file.
+pettwin_add_test(accuracy_tests accuracy
+  SOURCES accuracy/accuracy_regression_test.cc
+  LIBS pettwin::app fmt::fmt nlohmann_json::nlohmann_json pettwin_test_support)
+target_compile_definitions(accuracy_tests PRIVATE
+  PETTWIN_ACCURACY_BASELINE="${CMAKE_CURRENT_SOURCE_DIR}/data/accuracy_baseline.json")
 add_subdirectory(benchmarks)
 
 # The seam of ARCHITECTURE.md at source level: no MuJoCo or sim/ header in estimator/ or control/.
@@ -49,6 +59,7 @@ pettwin_add_test(sim_tests unit
     sim/head_motion_test.cc
     sim/rig_twin_test.cc
     sim/ring_robot_model_test.cc
+    sim/robot_models_test.cc
     sim/string_path_solver_test.cc
     sim/twin_encoder_bus_test.cc
     sim/ur3_error_model_test.cc

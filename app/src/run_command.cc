@@ -6,6 +6,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
@@ -14,6 +15,7 @@
 #include "src/hil_loopback.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
+#include "src/study_command.h"
 #include "src/walk_command.h"
 
 namespace pettwin::app {
@@ -172,6 +174,10 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (scenario.kind == ScenarioKind::kHilLoopback) {
       throw ScenarioError("--video: kind hil_loopback films nothing; film the walk instead");
     }
+    if (IsStudy(scenario.kind)) {
+      throw ScenarioError("--video: kind " + ToString(scenario.kind) +
+                          " films nothing; run an axis_sweep for a video");
+    }
     video.emplace(
         VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
   }
@@ -191,6 +197,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (options.record) backends->Record(dir / "raw.csv");
     return RunWalkScenario(scenario, rig, *motion, *backends, spec, dir, video, out, err);
   }
+  if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, out, err);
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

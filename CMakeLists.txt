@@ -43,7 +43,7 @@ add_subdirectory(sim)
 add_subdirectory(app)
 
 include(cmake/DependencyRule.cmake)
-pettwin_check_dependency_rule(pettwin_estimator pettwin_control)
+pettwin_check_dependency_rule(pettwin_estimator pettwin_calibration pettwin_control)
 
 if(PETTWIN_BUILD_TESTS)
   enable_testing()

@@ -7,13 +7,14 @@ packages=(
   build-essential cmake ninja-build pkg-config
   libeigen3-dev libmujoco-dev libqhull-dev libosmesa6-dev
   libavcodec-dev libavformat-dev libswscale-dev libavutil-dev
-  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev
+  libyaml-cpp-dev libcli11-dev nlohmann-json3-dev libfmt-dev libceres-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
 )
 # libqhull-dev: MuJoCo's CMake package names /usr/include/libqhull_r as an include folder.
 # libosmesa6-dev, libav*-dev: the headless renderer (software OpenGL) and the H.264 MP4 and PNG
 # encoders (Debian's libavcodec brings libx264).
+# libceres-dev: the kinematic calibration's least squares (pettwin::calibration, not the estimator).
 # clang, libclang-rt-14-dev: the libFuzzer run that .ci/run ends with (scripts/fuzz.sh).
 
 missing=()

@@ -25,6 +25,13 @@ pettwin_add_test(estimator_tests unit
     estimator/rig_geometry_test.cc
   LIBS pettwin::estimator pettwin_test_support)
 
+# The calibration library (Ceres) apart from the Eigen-only estimator.
+pettwin_add_test(calibration_tests unit
+  SOURCES
+    estimator/calibration_test.cc
+    estimator/calibration_data_test.cc
+  LIBS pettwin::calibration pettwin_test_support)
+
 # The head-motion reference recordings sit beside the repository, never in it; the tests that need
 # them skip when the folder is missing (a clean clone elsewhere).
 get_filename_component(PETTWIN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/data/head-motion"

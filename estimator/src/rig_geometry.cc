@@ -4,6 +4,7 @@
 
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <set>
 #include <sstream>
 
@@ -110,6 +111,90 @@ void Validate(const std::vector<StringAttachment>& strings, const std::string& s
   }
 }
 
+template <std::size_t N>
+std::array<double, N> ReadNumbers(const YAML::Node& node, const std::string& source,
+                                  const std::string& field) {
+  if (!node.IsSequence() || node.size() != N) {
+    Fail(source, field, "expected a list of " + std::to_string(N) + " numbers");
+  }
+  std::array<double, N> values{};
+  for (std::size_t k = 0; k < N; ++k) {
+    values[k] = ReadFinite(node[k], source, field + "[" + std::to_string(k) + "]");
+  }
+  return values;
+}
+
+std::string ReadString(const YAML::Node& node, const std::string& source,
+                       const std::string& field) {
+  if (!node.IsScalar()) Fail(source, field, "expected a string");
+  return node.Scalar();
+}
+
+RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::string& source) {
+  const std::string w = "calibration";
+  if (!c.IsMap()) Fail(source, w, "expected a mapping");
+  RejectUnknownKeys(
+      c,
+      {"data", "date", "model", "loss", "poses", "parameters", "rank", "condition_number",
+       "residual_rms_mm", "residual_max_mm", "common_offset_mm", "registration_mm",
+       "registration_deg", "tcp_z_mm", "tcp_z_sd_mm", "scale_error", "scale_error_sd", "strings"},
+      source, w);
+  RigCalibrationRecord r;
+  const auto number = [&](const char* key) {
+    return ReadFinite(Require(c, key, source, w), source, w + "." + key);
+  };
+  const auto integer = [&](const char* key) {
+    return ReadInt(Require(c, key, source, w), source, w + "." + key);
+  };
+  r.data = ReadString(Require(c, "data", source, w), source, w + ".data");
+  r.date = ReadString(Require(c, "date", source, w), source, w + ".date");
+  r.model = ReadString(Require(c, "model", source, w), source, w + ".model");
+  if (r.model != "fixed" && r.model != "channel") {
+    Fail(source, w + ".model", "expected fixed or channel, got '" + r.model + "'");
+  }
+  r.loss = ReadString(Require(c, "loss", source, w), source, w + ".loss");
+  r.poses = integer("poses");
+  r.parameters = integer("parameters");
+  r.rank = integer("rank");
+  if (r.rank < 0 || r.rank > r.parameters) {
+    Fail(source, w + ".rank", "must lie in 0..parameters");
+  }
+  r.condition_number = number("condition_number");
+  r.residual_rms_mm = number("residual_rms_mm");
+  r.residual_max_mm = number("residual_max_mm");
+  r.common_offset_mm = number("common_offset_mm");
+  r.registration_mm =
+      ReadNumbers<3>(Require(c, "registration_mm", source, w), source, w + ".registration_mm");
+  r.registration_deg =
+      ReadNumbers<3>(Require(c, "registration_deg", source, w), source, w + ".registration_deg");
+  r.tcp_z_mm = number("tcp_z_mm");
+  r.tcp_z_sd_mm = number("tcp_z_sd_mm");
+  r.scale_error = number("scale_error");
+  r.scale_error_sd = number("scale_error_sd");
+  const YAML::Node strings = Require(c, "strings", source, w);
+  if (!strings.IsSequence()) Fail(source, w + ".strings", "expected a list");
+  for (std::size_t i = 0; i < strings.size(); ++i) {
+    const YAML::Node s = strings[i];
+    const std::string where = w + ".strings[" + std::to_string(i) + "]";
+    if (!s.IsMap()) Fail(source, where, "expected a mapping");
+    RejectUnknownKeys(s,
+                      {"id", "base_sd_mm", "helmet_sd_mm", "length_offset_sd_mm", "channel_q_mm"},
+                      source, where);
+    RigCalibrationRecord::String e;
+    e.id = ReadInt(Require(s, "id", source, where), source, where + ".id");
+    e.base_sd_mm =
+        ReadNumbers<3>(Require(s, "base_sd_mm", source, where), source, where + ".base_sd_mm");
+    e.helmet_sd_mm =
+        ReadNumbers<3>(Require(s, "helmet_sd_mm", source, where), source, where + ".helmet_sd_mm");
+    e.length_offset_sd_mm = ReadFinite(Require(s, "length_offset_sd_mm", source, where), source,
+                                       where + ".length_offset_sd_mm");
+    e.channel_q_mm =
+        ReadNumbers<3>(Require(s, "channel_q_mm", source, where), source, where + ".channel_q_mm");
+    r.strings.push_back(e);
+  }
+  return r;
+}
+
 }  // namespace
 
 RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& source) {
@@ -120,7 +205,7 @@ RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& so
     throw RigGeometryError(source + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   if (!root.IsMap()) Fail(source, "<document>", "expected a mapping");
-  RejectUnknownKeys(root, {"format", "version", "name", "strings"}, source, "");
+  RejectUnknownKeys(root, {"format", "version", "name", "strings", "calibration"}, source, "");
 
   const YAML::Node format = Require(root, "format", source, "");
   if (!format.IsScalar() || format.Scalar() != "pettwin-rig-geometry") {
@@ -155,7 +240,75 @@ RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& so
     rig.strings.push_back(a);
   }
   Validate(rig.strings, source);
+  if (const YAML::Node c = root["calibration"]) {
+    rig.calibration = ParseCalibrationRecord(c, source);
+    for (std::size_t i = 0; i < rig.calibration->strings.size(); ++i) {
+      const int id = rig.calibration->strings[i].id;
+      if (i >= rig.strings.size() || rig.strings[i].id != id) {
+        Fail(source, "calibration.strings[" + std::to_string(i) + "].id",
+             "must follow the strings list (id " + std::to_string(id) + ")");
+      }
+    }
+    if (rig.calibration->strings.size() != rig.strings.size()) {
+      Fail(source, "calibration.strings", "expected one entry per string");
+    }
+  }
   return rig;
+}
+
+std::string FormatRigGeometry(const RigGeometry& rig) {
+  std::ostringstream out;
+  out << std::setprecision(12);
+  const auto mm = [](const Eigen::Vector3d& p) {
+    std::ostringstream s;
+    s << std::setprecision(12) << "[" << p.x() * 1e3 << ", " << p.y() * 1e3 << ", " << p.z() * 1e3
+      << "]";
+    return s.str();
+  };
+  const auto list = [](const std::array<double, 3>& v) {
+    std::ostringstream s;
+    s << std::setprecision(6) << "[" << v[0] << ", " << v[1] << ", " << v[2] << "]";
+    return s.str();
+  };
+  const auto quoted = [](const std::string& text) {
+    std::string q = "\"";
+    for (char ch : text) {
+      if (ch == '"' || ch == '\\') q += '\\';
+      q += ch;
+    }
+    return q + "\"";
+  };
+  out << "format: pettwin-rig-geometry\nversion: " << kRigGeometryFormatVersion
+      << "\nname: " << quoted(rig.name) << "\nstrings:\n";
+  for (const auto& s : rig.strings) {
+    out << "  - {id: " << s.id << ", channel: " << s.channel << ", base_mm: " << mm(s.p_ring_B)
+        << ", helmet_mm: " << mm(s.p_helmet_H) << ", length_offset_mm: " << s.length_offset_m * 1e3
+        << "}\n";
+  }
+  if (rig.calibration) {
+    const RigCalibrationRecord& c = *rig.calibration;
+    out << "# How the points above were fitted (docs/calibration.md); the estimator ignores it.\n"
+        << "calibration:\n"
+        << "  data: " << quoted(c.data) << "\n  date: " << quoted(c.date)
+        << "\n  model: " << c.model << "\n  loss: " << c.loss << "\n  poses: " << c.poses
+        << "\n  parameters: " << c.parameters << "\n  rank: " << c.rank
+        << "\n  condition_number: " << std::setprecision(6) << c.condition_number
+        << "\n  residual_rms_mm: " << c.residual_rms_mm
+        << "\n  residual_max_mm: " << c.residual_max_mm
+        << "\n  common_offset_mm: " << c.common_offset_mm
+        << "\n  registration_mm: " << std::setprecision(12) << list(c.registration_mm)
+        << "\n  registration_deg: " << list(c.registration_deg) << std::setprecision(6)
+        << "\n  tcp_z_mm: " << c.tcp_z_mm << "\n  tcp_z_sd_mm: " << c.tcp_z_sd_mm
+        << "\n  scale_error: " << c.scale_error << "\n  scale_error_sd: " << c.scale_error_sd
+        << "\n  strings:\n";
+    for (const auto& s : c.strings) {
+      out << "    - {id: " << s.id << ", base_sd_mm: " << list(s.base_sd_mm)
+          << ", helmet_sd_mm: " << list(s.helmet_sd_mm)
+          << ", length_offset_sd_mm: " << s.length_offset_sd_mm
+          << ", channel_q_mm: " << list(s.channel_q_mm) << "}\n";
+    }
+  }
+  return out.str();
 }
 
 RigGeometry LoadRigGeometry(const std::filesystem::path& path) {

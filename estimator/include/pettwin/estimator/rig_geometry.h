@@ -1,6 +1,8 @@
 #pragma once
 
+#include <array>
 #include <filesystem>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -18,11 +20,42 @@ struct StringAttachment {
   double length_offset_m = 0;  // added to the homed encoder reading
 };
 
+// Where a calibrated rig file came from (the optional `calibration:` block,
+// docs/rig-geometry.md). Recorded for people and tools; the estimator never solves with it.
+struct RigCalibrationRecord {
+  std::string data;   // the recorded data file the fit used
+  std::string date;   // when it was fitted (ISO 8601, UTC)
+  std::string model;  // exit-point model: fixed | channel
+  std::string loss;   // none | huber | cauchy
+  int poses = 0;
+  int parameters = 0;  // free parameters after the gauge choices
+  int rank = 0;        // numerical rank of the identification Jacobian
+  double condition_number = 0;
+  double residual_rms_mm = 0;
+  double residual_max_mm = 0;
+  double common_offset_mm = 0;  // the constant offset the length offsets assume (string_offset_mm)
+  struct String {
+    int id = 0;
+    std::array<double, 3> base_sd_mm{};
+    std::array<double, 3> helmet_sd_mm{};
+    double length_offset_sd_mm = 0;
+    std::array<double, 3> channel_q_mm{};  // the channel model's terms (unused by the estimator)
+  };
+  std::vector<String> strings;
+  std::array<double, 3> registration_mm{};   // X_ring_base translation
+  std::array<double, 3> registration_deg{};  // X_ring_base rotation vector
+  double tcp_z_mm = 0;
+  double tcp_z_sd_mm = 0;
+  double scale_error = 0;
+  double scale_error_sd = 0;
+};
+
 // Immutable description of the rig. Built by LoadRigGeometry or MakeRigGeometry, which validate.
 struct RigGeometry {
   std::string name;
   int version = 0;
   std::vector<StringAttachment> strings;
+  std::optional<RigCalibrationRecord> calibration;
 
   int string_count() const { return static_cast<int>(strings.size()); }
 };
@@ -40,6 +73,10 @@ RigGeometry LoadRigGeometry(const std::filesystem::path& path);
 
 // Parses the same format from text; `source` names it in error messages.
 RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& source);
+
+// The file text of `rig` (with its calibration block if any); parses back to the same rig to
+// 1 nm.
+std::string FormatRigGeometry(const RigGeometry& rig);
 
 // Validates geometry built in code (same rules as the file loader) and returns it.
 RigGeometry MakeRigGeometry(std::string name, std::vector<StringAttachment> strings);

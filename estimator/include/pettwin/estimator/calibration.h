@@ -1,0 +1,183 @@
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <string_view>
+#include <vector>
+
+#include "pettwin/estimator/calibration_data.h"
+#include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/estimator/types.h"
+
+namespace pettwin::estimator {
+
+// Kinematic calibration of the string rig from robot poses and raw encoder counts
+// (docs/calibration.md). Its own library (pettwin::calibration, Ceres): the real-time estimator
+// stays Eigen-only.
+
+// Where the string leaves its guide channel.
+enum class ExitPointModel {
+  kFixed,    // a fixed base point per string (what the estimator's rig file holds)
+  kChannel,  // plus a length correction quadratic in the string's direction (guide channel)
+};
+
+enum class RobustLoss { kNone, kHuber, kCauchy };
+
+std::string_view ToString(ExitPointModel model);
+std::string_view ToString(RobustLoss loss);
+
+// The identified model: the rig's points, per-string total length offsets and the robot side.
+//   measured length_i = counts_i / counts_per_m_i + offset_m_i
+//   predicted length_i = |X_ring_base * X_base_tcp' * (h_i + p_tool_tcp) - b_i| + channel_i(u_i)
+// with X_base_tcp' the reported pose whose translation is scaled by (1 + scale_error) about
+// scale_centre_base_m (the UR3 travels each commanded displacement (1 + s) times), u_i the unit
+// string direction and channel_i = q0 t1^2 + q1 t1 t2 + q2 t2^2, t = (e1 . u, e2 . u), e1, e2 a
+// fixed basis perpendicular to the string's nominal direction.
+struct StringModel {
+  Eigen::Vector3d p_ring_B = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_helmet_H = Eigen::Vector3d::Zero();
+  double offset_m = 0;  // total: homing offset + rig length offset + common offset
+  Eigen::Vector3d channel_q = Eigen::Vector3d::Zero();  // [m]; zero for the fixed model
+  Eigen::Vector3d e1 = Eigen::Vector3d::UnitX();
+  Eigen::Vector3d e2 = Eigen::Vector3d::UnitY();
+};
+
+struct RigModel {
+  std::vector<StringModel> strings;
+  Eigen::Isometry3d X_ring_base = Eigen::Isometry3d::Identity();
+  Eigen::Vector3d p_tool_tcp = Eigen::Vector3d::Zero();  // TCP offset correction, tool frame
+  double scale_error = 0;
+  Eigen::Vector3d scale_centre_base_m = Eigen::Vector3d::Zero();
+
+  // Centre-to-centre length (with the channel correction) at a helmet pose in the ring frame.
+  double PredictLength(int i, const Eigen::Isometry3d& X_ring_helmet) const;
+  // The helmet pose in the ring frame for a reported TCP pose (scale and TCP offset applied).
+  Eigen::Isometry3d HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const;
+};
+
+// The model an uncalibrated rig file gives: drawing points, offset = homing + rig offset +
+// common_offset_m, X_ring_base from one reading at the data's first pose (the published
+// registration), no scale or TCP correction.
+RigModel InitialModel(const RigGeometry& rig, const CalibrationData& data, double common_offset_m);
+
+// Helmet pose from measured lengths with a model (Gauss-Newton; the channel term included).
+// Returns false when it did not converge.
+bool SolvePose(const RigModel& model, const StringVector& lengths_m,
+               const Eigen::Isometry3d& initial_guess, Eigen::Isometry3d* X_ring_helmet);
+
+struct CalibrationOptions {
+  ExitPointModel model = ExitPointModel::kFixed;
+  RobustLoss loss = RobustLoss::kNone;
+  double loss_scale_m = 0.02e-3;  // where Huber/Cauchy start to down-weight a residual
+  bool fit_scale_error = true;    // the UR3's scale error (the dial-indicator table: -1.35 %)
+  bool fit_tcp_z = true;          // the TCP offset along tool z (merged: see docs/calibration.md)
+  double common_offset_m = 3e-3;  // the constant offset the written rig file assumes
+  int max_iterations = 100;
+  // Singular values below this fraction of the largest (column-scaled Jacobian) count as zero.
+  double rank_tolerance = 1e-8;
+};
+
+enum class CalibrationStatus {
+  kConverged,
+  kRankDeficient,  // the data cannot separate some parameters: nothing fitted
+  kNoConvergence,
+  kBadInput,
+};
+
+std::string_view ToString(CalibrationStatus status);
+
+// One named parameter with its value and standard deviation (SI units, 0 sd when fixed).
+struct ParameterEstimate {
+  std::string name;  // e.g. "B3.y", "H1.z", "offset5", "registration.rx", "tcp.z", "scale_error"
+  double initial = 0;
+  double value = 0;
+  double stddev = 0;
+  bool free = true;  // false: fixed or merged (see docs/calibration.md)
+};
+
+// A direction in parameter space the data does not see, described by its largest components.
+struct Unidentifiable {
+  std::string description;  // e.g. "base points + registration translation x"
+  std::vector<std::pair<std::string, double>> components;  // parameter name, weight (|v| = 1)
+};
+
+struct Identifiability {
+  int parameters = 0;           // free parameters after the gauge choices
+  int rank = 0;                 // numerical rank of the column-scaled identification Jacobian
+  double condition_number = 0;  // largest / smallest singular value (infinite when rank-deficient)
+  std::vector<double> singular_values;
+  // Null directions of the free parameters (empty when full rank) and, for the record, of all
+  // parameters before the gauge choices (the gauge freedoms the choices remove).
+  std::vector<Unidentifiable> free_null_space;
+  std::vector<Unidentifiable> gauge_freedoms;
+  int all_parameters = 0;
+  int all_rank = 0;
+};
+
+struct CalibrationResult {
+  CalibrationStatus status = CalibrationStatus::kBadInput;
+  std::string message;
+  RigModel model;
+  std::vector<ParameterEstimate> parameters;
+  Identifiability identifiability;
+  int iterations = 0;
+  double residual_rms_m = 0;
+  double residual_max_m = 0;
+  double initial_residual_rms_m = 0;
+  int residuals = 0;
+  bool ok() const { return status == CalibrationStatus::kConverged; }
+};
+
+// Least squares on the string-length residuals (Levenberg-Marquardt, Ceres, analytic Jacobians)
+// from the model InitialModel gives. Checks the identifiability first and fits nothing when the
+// data cannot determine every free parameter (status kRankDeficient, the null space reported).
+CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
+                            const CalibrationOptions& options);
+
+// The rig file the estimator loads: the fitted points, length_offset = offset - homing offset -
+// common offset, and a `calibration:` record (docs/rig-geometry.md). `data_source` and `date`
+// are recorded as given.
+RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
+                          const CalibrationResult& result, const CalibrationOptions& options,
+                          const std::string& data_source, const std::string& date);
+
+// --- Pose-set design -------------------------------------------------------------------------
+
+// The simple geometric safe workspace: translation and rotation bounds around the nominal pose
+// (the helmet keeps its clearance in the ring) and every string within its encoder's range.
+struct SafeWorkspace {
+  double max_translation_m = 10e-3;               // |p| per axis
+  double max_rotation_rad = 0.17453292519943295;  // rotation angle, 10 deg
+  double min_length_m = 10e-3;   // string never shorter (the measuring end hits the body)
+  double max_length_m = 190e-3;  // nor longer than the 200 mm range allows
+  bool Contains(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet) const;
+};
+
+// How well a pose set determines the free parameters: singular values of the identification
+// Jacobian at `model`, columns scaled by `column_scale` (shared between the sets compared).
+struct Observability {
+  double min_singular_value = 0;  // per sqrt(pose): the noise amplification's inverse
+  double condition_number = 0;
+  int rank = 0;
+  int parameters = 0;
+};
+
+// The free-parameter Jacobian's column norms over `poses` divided by sqrt(poses): a common
+// scale for comparing sets.
+Eigen::VectorXd ObservabilityColumnScale(const RigModel& model,
+                                         const std::vector<Eigen::Isometry3d>& X_base_tcp,
+                                         const CalibrationOptions& options);
+
+Observability ComputeObservability(const RigModel& model,
+                                   const std::vector<Eigen::Isometry3d>& X_base_tcp,
+                                   const Eigen::VectorXd& column_scale,
+                                   const CalibrationOptions& options);
+
+// Greedy D-optimal choice of `count` poses from `candidates` (each step adds the pose that
+// raises log det(J^T J + eps I) most); returns their indices in the order chosen.
+std::vector<int> SelectPoses(const RigModel& model,
+                             const std::vector<Eigen::Isometry3d>& candidates_X_base_tcp, int count,
+                             const Eigen::VectorXd& column_scale,
+                             const CalibrationOptions& options);
+
+}  // namespace pettwin::estimator

@@ -1,0 +1,741 @@
+#include "pettwin/estimator/calibration.h"
+
+#include <ceres/ceres.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <limits>
+#include <map>
+#include <memory>
+
+#include "pettwin/estimator/forward_kinematics.h"
+#include "pettwin/estimator/pose.h"
+
+namespace pettwin::estimator {
+namespace {
+
+constexpr double kPi = 3.14159265358979323846;
+
+// Where each parameter sits in the full parameter vector theta.
+struct Layout {
+  int n = 0;
+  bool channel = false;
+  int b(int i) const { return 3 * i; }
+  int h(int i) const { return 3 * n + 3 * i; }
+  int o(int i) const { return 6 * n + i; }
+  int reg() const { return 7 * n; }  // twist increment of X_ring_base: [dp, dtheta], ring frame
+  int tcp() const { return 7 * n + 6; }
+  int scale() const { return 7 * n + 9; }
+  int q(int i) const { return 7 * n + 10 + 3 * i; }
+  int size() const { return 7 * n + 10 + (channel ? 3 * n : 0); }
+};
+
+std::vector<std::string> ParameterNames(const Layout& L, const std::vector<int>& ids) {
+  std::vector<std::string> names(L.size());
+  const char* axes[3] = {"x", "y", "z"};
+  for (int i = 0; i < L.n; ++i) {
+    const std::string id = std::to_string(ids[i]);
+    for (int k = 0; k < 3; ++k) {
+      names[L.b(i) + k] = "B" + id + "." + axes[k];
+      names[L.h(i) + k] = "H" + id + "." + axes[k];
+      if (L.channel) names[L.q(i) + k] = "channel" + id + ".q" + std::to_string(k);
+    }
+    names[L.o(i)] = "offset" + id;
+  }
+  for (int k = 0; k < 3; ++k) {
+    names[L.reg() + k] = std::string("registration.") + axes[k];
+    names[L.reg() + 3 + k] = std::string("registration.r") + axes[k];
+    names[L.tcp() + k] = std::string("tcp.") + axes[k];
+  }
+  names[L.scale()] = "scale_error";
+  return names;
+}
+
+// The group a parameter belongs to, for describing null directions.
+std::string GroupOf(const Layout& L, int j) {
+  if (j < 3 * L.n) return "base points";
+  if (j < 6 * L.n) return "helmet points";
+  if (j < 7 * L.n) return "length offsets";
+  if (j < L.reg() + 3) return "registration translation";
+  if (j < L.reg() + 6) return "registration rotation";
+  if (j < L.scale()) return "TCP offset";
+  if (j == L.scale()) return "scale error";
+  return "channel terms";
+}
+
+Eigen::VectorXd ThetaOf(const RigModel& m, const Layout& L) {
+  Eigen::VectorXd theta = Eigen::VectorXd::Zero(L.size());
+  for (int i = 0; i < L.n; ++i) {
+    theta.segment<3>(L.b(i)) = m.strings[i].p_ring_B;
+    theta.segment<3>(L.h(i)) = m.strings[i].p_helmet_H;
+    theta[L.o(i)] = m.strings[i].offset_m;
+    if (L.channel) theta.segment<3>(L.q(i)) = m.strings[i].channel_q;
+  }
+  theta.segment<3>(L.tcp()) = m.p_tool_tcp;
+  theta[L.scale()] = m.scale_error;
+  return theta;
+}
+
+// The model at theta; `base` gives the registration the increment applies to and the fixed
+// channel bases and scale centre.
+RigModel ModelOf(const Eigen::VectorXd& theta, const RigModel& base, const Layout& L) {
+  RigModel m = base;
+  for (int i = 0; i < L.n; ++i) {
+    m.strings[i].p_ring_B = theta.segment<3>(L.b(i));
+    m.strings[i].p_helmet_H = theta.segment<3>(L.h(i));
+    m.strings[i].offset_m = theta[L.o(i)];
+    m.strings[i].channel_q =
+        L.channel ? Eigen::Vector3d(theta.segment<3>(L.q(i))) : Eigen::Vector3d::Zero();
+  }
+  m.X_ring_base = ApplyTwist(base.X_ring_base, theta.segment<6>(L.reg()));
+  m.p_tool_tcp = theta.segment<3>(L.tcp());
+  m.scale_error = theta[L.scale()];
+  return m;
+}
+
+// Length of string s to the helmet point x (ring frame) and d(length)/dx in *w.
+double LengthAndDirection(const StringModel& s, const Eigen::Vector3d& x, Eigen::Vector3d* w,
+                          Eigen::Vector3d* channel_features) {
+  const Eigen::Vector3d d = x - s.p_ring_B;
+  const double length = d.norm();
+  const Eigen::Vector3d u = d / length;
+  const double t1 = s.e1.dot(u);
+  const double t2 = s.e2.dot(u);
+  const Eigen::Vector3d& q = s.channel_q;
+  *channel_features = Eigen::Vector3d(t1 * t1, t1 * t2, t2 * t2);
+  const double dt1 = 2 * q[0] * t1 + q[1] * t2;
+  const double dt2 = q[1] * t1 + 2 * q[2] * t2;
+  const Eigen::Vector3d g = dt1 * s.e1 + dt2 * s.e2;
+  *w = u + (g - u * u.dot(g)) / length;
+  return length + q.dot(*channel_features);
+}
+
+Eigen::Isometry3d ScaledTcp(const RigModel& m, const Eigen::Isometry3d& X_base_tcp) {
+  Eigen::Isometry3d X = X_base_tcp;
+  X.translation() = m.scale_centre_base_m +
+                    (1 + m.scale_error) * (X_base_tcp.translation() - m.scale_centre_base_m);
+  return X;
+}
+
+// Predicted length of string i at a reported TCP pose, and its gradient by theta (sparse).
+double PredictWithGradient(const RigModel& m, const Layout& L, const Eigen::Isometry3d& X_base_tcp,
+                           int i, std::vector<std::pair<int, double>>* gradient) {
+  const StringModel& s = m.strings[i];
+  const Eigen::Isometry3d X_tool = ScaledTcp(m, X_base_tcp);
+  const Eigen::Vector3d q_base = X_tool * (s.p_helmet_H + m.p_tool_tcp);
+  const Eigen::Vector3d y = m.X_ring_base.linear() * q_base;
+  const Eigen::Vector3d x = y + m.X_ring_base.translation();
+  Eigen::Vector3d w;
+  Eigen::Vector3d features;
+  const double predicted = LengthAndDirection(s, x, &w, &features);
+  if (gradient != nullptr) {
+    gradient->clear();
+    const Eigen::Vector3d dh = (m.X_ring_base.linear() * X_tool.linear()).transpose() * w;
+    const Eigen::Vector3d dtheta = y.cross(w);
+    for (int k = 0; k < 3; ++k) {
+      gradient->emplace_back(L.b(i) + k, -w[k]);
+      gradient->emplace_back(L.h(i) + k, dh[k]);
+      gradient->emplace_back(L.tcp() + k, dh[k]);
+      gradient->emplace_back(L.reg() + k, w[k]);
+      gradient->emplace_back(L.reg() + 3 + k, dtheta[k]);
+      if (L.channel) gradient->emplace_back(L.q(i) + k, features[k]);
+    }
+    gradient->emplace_back(L.scale(), w.dot(m.X_ring_base.linear() *
+                                            (X_base_tcp.translation() - m.scale_centre_base_m)));
+  }
+  return predicted;
+}
+
+// Rows of the identification Jacobian d(residual)/d(theta), residual = measured - predicted.
+Eigen::MatrixXd FullJacobian(const RigModel& m, const Layout& L,
+                             const std::vector<Eigen::Isometry3d>& poses) {
+  Eigen::MatrixXd J =
+      Eigen::MatrixXd::Zero(static_cast<Eigen::Index>(poses.size()) * L.n, L.size());
+  std::vector<std::pair<int, double>> gradient;
+  for (std::size_t k = 0; k < poses.size(); ++k) {
+    for (int i = 0; i < L.n; ++i) {
+      const Eigen::Index row = static_cast<Eigen::Index>(k) * L.n + i;
+      PredictWithGradient(m, L, poses[k], i, &gradient);
+      for (const auto& [j, v] : gradient) J(row, j) -= v;
+      J(row, L.o(i)) += 1;
+    }
+  }
+  return J;
+}
+
+// Orthonormal basis of the parameter directions the fit may move: the fixed parameters and the
+// gauge constraints (docs/calibration.md) removed.
+Eigen::MatrixXd FreeBasis(const Layout& L, const std::vector<Eigen::Vector3d>& drawing_base,
+                          const CalibrationOptions& options) {
+  std::vector<Eigen::VectorXd> rows;
+  const auto unit = [&](int j) {
+    Eigen::VectorXd r = Eigen::VectorXd::Zero(L.size());
+    r[j] = 1;
+    rows.push_back(r);
+  };
+  // Ring frame: the base points keep the drawing's mean position and mean orientation; the
+  // registration carries the rest.
+  for (int k = 0; k < 3; ++k) {
+    Eigen::VectorXd translation = Eigen::VectorXd::Zero(L.size());
+    Eigen::VectorXd rotation = Eigen::VectorXd::Zero(L.size());
+    for (int i = 0; i < L.n; ++i) {
+      translation[L.b(i) + k] = 1;
+      Eigen::Matrix3d cross;
+      const Eigen::Vector3d& b = drawing_base[i];
+      cross << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
+      rotation.segment<3>(L.b(i)) = cross.row(k).transpose();
+    }
+    rows.push_back(translation);
+    rows.push_back(rotation);
+  }
+  // Helmet frame: the robot's TCP setting fixes x and y; along tool z the TCP offset and the
+  // helmet points' mean z cannot be told apart, so the helmet points keep the drawing's mean z.
+  unit(L.tcp() + 0);
+  unit(L.tcp() + 1);
+  if (options.fit_tcp_z) {
+    Eigen::VectorXd mean_z = Eigen::VectorXd::Zero(L.size());
+    for (int i = 0; i < L.n; ++i) mean_z[L.h(i) + 2] = 1;
+    rows.push_back(mean_z);
+  } else {
+    unit(L.tcp() + 2);
+  }
+  if (!options.fit_scale_error) unit(L.scale());
+  Eigen::MatrixXd A(static_cast<Eigen::Index>(rows.size()), L.size());
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    A.row(static_cast<Eigen::Index>(r)) = rows[r].transpose().normalized();
+  }
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(A, Eigen::ComputeFullV);
+  const Eigen::Index rank = svd.rank();
+  return svd.matrixV().rightCols(L.size() - rank);
+}
+
+std::vector<Unidentifiable> DescribeNullSpace(const Eigen::MatrixXd& directions,
+                                              const std::vector<std::string>& names,
+                                              const Layout& L) {
+  std::vector<Unidentifiable> result;
+  for (Eigen::Index c = 0; c < directions.cols(); ++c) {
+    const Eigen::VectorXd v = directions.col(c).normalized();
+    Unidentifiable u;
+    std::vector<std::pair<double, std::string>> groups;
+    std::vector<std::string> group_order;
+    std::map<std::string, double> weight;
+    for (Eigen::Index j = 0; j < v.size(); ++j) {
+      if (std::abs(v[j]) > 0.05) {
+        u.components.emplace_back(names[j], v[j]);
+      }
+      const std::string group = GroupOf(L, static_cast<int>(j));
+      if (!weight.contains(group)) group_order.push_back(group);
+      weight[group] += v[j] * v[j];
+    }
+    std::sort(u.components.begin(), u.components.end(),
+              [](const auto& a, const auto& b) { return std::abs(a.second) > std::abs(b.second); });
+    if (u.components.size() > 8) u.components.resize(8);
+    for (const auto& g : group_order) {
+      if (weight[g] < 0.01) continue;
+      if (!u.description.empty()) u.description += " + ";
+      u.description += g;
+    }
+    result.push_back(u);
+  }
+  return result;
+}
+
+// SVD of J with unit-norm columns.
+struct ScaledSvd {
+  Eigen::VectorXd singular_values;
+  Eigen::MatrixXd V;  // in unscaled coordinates (columns not normalized)
+  Eigen::VectorXd column_norms;
+  int rank = 0;
+};
+
+ScaledSvd Analyse(const Eigen::MatrixXd& J, double tolerance) {
+  ScaledSvd result;
+  result.column_norms = J.colwise().norm().transpose();
+  Eigen::VectorXd scale = result.column_norms;
+  for (Eigen::Index j = 0; j < scale.size(); ++j) {
+    if (!(scale[j] > 0)) scale[j] = 1;
+  }
+  const Eigen::MatrixXd Js = J * scale.cwiseInverse().asDiagonal();
+  Eigen::BDCSVD<Eigen::MatrixXd> svd(Js, Eigen::ComputeFullV);
+  // As many singular values as parameters (zeros where there are fewer residuals).
+  result.singular_values = Eigen::VectorXd::Zero(J.cols());
+  result.singular_values.head(svd.singularValues().size()) = svd.singularValues();
+  result.V = scale.cwiseInverse().asDiagonal() * svd.matrixV();
+  const double largest = result.singular_values.size() ? result.singular_values[0] : 0;
+  for (Eigen::Index k = 0; k < result.singular_values.size(); ++k) {
+    if (result.singular_values[k] > tolerance * largest) ++result.rank;
+  }
+  return result;
+}
+
+Identifiability ComputeIdentifiability(const RigModel& m, const Layout& L,
+                                       const std::vector<Eigen::Isometry3d>& poses,
+                                       const Eigen::MatrixXd& N,
+                                       const std::vector<std::string>& names,
+                                       const CalibrationOptions& options) {
+  Identifiability id;
+  const Eigen::MatrixXd J = FullJacobian(m, L, poses);
+  const ScaledSvd all = Analyse(J, options.rank_tolerance);
+  id.all_parameters = L.size();
+  id.all_rank = all.rank;
+  id.gauge_freedoms = DescribeNullSpace(all.V.rightCols(L.size() - all.rank), names, L);
+  const Eigen::MatrixXd Jf = J * N;
+  const ScaledSvd free = Analyse(Jf, options.rank_tolerance);
+  id.parameters = static_cast<int>(N.cols());
+  id.rank = free.rank;
+  id.singular_values.assign(free.singular_values.data(),
+                            free.singular_values.data() + free.singular_values.size());
+  const double smallest = N.cols() > 0 ? free.singular_values[N.cols() - 1] : 0.0;
+  id.condition_number = id.rank == id.parameters && smallest > 0
+                            ? free.singular_values[0] / smallest
+                            : std::numeric_limits<double>::infinity();
+  if (id.rank < id.parameters) {
+    // Null directions of the free parameters, as directions of theta.
+    id.free_null_space = DescribeNullSpace(N * free.V.rightCols(id.parameters - id.rank), names, L);
+  }
+  return id;
+}
+
+// Shared between the residual blocks: the model at the last parameter values seen (Ceres
+// evaluates every block at the same values in turn; single-threaded).
+struct FitState {
+  const CalibrationData* data = nullptr;
+  Layout layout;
+  RigModel base;
+  Eigen::VectorXd theta0;
+  Eigen::MatrixXd N;
+  mutable std::vector<double> cached_z;
+  mutable RigModel cached;
+
+  const RigModel& ModelAt(const double* z) const {
+    const auto n = static_cast<std::size_t>(N.cols());
+    if (cached_z.size() != n || std::memcmp(cached_z.data(), z, n * sizeof(double)) != 0) {
+      cached_z.assign(z, z + n);
+      const Eigen::Map<const Eigen::VectorXd> zv(z, static_cast<Eigen::Index>(n));
+      cached = ModelOf(theta0 + N * zv, base, layout);
+    }
+    return cached;
+  }
+};
+
+class StringResidual final : public ceres::CostFunction {
+ public:
+  StringResidual(const FitState* state, int pose, int string)
+      : state_(state), pose_(pose), string_(string) {
+    set_num_residuals(1);
+    mutable_parameter_block_sizes()->push_back(static_cast<std::int32_t>(state->N.cols()));
+  }
+
+  bool Evaluate(double const* const* parameters, double* residuals,
+                double** jacobians) const override {
+    const RigModel& m = state_->ModelAt(parameters[0]);
+    const Layout& L = state_->layout;
+    std::vector<std::pair<int, double>> gradient;
+    const double predicted =
+        PredictWithGradient(m, L, state_->data->X_base_tcp[pose_], string_,
+                            jacobians != nullptr && jacobians[0] != nullptr ? &gradient : nullptr);
+    residuals[0] =
+        state_->data->CountsInMetres(pose_, string_) + m.strings[string_].offset_m - predicted;
+    if (jacobians != nullptr && jacobians[0] != nullptr) {
+      Eigen::Map<Eigen::RowVectorXd> row(jacobians[0], state_->N.cols());
+      row = state_->N.row(L.o(string_));
+      for (const auto& [j, v] : gradient) row -= v * state_->N.row(j);
+    }
+    return std::isfinite(residuals[0]);
+  }
+
+ private:
+  const FitState* state_;
+  int pose_;
+  int string_;
+};
+
+double ResidualStats(const RigModel& m, const Layout& L, const CalibrationData& data,
+                     double* max_abs) {
+  double sum = 0;
+  *max_abs = 0;
+  for (int k = 0; k < data.pose_count(); ++k) {
+    for (int i = 0; i < L.n; ++i) {
+      const double r = data.CountsInMetres(k, i) + m.strings[i].offset_m -
+                       PredictWithGradient(m, L, data.X_base_tcp[k], i, nullptr);
+      sum += r * r;
+      *max_abs = std::max(*max_abs, std::abs(r));
+    }
+  }
+  return std::sqrt(sum / (data.pose_count() * L.n));
+}
+
+Layout LayoutFor(int strings, const CalibrationOptions& options) {
+  Layout L;
+  L.n = strings;
+  L.channel = options.model == ExitPointModel::kChannel;
+  return L;
+}
+
+std::vector<Eigen::Vector3d> BasePoints(const RigModel& m) {
+  std::vector<Eigen::Vector3d> points;
+  for (const auto& s : m.strings) points.push_back(s.p_ring_B);
+  return points;
+}
+
+}  // namespace
+
+std::string_view ToString(ExitPointModel model) {
+  return model == ExitPointModel::kFixed ? "fixed" : "channel";
+}
+
+std::string_view ToString(RobustLoss loss) {
+  switch (loss) {
+    case RobustLoss::kNone:
+      return "none";
+    case RobustLoss::kHuber:
+      return "huber";
+    case RobustLoss::kCauchy:
+      return "cauchy";
+  }
+  return "?";
+}
+
+std::string_view ToString(CalibrationStatus status) {
+  switch (status) {
+    case CalibrationStatus::kConverged:
+      return "converged";
+    case CalibrationStatus::kRankDeficient:
+      return "rank_deficient";
+    case CalibrationStatus::kNoConvergence:
+      return "no_convergence";
+    case CalibrationStatus::kBadInput:
+      return "bad_input";
+  }
+  return "?";
+}
+
+double RigModel::PredictLength(int i, const Eigen::Isometry3d& X_ring_helmet) const {
+  Eigen::Vector3d w;
+  Eigen::Vector3d features;
+  return LengthAndDirection(strings[i], X_ring_helmet * strings[i].p_helmet_H, &w, &features);
+}
+
+Eigen::Isometry3d RigModel::HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const {
+  return X_ring_base * ScaledTcp(*this, X_base_tcp_reported) * Eigen::Translation3d(p_tool_tcp);
+}
+
+bool SolvePose(const RigModel& model, const StringVector& lengths_m,
+               const Eigen::Isometry3d& initial_guess, Eigen::Isometry3d* X_ring_helmet) {
+  const int n = static_cast<int>(model.strings.size());
+  Eigen::Isometry3d X = initial_guess;
+  for (int iteration = 0; iteration < 30; ++iteration) {
+    Eigen::MatrixXd J(n, 6);
+    Eigen::VectorXd r(n);
+    for (int i = 0; i < n; ++i) {
+      const StringModel& s = model.strings[i];
+      const Eigen::Vector3d arm = X.linear() * s.p_helmet_H;
+      Eigen::Vector3d w;
+      Eigen::Vector3d features;
+      r[i] = lengths_m[i] - LengthAndDirection(s, arm + X.translation(), &w, &features);
+      J.row(i).head<3>() = w.transpose();
+      J.row(i).tail<3>() = arm.cross(w).transpose();
+    }
+    const Vector6d step = J.colPivHouseholderQr().solve(r);
+    if (!step.allFinite()) return false;
+    X = ApplyTwist(X, step);
+    if (step.head<3>().norm() < 1e-10 && step.tail<3>().norm() < 1e-9) {
+      *X_ring_helmet = X;
+      return true;
+    }
+  }
+  *X_ring_helmet = X;
+  return false;
+}
+
+RigModel InitialModel(const RigGeometry& rig, const CalibrationData& data, double common_offset_m) {
+  RigModel m;
+  const int n = rig.string_count();
+  StringVector lengths(n);
+  for (int i = 0; i < n; ++i) {
+    const auto& a = rig.strings[i];
+    StringModel s;
+    s.p_ring_B = a.p_ring_B;
+    s.p_helmet_H = a.p_helmet_H;
+    s.offset_m = data.homing_offset_m[i] + a.length_offset_m + common_offset_m;
+    const Eigen::Vector3d u0 = (a.p_helmet_H - a.p_ring_B).normalized();
+    s.e1 = Eigen::Vector3d::UnitZ().cross(u0).normalized();
+    s.e2 = u0.cross(s.e1);
+    m.strings.push_back(s);
+    lengths[i] = data.CountsInMetres(0, i) + s.offset_m;
+  }
+  // The published registration: one reading of the helmet pose from the strings at the first
+  // pose and the robot's report there.
+  const ProductionFk fk(rig);
+  Eigen::Isometry3d X_ring_helmet = ForwardKinematics::NominalPose();
+  fk.Solve(lengths, ForwardKinematics::NominalPose(), &X_ring_helmet);
+  m.X_ring_base = X_ring_helmet * data.X_base_tcp[0].inverse();
+  Eigen::Vector3d centre = Eigen::Vector3d::Zero();
+  for (const auto& X : data.X_base_tcp) centre += X.translation();
+  m.scale_centre_base_m = centre / data.pose_count();
+  return m;
+}
+
+CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
+                            const CalibrationOptions& options) {
+  CalibrationResult result;
+  const int n = rig.string_count();
+  if (data.string_count() != n) {
+    result.message = "the data has " + std::to_string(data.string_count()) +
+                     " counts columns, the rig " + std::to_string(n) + " strings";
+    return result;
+  }
+  for (int i = 0; i < n; ++i) {
+    if (data.string_ids[i] != rig.strings[i].id) {
+      result.message = "counts column " + std::to_string(i + 1) + " is string " +
+                       std::to_string(data.string_ids[i]) + ", the rig's string " +
+                       std::to_string(i + 1) + " has id " + std::to_string(rig.strings[i].id);
+      return result;
+    }
+  }
+  const Layout L = LayoutFor(n, options);
+  const std::vector<std::string> names = ParameterNames(L, data.string_ids);
+  FitState state;
+  state.data = &data;
+  state.layout = L;
+  state.base = InitialModel(rig, data, options.common_offset_m);
+  const RigModel initial = state.base;
+  state.theta0 = ThetaOf(state.base, L);
+  state.N = FreeBasis(L, BasePoints(initial), options);
+  double max_abs = 0;
+  result.initial_residual_rms_m = ResidualStats(initial, L, data, &max_abs);
+  result.residuals = data.pose_count() * n;
+
+  result.identifiability =
+      ComputeIdentifiability(initial, L, data.X_base_tcp, state.N, names, options);
+  if (result.identifiability.rank < result.identifiability.parameters) {
+    result.status = CalibrationStatus::kRankDeficient;
+    result.message = "the data determine only " + std::to_string(result.identifiability.rank) +
+                     " of " + std::to_string(result.identifiability.parameters) +
+                     " free parameters; nothing fitted";
+    result.model = initial;
+    return result;
+  }
+
+  // Levenberg-Marquardt from the initial model; after each solve the registration increment
+  // is folded into the base pose so the final Jacobian is exact at the solution.
+  bool converged = false;
+  for (int outer = 0; outer < 4; ++outer) {
+    std::vector<double> z(static_cast<std::size_t>(state.N.cols()), 0.0);
+    ceres::Problem::Options problem_options;
+    ceres::Problem problem(problem_options);
+    for (int k = 0; k < data.pose_count(); ++k) {
+      for (int i = 0; i < n; ++i) {
+        ceres::LossFunction* loss = nullptr;
+        if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale_m);
+        if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale_m);
+        problem.AddResidualBlock(new StringResidual(&state, k, i), loss, z.data());
+      }
+    }
+    ceres::Solver::Options solver_options;
+    solver_options.minimizer_type = ceres::TRUST_REGION;
+    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+    solver_options.linear_solver_type = ceres::DENSE_QR;
+    solver_options.max_num_iterations = options.max_iterations;
+    solver_options.function_tolerance = 1e-14;
+    solver_options.parameter_tolerance = 1e-14;
+    solver_options.gradient_tolerance = 1e-16;
+    solver_options.num_threads = 1;
+    solver_options.logging_type = ceres::SILENT;
+    ceres::Solver::Summary summary;
+    ceres::Solve(solver_options, &problem, &summary);
+    result.iterations += static_cast<int>(summary.iterations.size());
+    const Eigen::Map<const Eigen::VectorXd> zv(z.data(), static_cast<Eigen::Index>(z.size()));
+    const Eigen::VectorXd theta = state.theta0 + state.N * zv;
+    const RigModel m = ModelOf(theta, state.base, L);
+    const double increment = theta.segment<6>(L.reg()).norm();
+    state.base = m;
+    state.theta0 = ThetaOf(m, L);
+    state.cached_z.clear();
+    converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+    result.message = summary.BriefReport();
+    if (increment < 1e-12 && converged) break;
+  }
+  result.model = state.base;
+  result.residual_rms_m = ResidualStats(result.model, L, data, &result.residual_max_m);
+
+  // Identifiability and covariance at the solution.
+  result.identifiability =
+      ComputeIdentifiability(result.model, L, data.X_base_tcp, state.N, names, options);
+  const Eigen::MatrixXd Jf = FullJacobian(result.model, L, data.X_base_tcp) * state.N;
+  const int dof = result.residuals - static_cast<int>(state.N.cols());
+  const double sigma2 =
+      dof > 0 ? result.residual_rms_m * result.residual_rms_m * result.residuals / dof : 0.0;
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(Jf, Eigen::ComputeThinV);
+  Eigen::VectorXd inverse_s2 = svd.singularValues().cwiseAbs2().cwiseInverse();
+  for (Eigen::Index k = 0; k < inverse_s2.size(); ++k) {
+    if (k >= result.identifiability.rank) inverse_s2[k] = 0;
+  }
+  const Eigen::MatrixXd cov_z = svd.matrixV() * inverse_s2.asDiagonal() * svd.matrixV().transpose();
+  const Eigen::MatrixXd cov = sigma2 * state.N * cov_z * state.N.transpose();
+  const Eigen::VectorXd theta_initial = ThetaOf(initial, L);
+  const Eigen::VectorXd theta = ThetaOf(result.model, L);
+  // The registration as an absolute pose: its increment from the initial registration.
+  Vector6d registration_increment;
+  registration_increment.head<3>() =
+      result.model.X_ring_base.translation() - initial.X_ring_base.translation();
+  const Eigen::AngleAxisd dR(result.model.X_ring_base.linear() *
+                             initial.X_ring_base.linear().transpose());
+  registration_increment.tail<3>() = dR.angle() * dR.axis();
+  const Eigen::VectorXd free_weight = state.N.rowwise().squaredNorm();
+  for (int j = 0; j < L.size(); ++j) {
+    ParameterEstimate p;
+    p.name = names[j];
+    p.initial = theta_initial[j];
+    p.value = theta[j];
+    if (j >= L.reg() && j < L.reg() + 6) {
+      p.initial = 0;
+      p.value = registration_increment[j - L.reg()];
+    }
+    p.stddev = std::sqrt(std::max(0.0, cov(j, j)));
+    p.free = free_weight[j] > 1e-12;
+    result.parameters.push_back(p);
+  }
+  result.status = converged ? CalibrationStatus::kConverged : CalibrationStatus::kNoConvergence;
+  if (result.identifiability.rank < result.identifiability.parameters) {
+    result.status = CalibrationStatus::kRankDeficient;
+  }
+  return result;
+}
+
+RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
+                          const CalibrationResult& result, const CalibrationOptions& options,
+                          const std::string& data_source, const std::string& date) {
+  const Layout L = LayoutFor(rig.string_count(), options);
+  std::vector<StringAttachment> strings = rig.strings;
+  RigCalibrationRecord record;
+  record.data = data_source;
+  record.date = date;
+  record.model = std::string(ToString(options.model));
+  record.loss = std::string(ToString(options.loss));
+  record.poses = data.pose_count();
+  record.parameters = result.identifiability.parameters;
+  record.rank = result.identifiability.rank;
+  record.condition_number = result.identifiability.condition_number;
+  record.residual_rms_mm = result.residual_rms_m * 1e3;
+  record.residual_max_mm = result.residual_max_m * 1e3;
+  record.common_offset_mm = options.common_offset_m * 1e3;
+  const auto sd_mm = [&](int j) { return result.parameters[j].stddev * 1e3; };
+  for (int i = 0; i < rig.string_count(); ++i) {
+    const StringModel& m = result.model.strings[i];
+    strings[i].p_ring_B = m.p_ring_B;
+    strings[i].p_helmet_H = m.p_helmet_H;
+    strings[i].length_offset_m = m.offset_m - data.homing_offset_m[i] - options.common_offset_m;
+    RigCalibrationRecord::String e;
+    e.id = rig.strings[i].id;
+    for (int k = 0; k < 3; ++k) {
+      e.base_sd_mm[k] = sd_mm(L.b(i) + k);
+      e.helmet_sd_mm[k] = sd_mm(L.h(i) + k);
+      e.channel_q_mm[k] = m.channel_q[k] * 1e3;
+    }
+    e.length_offset_sd_mm = sd_mm(L.o(i));
+    record.strings.push_back(e);
+  }
+  const Eigen::AngleAxisd rotation(result.model.X_ring_base.linear());
+  for (int k = 0; k < 3; ++k) {
+    record.registration_mm[k] = result.model.X_ring_base.translation()[k] * 1e3;
+    record.registration_deg[k] = rotation.angle() * rotation.axis()[k] * 180.0 / kPi;
+  }
+  record.tcp_z_mm = result.model.p_tool_tcp.z() * 1e3;
+  record.tcp_z_sd_mm = sd_mm(L.tcp() + 2);
+  record.scale_error = result.model.scale_error;
+  record.scale_error_sd = result.parameters[L.scale()].stddev;
+  RigGeometry calibrated = MakeRigGeometry(rig.name + " (calibrated)", strings);
+  calibrated.calibration = record;
+  return calibrated;
+}
+
+// --- Pose-set design -------------------------------------------------------------------------
+
+bool SafeWorkspace::Contains(const RigGeometry& rig, const Eigen::Isometry3d& X) const {
+  if ((X.translation().array().abs() > max_translation_m + 1e-12).any()) return false;
+  if (Eigen::AngleAxisd(X.linear()).angle() > max_rotation_rad + 1e-12) return false;
+  for (const auto& s : rig.strings) {
+    const double length = (X * s.p_helmet_H - s.p_ring_B).norm();
+    if (length < min_length_m || length > max_length_m) return false;
+  }
+  return true;
+}
+
+namespace {
+
+Eigen::MatrixXd FreeJacobian(const RigModel& model,
+                             const std::vector<Eigen::Isometry3d>& X_base_tcp,
+                             const CalibrationOptions& options) {
+  const Layout L = LayoutFor(static_cast<int>(model.strings.size()), options);
+  return FullJacobian(model, L, X_base_tcp) * FreeBasis(L, BasePoints(model), options);
+}
+
+}  // namespace
+
+Eigen::VectorXd ObservabilityColumnScale(const RigModel& model,
+                                         const std::vector<Eigen::Isometry3d>& X_base_tcp,
+                                         const CalibrationOptions& options) {
+  const Eigen::MatrixXd J = FreeJacobian(model, X_base_tcp, options);
+  Eigen::VectorXd scale = J.colwise().norm().transpose() / std::sqrt(double(X_base_tcp.size()));
+  for (Eigen::Index j = 0; j < scale.size(); ++j) {
+    if (!(scale[j] > 0)) scale[j] = 1;
+  }
+  return scale;
+}
+
+Observability ComputeObservability(const RigModel& model,
+                                   const std::vector<Eigen::Isometry3d>& X_base_tcp,
+                                   const Eigen::VectorXd& column_scale,
+                                   const CalibrationOptions& options) {
+  const Eigen::MatrixXd J = FreeJacobian(model, X_base_tcp, options) *
+                            column_scale.cwiseInverse().asDiagonal() /
+                            std::sqrt(double(X_base_tcp.size()));
+  Eigen::JacobiSVD<Eigen::MatrixXd> svd(J);
+  const Eigen::VectorXd s = svd.singularValues();
+  Observability o;
+  o.parameters = static_cast<int>(J.cols());
+  for (Eigen::Index k = 0; k < s.size(); ++k) {
+    if (s[k] > options.rank_tolerance * s[0]) ++o.rank;
+  }
+  o.min_singular_value = s.size() == J.cols() ? s[s.size() - 1] : 0.0;
+  o.condition_number = o.rank == o.parameters ? s[0] / o.min_singular_value
+                                              : std::numeric_limits<double>::infinity();
+  return o;
+}
+
+std::vector<int> SelectPoses(const RigModel& model,
+                             const std::vector<Eigen::Isometry3d>& candidates, int count,
+                             const Eigen::VectorXd& column_scale,
+                             const CalibrationOptions& options) {
+  const int n = static_cast<int>(model.strings.size());
+  const Eigen::MatrixXd J =
+      FreeJacobian(model, candidates, options) * column_scale.cwiseInverse().asDiagonal();
+  const Eigen::Index p = J.cols();
+  Eigen::MatrixXd M = 1e-6 * Eigen::MatrixXd::Identity(p, p);
+  std::vector<int> chosen;
+  std::vector<bool> used(candidates.size(), false);
+  for (int step = 0; step < count && step < static_cast<int>(candidates.size()); ++step) {
+    const Eigen::LLT<Eigen::MatrixXd> llt(M);
+    double best_gain = -1;
+    int best = -1;
+    for (std::size_t c = 0; c < candidates.size(); ++c) {
+      if (used[c]) continue;
+      const Eigen::MatrixXd A = J.middleRows(static_cast<Eigen::Index>(c) * n, n);
+      const Eigen::MatrixXd S = Eigen::MatrixXd::Identity(n, n) + A * llt.solve(A.transpose());
+      const double gain = Eigen::LLT<Eigen::MatrixXd>(S).matrixLLT().diagonal().array().log().sum();
+      if (gain > best_gain) {
+        best_gain = gain;
+        best = static_cast<int>(c);
+      }
+    }
+    used[best] = true;
+    chosen.push_back(best);
+    const Eigen::MatrixXd A = J.middleRows(static_cast<Eigen::Index>(best) * n, n);
+    M += A.transpose() * A;
+  }
+  return chosen;
+}
+
+}  // namespace pettwin::estimator

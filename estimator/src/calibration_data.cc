@@ -1,0 +1,235 @@
+#include "pettwin/estimator/calibration_data.h"
+
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <fstream>
+#include <iomanip>
+#include <limits>
+#include <set>
+#include <sstream>
+
+#include "pettwin/estimator/pose.h"
+
+namespace pettwin::estimator {
+namespace {
+
+constexpr int kPoseColumns = 6;  // x_mm, y_mm, z_mm, rx_rad, ry_rad, rz_rad (UR rotation vector)
+const char* const kPoseHeader[kPoseColumns] = {"x_mm",   "y_mm",   "z_mm",
+                                               "rx_rad", "ry_rad", "rz_rad"};
+
+[[noreturn]] void Fail(const std::string& source, int line, const std::string& what) {
+  throw CalibrationDataError(source + ":" + std::to_string(line) + ": " + what);
+}
+
+std::string Trim(const std::string& s) {
+  const auto begin = s.find_first_not_of(" \t\r");
+  if (begin == std::string::npos) return "";
+  return s.substr(begin, s.find_last_not_of(" \t\r") - begin + 1);
+}
+
+std::vector<std::string> SplitCommas(const std::string& s) {
+  std::vector<std::string> fields;
+  std::string field;
+  std::istringstream in(s);
+  while (std::getline(in, field, ',')) fields.push_back(Trim(field));
+  if (!s.empty() && s.back() == ',') fields.emplace_back();
+  return fields;
+}
+
+double ParseDouble(const std::string& text, const std::string& source, int line,
+                   const std::string& what) {
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(text.c_str(), &end);
+  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
+      !std::isfinite(value)) {
+    Fail(source, line, what + ": expected a finite number, got '" + text + "'");
+  }
+  return value;
+}
+
+std::int32_t ParseCounts(const std::string& text, const std::string& source, int line,
+                         const std::string& what) {
+  char* end = nullptr;
+  errno = 0;
+  const long long value = std::strtoll(text.c_str(), &end, 10);
+  if (text.empty() || end != text.c_str() + text.size() || errno == ERANGE ||
+      value < std::numeric_limits<std::int32_t>::min() ||
+      value > std::numeric_limits<std::int32_t>::max()) {
+    Fail(source, line, what + ": expected an integer count, got '" + text + "'");
+  }
+  return static_cast<std::int32_t>(value);
+}
+
+std::vector<double> ParseList(const std::string& text, const std::string& source, int line,
+                              const std::string& key) {
+  std::vector<double> values;
+  for (const auto& field : SplitCommas(text))
+    values.push_back(ParseDouble(field, source, line, key));
+  return values;
+}
+
+}  // namespace
+
+CalibrationData ParseCalibrationData(const std::string& text, const std::string& source) {
+  CalibrationData data;
+  std::istringstream in(text);
+  std::string raw;
+  int line = 0;
+  bool have_format = false;
+  bool have_version = false;
+  bool have_header = false;
+  int counts_per_mm_line = 0;
+  int homing_line = 0;
+  std::vector<double> counts_per_mm;
+  std::vector<double> homing_mm;
+  while (std::getline(in, raw)) {
+    ++line;
+    const std::string s = Trim(raw);
+    if (s.empty()) continue;
+    if (s[0] == '#') {
+      // Header lines "# key: value"; other comments are free text.
+      const std::string body = Trim(s.substr(1));
+      const auto colon = body.find(':');
+      if (colon == std::string::npos) continue;
+      const std::string key = Trim(body.substr(0, colon));
+      const std::string value = Trim(body.substr(colon + 1));
+      if (key == "format") {
+        if (value != "pettwin-calibration-data") {
+          Fail(source, line, "format: expected 'pettwin-calibration-data', got '" + value + "'");
+        }
+        have_format = true;
+      } else if (key == "version") {
+        if (value != std::to_string(kCalibrationDataFormatVersion)) {
+          Fail(source, line,
+               "version: unsupported version '" + value + "' (this build reads " +
+                   std::to_string(kCalibrationDataFormatVersion) + ")");
+        }
+        have_version = true;
+      } else if (key == "counts_per_mm") {
+        counts_per_mm = ParseList(value, source, line, key);
+        counts_per_mm_line = line;
+        for (double c : counts_per_mm) {
+          if (!(c > 0)) Fail(source, line, "counts_per_mm: every value must be positive");
+        }
+      } else if (key == "homing_offset_mm") {
+        homing_mm = ParseList(value, source, line, key);
+        homing_line = line;
+      }
+      continue;
+    }
+    const std::vector<std::string> fields = SplitCommas(s);
+    if (!have_header) {
+      if (!have_format) Fail(source, line, "missing '# format: pettwin-calibration-data' header");
+      if (!have_version) Fail(source, line, "missing '# version: 1' header");
+      if (static_cast<int>(fields.size()) < kPoseColumns + 1) {
+        Fail(source, line, "header: expected x_mm,y_mm,z_mm,rx_rad,ry_rad,rz_rad,counts_<id>...");
+      }
+      for (int k = 0; k < kPoseColumns; ++k) {
+        if (fields[k] != kPoseHeader[k]) {
+          Fail(source, line,
+               "header: column " + std::to_string(k + 1) + " must be '" + kPoseHeader[k] +
+                   "', got '" + fields[k] + "'");
+        }
+      }
+      std::set<int> ids;
+      for (std::size_t k = kPoseColumns; k < fields.size(); ++k) {
+        const std::string& name = fields[k];
+        const std::string prefix = "counts_";
+        int id = 0;
+        if (name.rfind(prefix, 0) == 0) {
+          id = std::atoi(name.c_str() + prefix.size());
+        }
+        if (id <= 0 || name != prefix + std::to_string(id) || !ids.insert(id).second) {
+          Fail(source, line,
+               "header: expected a unique counts_<string id> column, got '" + name + "'");
+        }
+        data.string_ids.push_back(id);
+      }
+      const std::size_t n = data.string_ids.size();
+      if (counts_per_mm.size() != n) {
+        Fail(source, counts_per_mm_line ? counts_per_mm_line : line,
+             "counts_per_mm: expected " + std::to_string(n) +
+                 " values (one per counts column), got " + std::to_string(counts_per_mm.size()));
+      }
+      if (homing_mm.size() != n) {
+        Fail(source, homing_line ? homing_line : line,
+             "homing_offset_mm: expected " + std::to_string(n) + " values, got " +
+                 std::to_string(homing_mm.size()));
+      }
+      for (std::size_t i = 0; i < n; ++i) {
+        data.counts_per_m.push_back(counts_per_mm[i] * 1e3);
+        data.homing_offset_m.push_back(homing_mm[i] * 1e-3);
+      }
+      have_header = true;
+      continue;
+    }
+    const std::size_t expected = kPoseColumns + data.string_ids.size();
+    if (fields.size() != expected) {
+      Fail(
+          source, line,
+          "expected " + std::to_string(expected) + " fields, got " + std::to_string(fields.size()));
+    }
+    Eigen::Vector3d p;
+    Eigen::Vector3d rotation_vector;
+    for (int k = 0; k < 3; ++k) {
+      p[k] = ParseDouble(fields[k], source, line, kPoseHeader[k]) * 1e-3;
+      rotation_vector[k] = ParseDouble(fields[3 + k], source, line, kPoseHeader[3 + k]);
+    }
+    if (rotation_vector.norm() > 2 * M_PI) {
+      Fail(source, line, "rx_rad,ry_rad,rz_rad: rotation vector longer than 2 pi");
+    }
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.linear() = RotationFromVector(rotation_vector);
+    X.translation() = p;
+    std::vector<std::int32_t> counts;
+    for (std::size_t k = kPoseColumns; k < fields.size(); ++k) {
+      counts.push_back(ParseCounts(fields[k], source, line,
+                                   "counts_" + std::to_string(data.string_ids[k - kPoseColumns])));
+    }
+    data.X_base_tcp.push_back(X);
+    data.counts.push_back(std::move(counts));
+  }
+  if (!have_header) Fail(source, line, "no column header and no poses");
+  if (data.X_base_tcp.empty()) Fail(source, line, "no poses");
+  return data;
+}
+
+CalibrationData LoadCalibrationData(const std::filesystem::path& path) {
+  std::ifstream in(path);
+  if (!in) throw CalibrationDataError(path.string() + ":0: cannot open calibration data file");
+  std::ostringstream text;
+  text << in.rdbuf();
+  return ParseCalibrationData(text.str(), path.string());
+}
+
+std::string FormatCalibrationData(const CalibrationData& data) {
+  std::ostringstream out;
+  out << std::setprecision(17);
+  out << "# format: pettwin-calibration-data\n# version: " << kCalibrationDataFormatVersion
+      << "\n# Per pose: the TCP pose the robot reported in its base frame (UR rotation vector)\n"
+         "# and the raw counts of every string; reading = counts / counts_per_mm +"
+         " homing_offset_mm.\n";
+  const auto list = [&](const char* key, const std::vector<double>& v, double scale) {
+    out << "# " << key << ": ";
+    for (std::size_t i = 0; i < v.size(); ++i) out << (i ? "," : "") << v[i] * scale;
+    out << "\n";
+  };
+  list("counts_per_mm", data.counts_per_m, 1e-3);
+  list("homing_offset_mm", data.homing_offset_m, 1e3);
+  out << "x_mm,y_mm,z_mm,rx_rad,ry_rad,rz_rad";
+  for (int id : data.string_ids) out << ",counts_" << id;
+  out << "\n";
+  for (int k = 0; k < data.pose_count(); ++k) {
+    const Eigen::AngleAxisd aa(data.X_base_tcp[k].linear());
+    const Eigen::Vector3d rv = aa.angle() * aa.axis();
+    const Eigen::Vector3d p = data.X_base_tcp[k].translation() * 1e3;
+    out << p.x() << "," << p.y() << "," << p.z() << "," << rv.x() << "," << rv.y() << "," << rv.z();
+    for (std::int32_t c : data.counts[k]) out << "," << c;
+    out << "\n";
+  }
+  return out.str();
+}
+
+}  // namespace pettwin::estimator

@@ -1,5 +1,7 @@
 # The pettwin CLI: a thin main over a library of commands, so the commands are testable.
 add_library(pettwin_app
+  src/calibrate_command.cc
+  src/calibration_scenario.cc
   src/cli.cc
   src/emulate_command.cc
   src/ideal_sweep.cc
@@ -25,7 +27,7 @@ target_include_directories(pettwin_app
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pettwin_app PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 target_link_libraries(pettwin_app
-  PUBLIC pettwin::estimator pettwin::control pettwin::sim
+  PUBLIC pettwin::estimator pettwin::calibration pettwin::control pettwin::sim
   PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
 
 add_executable(pettwin main.cc)

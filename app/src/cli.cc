@@ -192,6 +192,36 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   emulate_cmd->add_option("--stop-after", faults.stop_after,
                           "Answer this many read requests, then none");
 
+  CalibrateOptions calibrate;
+  std::string calibrate_data;
+  std::string calibrate_out;
+  std::string calibrate_rig;
+  CLI::App* calibrate_cmd = cli.add_subcommand(
+      "calibrate",
+      "Kinematic calibration: a recorded run (robot poses + raw counts, docs/calibration.md) to a "
+      "calibrated rig geometry file");
+  calibrate_cmd->add_option("data", calibrate_data, "Recorded calibration data (CSV)")->required();
+  calibrate_cmd->add_option("--out", calibrate_out, "Calibrated rig geometry file to write")
+      ->required();
+  calibrate_cmd->add_option("--rig", calibrate_rig,
+                            "Starting rig geometry (default: models/rig_nominal.yaml)");
+  calibrate_cmd
+      ->add_option("--model", calibrate.model, "Exit-point model: fixed (default) or channel")
+      ->check(CLI::IsMember({"fixed", "channel"}));
+  calibrate_cmd->add_option("--loss", calibrate.loss, "Robust loss: none (default), huber, cauchy")
+      ->check(CLI::IsMember({"none", "huber", "cauchy"}));
+  calibrate_cmd
+      ->add_option("--loss-scale-mm", calibrate.loss_scale_mm,
+                   "Residual at which the robust loss starts to down-weight (0.02)")
+      ->check(CLI::PositiveNumber);
+  calibrate_cmd->add_option("--common-offset-mm", calibrate.common_offset_mm,
+                            "Constant string offset the written length offsets assume: the "
+                            "scenario's string_offset_mm (3)");
+  calibrate_cmd->add_flag("--no-scale-error", calibrate.no_scale_error,
+                          "Trust the robot's scale (do not fit its scale error)");
+  calibrate_cmd->add_flag("--no-tcp-z", calibrate.no_tcp_z,
+                          "Trust the robot's TCP setting along tool z (do not fit it)");
+
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {
     cli.parse(reversed);
@@ -202,8 +232,8 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
     // Subcommand help goes through the same path with a zero exit code.
     if (e.get_exit_code() == 0) {
       const CLI::App* sub = &cli;
-      for (const CLI::App* command :
-           {solve_cmd, run_cmd, validate_cmd, model_cmd, import_cmd, render_cmd, emulate_cmd}) {
+      for (const CLI::App* command : {solve_cmd, run_cmd, validate_cmd, model_cmd, import_cmd,
+                                      render_cmd, emulate_cmd, calibrate_cmd}) {
         if (command->parsed()) sub = command;
       }
       out << sub->help();
@@ -243,6 +273,12 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       render.png = render_png;
       render.scenario.video_flags = {optional(render_size), std::nullopt, optional(render_camera)};
       return RenderCommand(render, out, err);
+    }
+    if (calibrate_cmd->parsed()) {
+      calibrate.data = calibrate_data;
+      calibrate.out = calibrate_out;
+      calibrate.rig = calibrate_rig;
+      return CalibrateCommand(calibrate, out, err);
     }
     if (emulate_cmd->parsed()) {
       if (!emulate_scenario.empty()) emulate.scenario.scenario = emulate_scenario;

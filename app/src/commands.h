@@ -83,6 +83,19 @@ struct ImportOptions {
   bool remove_mean_orientation = true;
 };
 
+// `pettwin calibrate` (docs/calibration.md): a recorded calibration run to a calibrated rig file.
+struct CalibrateOptions {
+  std::filesystem::path data;   // the recorded data (CSV)
+  std::filesystem::path out;    // the rig file to write
+  std::filesystem::path rig;    // the starting geometry; empty: the shipped nominal rig
+  std::string model = "fixed";  // fixed | channel
+  std::string loss = "none";    // none | huber | cauchy
+  double loss_scale_mm = 0.02;
+  double common_offset_mm = 3;  // the constant offset the written length offsets assume
+  bool no_scale_error = false;  // do not fit the robot's scale error
+  bool no_tcp_z = false;        // do not fit the TCP offset along tool z
+};
+
 // The scenario a run would use: the file or the built-in default, with --set and the video
 // flags applied.
 Scenario ResolveScenario(const RunOptions& options);
@@ -92,6 +105,7 @@ sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator:
 
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err);
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
+int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err);
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
 int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);

@@ -3,6 +3,7 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/sweep.h"
+#include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/walk_command.h"
@@ -18,6 +19,8 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&)
               const HeadMotion motion = LoadHeadMotion(scenario);
               return fmt::format("{} ({:.2f} s)", motion.source, motion.duration_s);
             }()
+      : scenario.kind == ScenarioKind::kCalibration
+          ? fmt::format("{} poses", CalibrationStepCount(scenario))
           : fmt::format("{} steps", StepCount(scenario));
   fmt::print(out, "{}: valid {} scenario '{}', {}, rig '{}' with {} strings\n",
              options.scenario ? options.scenario->string() : "<built-in default>",

@@ -10,6 +10,7 @@
 #include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/sim/encoder_model.h"
+#include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
@@ -155,6 +156,9 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (scenario.kind == ScenarioKind::kIdealRigSweep) {
       throw ScenarioError("--video: kind ideal_rig_sweep has no twin to film");
     }
+    if (scenario.kind == ScenarioKind::kCalibration) {
+      throw ScenarioError("--video: kind calibration is not filmed");
+    }
     video.emplace(
         VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
   }
@@ -168,6 +172,13 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   std::filesystem::remove(dir / "summary.json", error);
   WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
   if (motion) return RunWalkScenario(scenario, rig, *motion, dir, video, out, err);
+  if (scenario.kind == ScenarioKind::kCalibration) {
+    try {
+      return RunCalibrationScenario(scenario, rig, dir, out, err);
+    } catch (const std::exception& e) {
+      return ReportFailure(scenario, dir, e.what(), err, "");
+    }
+  }
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

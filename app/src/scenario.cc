@@ -79,12 +79,25 @@ Field Choice(std::string key, std::string Scenario::*member, std::vector<std::st
           [member](const Scenario& s) { return s.*member; }};
 }
 
+Field Count(std::string key, int Scenario::*member, int min, int max) {
+  return {key,
+          [member, min, max](Scenario& s, const std::string& text, const Origin& o) {
+            const bool digits = std::regex_match(text, std::regex("[0-9]{1,6}"));
+            if (!digits || std::stoi(text) < min || std::stoi(text) > max) {
+              Fail(o, fmt::format("expected a count from {} to {}, got '{}'", min, max, text));
+            }
+            s.*member = std::stoi(text);
+          },
+          [member](const Scenario& s) { return std::to_string(s.*member); }};
+}
+
 const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
   static const std::vector<std::pair<ScenarioKind, std::string>> names = {
       {ScenarioKind::kAxisSweep, "axis_sweep"},
       {ScenarioKind::kOffsetSweep, "offset_sweep"},
       {ScenarioKind::kIdealRigSweep, "ideal_rig_sweep"},
-      {ScenarioKind::kWalk, "walk"}};
+      {ScenarioKind::kWalk, "walk"},
+      {ScenarioKind::kCalibration, "calibration"}};
   return names;
 }
 
@@ -98,7 +111,8 @@ const std::vector<Field>& Fields() {
              return;
            }
          }
-         Fail(o, "unknown kind '" + v + "' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
+         Fail(o, "unknown kind '" + v +
+                     "' (axis_sweep, offset_sweep, ideal_rig_sweep, walk or calibration)");
        },
        [](const Scenario& s) { return ToString(s.kind); }},
       {"name",
@@ -120,6 +134,10 @@ const std::vector<Field>& Fields() {
       {"rig", [](Scenario& s, const std::string& v, const Origin&) { s.rig = v; },
        [](const Scenario& s) {
          return std::filesystem::absolute(RigPath(s)).lexically_normal().string();
+       }},
+      {"twin_rig", [](Scenario& s, const std::string& v, const Origin&) { s.twin_rig = v; },
+       [](const Scenario& s) {
+         return std::filesystem::absolute(TwinRigPath(s)).lexically_normal().string();
        }},
       Choice("solver", &Scenario::solver, {"production", "published"}),
       Number("range_mm", &Scenario::range_mm, Check::kNonNegative),
@@ -163,6 +181,11 @@ const std::vector<Field>& Fields() {
       Number("ur3_scale_error", &Scenario::ur3_scale_error, Check::kAny),
       Number("ur3_tcp_offset_error_mm", &Scenario::ur3_tcp_offset_error_mm, Check::kAny),
       Number("ur3_repeatability_mm", &Scenario::ur3_repeatability_mm, Check::kNonNegative),
+      Count("calibration_poses", &Scenario::calibration_poses, 8, 2000),
+      Count("calibration_candidates", &Scenario::calibration_candidates, 8, 20000),
+      Count("holdout_poses", &Scenario::holdout_poses, 1, 2000),
+      Choice("calibration_loss", &Scenario::calibration_loss, {"none", "huber", "cauchy"}),
+      Number("calibration_loss_scale_mm", &Scenario::calibration_loss_scale_mm, Check::kPositive),
       {"motion", [](Scenario& s, const std::string& v, const Origin&) { s.motion = v; },
        [](const Scenario& s) {
          return IsSyntheticMotion(s)
@@ -344,6 +367,9 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   if (!scenario.rig.empty() && scenario.rig.is_relative()) {
     scenario.rig = path.parent_path() / scenario.rig;
   }
+  if (!scenario.twin_rig.empty() && scenario.twin_rig.is_relative()) {
+    scenario.twin_rig = path.parent_path() / scenario.twin_rig;
+  }
   if (!IsSyntheticMotion(scenario) && scenario.motion.is_relative()) {
     scenario.motion = path.parent_path() / scenario.motion;
   }
@@ -374,6 +400,10 @@ std::filesystem::path ShippedRigPath() {
 
 std::filesystem::path RigPath(const Scenario& scenario) {
   return scenario.rig.empty() ? ShippedRigPath() : scenario.rig;
+}
+
+std::filesystem::path TwinRigPath(const Scenario& scenario) {
+  return scenario.twin_rig.empty() ? ShippedRigPath() : scenario.twin_rig;
 }
 
 bool IsSyntheticMotion(const Scenario& scenario) { return scenario.motion == "synthetic"; }

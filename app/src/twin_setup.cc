@@ -70,9 +70,26 @@ std::vector<sim::EncoderModelParams> Encoders(const Scenario& s, int strings) {
   return encoders;
 }
 
+estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::RigGeometry& rig) {
+  const std::filesystem::path path = TwinRigPath(scenario);
+  estimator::RigGeometry drawing = estimator::LoadRigGeometry(path);
+  bool same = drawing.string_count() == rig.string_count();
+  for (int i = 0; same && i < rig.string_count(); ++i) {
+    same = drawing.strings[i].id == rig.strings[i].id &&
+           drawing.strings[i].channel == rig.strings[i].channel;
+  }
+  if (!same) {
+    throw ScenarioError(fmt::format(
+        "twin_rig: {} and the estimator's rig '{}' must list the same string ids and channels",
+        path.string(), rig.name));
+  }
+  return drawing;
+}
+
 TwinRig::TwinRig(const Scenario& scenario, const estimator::RigGeometry& rig)
-    : twin(rig, Channel(scenario),
-           sim::DrawAsBuilt(Tolerances(scenario), rig.string_count(),
+    : drawing(TwinDrawing(scenario, rig)),
+      twin(drawing, Channel(scenario),
+           sim::DrawAsBuilt(Tolerances(scenario), drawing.string_count(),
                             SeedFor(scenario.seed, Stream::kAsBuilt))),
       encoders(Encoders(scenario, rig.string_count())),
       bus(twin, rig, encoders, scenario.string_tension_n,

@@ -19,8 +19,9 @@ enum class Stream : std::uint64_t {
   kEncoders = 2,
   kSampling = 3,
   kGait = 4,
-  kFaults = 5,  // the FPGA emulator's fault injection
-  kUr3 = 6,     // the UR3's repeatability
+  kFaults = 5,       // the FPGA emulator's fault injection
+  kUr3 = 6,          // the UR3's repeatability
+  kCalibration = 7,  // the calibration scenario's candidate and held-out poses
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
@@ -30,11 +31,17 @@ sim::AsBuiltTolerances Tolerances(const Scenario& scenario);
 // The encoder on each string, with the seed's first-index positions and counter phases.
 std::vector<sim::EncoderModelParams> Encoders(const Scenario& scenario, int strings);
 
-// The twin a scenario builds: the drawing the estimator also has, built with the seed's
-// deviations, its encoders, and the bus the estimator reads them through.
+// The drawing the twin is built from (scenario key twin_rig, by default the shipped nominal rig),
+// never the estimator's rig: a calibrated rig file changes what the estimator knows, not the
+// twin. Throws ScenarioError when its strings or channels differ from the estimator's rig.
+estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::RigGeometry& rig);
+
+// The twin a scenario builds: the twin's drawing built with the seed's deviations, its
+// encoders, and the bus the estimator reads them through (`rig` is the estimator's).
 struct TwinRig {
   TwinRig(const Scenario& scenario, const estimator::RigGeometry& rig);
 
+  estimator::RigGeometry drawing;
   sim::RigTwin twin;
   std::vector<sim::EncoderModelParams> encoders;
   sim::TwinEncoderBus bus;

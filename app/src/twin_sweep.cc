@@ -12,9 +12,10 @@
 namespace pettwin::app {
 
 std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig, bool as_built) {
-  const int n = rig.string_count();
+  const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
+  const int n = drawing.string_count();
   return sim::RigMjcf(
-      rig, Channel(scenario),
+      drawing, Channel(scenario),
       as_built ? sim::DrawAsBuilt(Tolerances(scenario), n, SeedFor(scenario.seed, Stream::kAsBuilt))
                : sim::AsBuiltDeviations::None(n));
 }

@@ -85,8 +85,8 @@ RigModel ModelOf(const Eigen::VectorXd& theta, const RigModel& base, const Layou
     m.strings[i].p_ring_B = theta.segment<3>(L.b(i));
     m.strings[i].p_helmet_H = theta.segment<3>(L.h(i));
     m.strings[i].offset_m = theta[L.o(i)];
-    m.strings[i].channel_q =
-        L.channel ? Eigen::Vector3d(theta.segment<3>(L.q(i))) : Eigen::Vector3d::Zero();
+    m.strings[i].channel_q.setZero();
+    if (L.channel) m.strings[i].channel_q = theta.segment<3>(L.q(i));
   }
   m.X_ring_base = ApplyTwist(base.X_ring_base, theta.segment<6>(L.reg()));
   m.p_tool_tcp = theta.segment<3>(L.tcp());
@@ -217,7 +217,6 @@ std::vector<Unidentifiable> DescribeNullSpace(const Eigen::MatrixXd& directions,
   for (Eigen::Index c = 0; c < directions.cols(); ++c) {
     const Eigen::VectorXd v = directions.col(c).normalized();
     Unidentifiable u;
-    std::vector<std::pair<double, std::string>> groups;
     std::vector<std::string> group_order;
     std::map<std::string, double> weight;
     for (Eigen::Index j = 0; j < v.size(); ++j) {
@@ -449,21 +448,30 @@ bool SolvePose(const RigModel& model, const StringVector& lengths_m,
   return false;
 }
 
-RigModel InitialModel(const RigGeometry& rig, const CalibrationData& data, double common_offset_m) {
+RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_base) {
   RigModel m;
-  const int n = rig.string_count();
-  StringVector lengths(n);
-  for (int i = 0; i < n; ++i) {
-    const auto& a = rig.strings[i];
+  for (const auto& a : rig.strings) {
     StringModel s;
     s.p_ring_B = a.p_ring_B;
     s.p_helmet_H = a.p_helmet_H;
-    s.offset_m = data.homing_offset_m[i] + a.length_offset_m + common_offset_m;
+    // The channel terms' basis: perpendicular to the string's direction at the nominal pose.
     const Eigen::Vector3d u0 = (a.p_helmet_H - a.p_ring_B).normalized();
     s.e1 = Eigen::Vector3d::UnitZ().cross(u0).normalized();
     s.e2 = u0.cross(s.e1);
     m.strings.push_back(s);
-    lengths[i] = data.CountsInMetres(0, i) + s.offset_m;
+  }
+  m.X_ring_base = X_ring_base;
+  return m;
+}
+
+RigModel InitialModel(const RigGeometry& rig, const CalibrationData& data, double common_offset_m) {
+  RigModel m = DrawingModel(rig, Eigen::Isometry3d::Identity());
+  const int n = rig.string_count();
+  StringVector lengths(n);
+  for (int i = 0; i < n; ++i) {
+    m.strings[i].offset_m =
+        data.homing_offset_m[i] + rig.strings[i].length_offset_m + common_offset_m;
+    lengths[i] = data.CountsInMetres(0, i) + m.strings[i].offset_m;
   }
   // The published registration: one reading of the helmet pose from the strings at the first
   // pose and the robot's report there.

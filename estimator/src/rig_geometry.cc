@@ -290,7 +290,7 @@ std::string FormatRigGeometry(const RigGeometry& rig) {
     out << "# How the points above were fitted (docs/calibration.md); the estimator ignores it.\n"
         << "calibration:\n"
         << "  data: " << quoted(c.data) << "\n  date: " << quoted(c.date)
-        << "\n  model: " << c.model << "\n  loss: " << c.loss << "\n  poses: " << c.poses
+        << "\n  model: " << c.model << "\n  loss: " << quoted(c.loss) << "\n  poses: " << c.poses
         << "\n  parameters: " << c.parameters << "\n  rank: " << c.rank
         << "\n  condition_number: " << std::setprecision(6) << c.condition_number
         << "\n  residual_rms_mm: " << c.residual_rms_mm

@@ -1,5 +1,6 @@
 pettwin_add_test(app_tests scenario
   SOURCES
+    calibration_command_test.cc
     emulate_command_test.cc
     import_command_test.cc
     model_command_test.cc

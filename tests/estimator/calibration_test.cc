@@ -55,18 +55,21 @@ Truth MakeTruth(std::uint64_t seed) {
   Eigen::Vector3d mean = Eigen::Vector3d::Zero();
   for (const auto& d : db) mean += d / n;
   for (auto& d : db) d -= mean;
+  // Centred points decouple the two: d -> d - w x (b - mean b) keeps the mean.
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (const auto& a : truth.drawing.strings) centroid += a.p_ring_B / n;
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d& b = truth.drawing.strings[i].p_ring_B;
+    const Eigen::Vector3d b = truth.drawing.strings[i].p_ring_B - centroid;
     Eigen::Matrix3d K;
     K << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
-    // d -> d - w x b; require sum b x (d - w x b) = 0.
-    A += K * (-K);
+    // Require sum b x (d - w x b) = 0.
+    A -= K * K;
     rhs += K * db[i];
   }
   const Eigen::Vector3d w = A.ldlt().solve(rhs);
-  for (int i = 0; i < n; ++i) db[i] -= w.cross(truth.drawing.strings[i].p_ring_B);
+  for (int i = 0; i < n; ++i) db[i] -= w.cross(truth.drawing.strings[i].p_ring_B - centroid);
   double mean_hz = 0;
   for (const auto& d : dh) mean_hz += d.z() / n;
   for (auto& d : dh) d.z() -= mean_hz;

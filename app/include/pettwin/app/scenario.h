@@ -22,6 +22,7 @@ enum class ScenarioKind {
   kOffsetSweep,    // the same poses, the constant string offset swept
   kIdealRigSweep,  // no twin: exact lengths of the nominal rig, quantized
   kWalk,           // replayed head motion, the ring robot compensating in a closed loop
+  kCalibration,    // the UR3 bench: calibration motion, kinematic calibration, held-out check
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -31,6 +32,9 @@ struct Scenario {
   std::string name = "axis_sweep";
   std::uint64_t seed = 1;
   std::filesystem::path rig;  // rig geometry the estimator uses; empty: the shipped nominal rig
+  // The drawing the twin is built from (with the seed's deviations); empty: the shipped nominal
+  // rig. Apart from `rig`, so a calibrated rig file changes only what the estimator knows.
+  std::filesystem::path twin_rig;
   std::string solver = "production";  // production | published
 
   // Pose set: each axis from -range to +range in steps.
@@ -83,6 +87,13 @@ struct Scenario {
   double ur3_tcp_offset_error_mm = 0.5;
   double ur3_repeatability_mm = 0.03;  // the UR3's specification, +-
 
+  // Calibration (docs/calibration.md).
+  int calibration_poses = 66;        // poses of the designed set (the published pattern has 66)
+  int calibration_candidates = 600;  // random safe poses the design chooses from
+  int holdout_poses = 40;            // combined random poses for the held-out check
+  std::string calibration_loss = "none";  // none | huber | cauchy
+  double calibration_loss_scale_mm = 0.02;
+
   // Walk: the head motion, a recording or the synthetic gait ("synthetic").
   std::filesystem::path motion = "synthetic";
   std::string motion_format = "auto";        // auto (from the extension) | csv | trc | bvh
@@ -132,6 +143,9 @@ std::filesystem::path ShippedRigPath();
 
 // The rig file a scenario uses (its own or the shipped nominal rig).
 std::filesystem::path RigPath(const Scenario& scenario);
+
+// The drawing the twin is built from (its own or the shipped nominal rig).
+std::filesystem::path TwinRigPath(const Scenario& scenario);
 
 // True when a walk replays the synthetic gait rather than a recording.
 bool IsSyntheticMotion(const Scenario& scenario);

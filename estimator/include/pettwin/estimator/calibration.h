@@ -55,6 +55,10 @@ struct RigModel {
   Eigen::Isometry3d HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const;
 };
 
+// The drawing as a model (offsets zero, no channel terms) with a registration, e.g. for designing
+// a pose set before any data exist.
+RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_base);
+
 // The model an uncalibrated rig file gives: drawing points, offset = homing + rig offset +
 // common_offset_m, X_ring_base from one reading at the data's first pose (the published
 // registration), no scale or TCP correction.

@@ -1,0 +1,109 @@
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+
+#include <chrono>
+#include <ctime>
+
+#include "pettwin/app/cli.h"
+#include "pettwin/estimator/calibration.h"
+#include "pettwin/estimator/calibration_data.h"
+#include "src/commands.h"
+#include "src/output_files.h"
+
+namespace pettwin::app {
+namespace {
+
+std::string UtcNow() {
+  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
+  std::tm tm{};
+  gmtime_r(&now, &tm);
+  char text[32];
+  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
+  return text;
+}
+
+void PrintNullSpace(std::ostream& out, const char* title,
+                    const std::vector<estimator::Unidentifiable>& list) {
+  if (list.empty()) return;
+  fmt::print(out, "{}:\n", title);
+  for (const auto& u : list) {
+    std::string components;
+    for (std::size_t k = 0; k < u.components.size() && k < 6; ++k) {
+      components +=
+          fmt::format("{}{} {:+.2f}", k ? ", " : "", u.components[k].first, u.components[k].second);
+    }
+    fmt::print(out, "  {} ({})\n", u.description, components);
+  }
+}
+
+}  // namespace
+
+int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
+  // Everything is read and checked before anything is written.
+  const estimator::CalibrationData data = estimator::LoadCalibrationData(options.data);
+  const estimator::RigGeometry rig = estimator::LoadRigGeometry(
+      options.rig.empty() ? std::filesystem::path(PETTWIN_MODELS_DIR) / "rig_nominal.yaml"
+                          : options.rig);
+  estimator::CalibrationOptions calibration;
+  calibration.model = options.model == "channel" ? estimator::ExitPointModel::kChannel
+                                                 : estimator::ExitPointModel::kFixed;
+  calibration.loss = options.loss == "huber"    ? estimator::RobustLoss::kHuber
+                     : options.loss == "cauchy" ? estimator::RobustLoss::kCauchy
+                                                : estimator::RobustLoss::kNone;
+  calibration.loss_scale_m = options.loss_scale_mm * 1e-3;
+  calibration.common_offset_m = options.common_offset_mm * 1e-3;
+  calibration.fit_scale_error = !options.no_scale_error;
+  calibration.fit_tcp_z = !options.no_tcp_z;
+  if (data.string_count() != rig.string_count()) {
+    throw estimator::CalibrationDataError(
+        fmt::format("{}:0: {} counts columns, but the rig '{}' has {} strings",
+                    options.data.string(), data.string_count(), rig.name, rig.string_count()));
+  }
+  const estimator::CalibrationResult result = estimator::Calibrate(rig, data, calibration);
+
+  const auto& id = result.identifiability;
+  fmt::print(out, "{}: {} poses, {} residuals; model {}, loss {}\n", options.data.string(),
+             data.pose_count(), result.residuals, estimator::ToString(calibration.model),
+             estimator::ToString(calibration.loss));
+  fmt::print(out,
+             "identification Jacobian: {} parameters, rank {} before the gauge choices; {} free, "
+             "rank {}, condition number {:.4g}\n",
+             id.all_parameters, id.all_rank, id.parameters, id.rank, id.condition_number);
+  PrintNullSpace(out, "gauge freedoms (fixed or merged, docs/calibration.md)", id.gauge_freedoms);
+  PrintNullSpace(out, "NOT IDENTIFIABLE from this data", id.free_null_space);
+  if (result.status == estimator::CalibrationStatus::kRankDeficient) {
+    fmt::print(err, "pettwin calibrate: rank-deficient data: {}; {} not written\n", result.message,
+               options.out.string());
+    return kExitFailed;
+  }
+  if (!result.ok()) {
+    fmt::print(err, "pettwin calibrate: {}: {}; {} not written\n",
+               estimator::ToString(result.status), result.message, options.out.string());
+    return kExitNotConverged;
+  }
+  fmt::print(out,
+             "residual RMS {:.4f} mm (max {:.4f} mm), from {:.4f} mm with the drawing; {} "
+             "iterations\n",
+             result.residual_rms_m * 1e3, result.residual_max_m * 1e3,
+             result.initial_residual_rms_m * 1e3, result.iterations);
+  fmt::print(out, "{:<18} {:>12} {:>12} {:>10}\n", "parameter", "initial", "value", "sd");
+  for (const auto& p : result.parameters) {
+    if (!p.free) continue;
+    const bool dimensionless = p.name == "scale_error";
+    const bool angle = p.name.rfind("registration.r", 0) == 0;
+    const double unit = dimensionless ? 1.0 : angle ? 180.0 / 3.14159265358979323846 : 1e3;
+    fmt::print(out, "{:<18} {:>12.5f} {:>12.5f} {:>10.5f} {}\n", p.name, p.initial * unit,
+               p.value * unit, p.stddev * unit,
+               dimensionless ? ""
+               : angle       ? "deg"
+                             : "mm");
+  }
+  const estimator::RigGeometry calibrated = estimator::CalibratedRig(
+      rig, data, result, calibration,
+      std::filesystem::absolute(options.data).lexically_normal().string(), UtcNow());
+  WriteFileAtomically(options.out, estimator::FormatRigGeometry(calibrated));
+  fmt::print(err, "pettwin calibrate: wrote {}\n", options.out.string());
+  return kExitOk;
+}
+
+}  // namespace pettwin::app

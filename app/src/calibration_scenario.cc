@@ -130,6 +130,28 @@ struct Scores {
   estimator::ErrorStats rotation_rad;
   int failures = 0;
   std::vector<estimator::PoseError> per_pose;  // failed solves hold NaN
+
+  // The mean error vector over the solved poses: a constant frame offset.
+  Eigen::Vector3d MeanError() const {
+    Eigen::Vector3d sum = Eigen::Vector3d::Zero();
+    int count = 0;
+    for (const auto& e : per_pose) {
+      if (std::isfinite(e.dP_norm_m)) {
+        sum += e.dP_m;
+        ++count;
+      }
+    }
+    return count > 0 ? Eigen::Vector3d(sum / count) : Eigen::Vector3d::Zero();
+  }
+  // RMS of |dP - mean dP|: the error once the constant offset is taken out.
+  double OffsetRemovedRms() const {
+    const Eigen::Vector3d mean = MeanError();
+    estimator::ErrorStats stats;
+    for (const auto& e : per_pose) {
+      if (std::isfinite(e.dP_norm_m)) stats.Add((e.dP_m - mean).norm());
+    }
+    return stats.rms();
+  }
 };
 
 // The estimator with a rig file: counts -> lengths -> production FK, as every scenario runs it.
@@ -231,13 +253,6 @@ GaugedTruth TruthInGauge(const Scenario& s, const estimator::RigGeometry& drawin
   return truth;
 }
 
-nlohmann::ordered_json ScoreJson(const Scores& s) {
-  return {{"rms_mm", s.translation_m.rms() * 1e3},
-          {"max_mm", s.translation_m.max() * 1e3},
-          {"rotation_rms_deg", s.rotation_rad.rms() * kRadToDeg},
-          {"failures", s.failures}};
-}
-
 CalibrationOptions OptionsFor(const Scenario& s, estimator::ExitPointModel model) {
   CalibrationOptions o;
   o.model = model;
@@ -327,6 +342,11 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   const CalibrationResult channel = estimator::Calibrate(rig, designed_run.data, channel_options);
   const CalibrationResult fixed_published =
       estimator::Calibrate(rig, published_run.data, fixed_options);
+  // Whether the UR3's scale error must be a parameter: the same fit without it.
+  CalibrationOptions no_scale_options = fixed_options;
+  no_scale_options.fit_scale_error = false;
+  const CalibrationResult fixed_no_scale =
+      estimator::Calibrate(rig, designed_run.data, no_scale_options);
   const std::string date = UtcNow();
   const auto rig_file = [&](const CalibrationResult& result, const CalibrationOptions& options,
                             const std::string& name, const std::string& data_file) {
@@ -353,6 +373,12 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
         ScoreRig(calibrated_rig(fixed), fixed_options.common_offset_m, holdout, conversions));
   }
   if (channel.ok()) models.emplace_back("calibrated_channel", ScoreModel(channel.model, holdout));
+  if (fixed_no_scale.ok()) {
+    models.emplace_back("calibrated_fixed_no_scale",
+                        ScoreRig(estimator::CalibratedRig(rig, designed_run.data, fixed_no_scale,
+                                                          no_scale_options, "", date),
+                                 fixed_options.common_offset_m, holdout, conversions));
+  }
   std::optional<Scores> published_scores;
   if (fixed_published.ok()) {
     published_scores = ScoreRig(
@@ -424,7 +450,12 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   nlohmann::ordered_json rms;
   nlohmann::ordered_json max;
   nlohmann::ordered_json rotation;
+  nlohmann::ordered_json offset_removed;
+  nlohmann::ordered_json mean_error;
   for (const auto& [name, s] : models) {
+    offset_removed[name] = s.OffsetRemovedRms() * 1e3;
+    const Eigen::Vector3d mean = s.MeanError() * 1e3;
+    mean_error[name] = {mean.x(), mean.y(), mean.z()};
     rms[name] = s.translation_m.rms() * 1e3;
     max[name] = s.translation_m.max() * 1e3;
     rotation[name] = s.rotation_rad.rms() * kRadToDeg;
@@ -485,6 +516,8 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
       {"holdout_rms_mm", rms},
       {"holdout_max_mm", max},
       {"rotation_rms_deg", rotation},
+      {"holdout_mean_error_mm", mean_error},
+      {"holdout_offset_removed_rms_mm", offset_removed},
       {"recovery",
        {{"compared", compared}, {"within_1sd", within_1sd}, {"within_3sd", within_3sd}}},
       {"pose_sets",
@@ -519,11 +552,13 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
              scenario.name, fixed.identifiability.parameters, fixed.identifiability.rank,
              fixed.identifiability.condition_number, fixed.residual_rms_m * 1e3,
              estimator::ToString(fixed.status));
-  fmt::print(out, "held-out poses: {}\n{:<20} {:>10} {:>10} {:>14}\n", holdout.data.pose_count(),
-             "model", "rms_mm", "max_mm", "rotation_deg");
+  fmt::print(out, "held-out poses: {}\n{:<26} {:>8} {:>8} {:>13} {:>17}\n",
+             holdout.data.pose_count(), "model", "rms_mm", "max_mm", "rotation_deg",
+             "offset_removed_mm");
   for (const auto& [name, s] : models) {
-    fmt::print(out, "{:<20} {:>10.4f} {:>10.4f} {:>14.4f}\n", name, s.translation_m.rms() * 1e3,
-               s.translation_m.max() * 1e3, s.rotation_rad.rms() * kRadToDeg);
+    fmt::print(out, "{:<26} {:>8.4f} {:>8.4f} {:>13.4f} {:>17.4f}\n", name,
+               s.translation_m.rms() * 1e3, s.translation_m.max() * 1e3,
+               s.rotation_rad.rms() * kRadToDeg, s.OffsetRemovedRms() * 1e3);
   }
   fmt::print(out,
              "pose sets: published {} poses (min sv {:.4g}, cond {:.4g}), designed {} poses "

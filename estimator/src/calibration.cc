@@ -278,7 +278,46 @@ Identifiability ComputeIdentifiability(const RigModel& m, const Layout& L,
   const ScaledSvd all = Analyse(J, options.rank_tolerance);
   id.all_parameters = L.size();
   id.all_rank = all.rank;
-  id.gauge_freedoms = DescribeNullSpace(all.V.rightCols(L.size() - all.rank), names, L);
+  // The known exact freedoms, named, where the data leave them free (they always do); any other
+  // null direction of the full set is listed as found.
+  const char* axes[3] = {"x", "y", "z"};
+  const double scale = J.norm() / std::sqrt(static_cast<double>(L.size()));
+  int named = 0;
+  for (int kind = 0; kind < 3; ++kind) {
+    for (int k = 0; k < 3; ++k) {
+      Eigen::VectorXd v = Eigen::VectorXd::Zero(L.size());
+      const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
+      std::string description;
+      if (kind == 0) {  // ring frame translation: base points and the registration together
+        for (int i = 0; i < L.n; ++i) v.segment<3>(L.b(i)) = e;
+        v.segment<3>(L.reg()) = e;
+        description = std::string("ring frame translation ") + axes[k] +
+                      ": all base points + registration translation";
+      } else if (kind == 1) {  // ring frame rotation about the ring origin
+        for (int i = 0; i < L.n; ++i) v.segment<3>(L.b(i)) = e.cross(m.strings[i].p_ring_B);
+        v.segment<3>(L.reg()) = e.cross(m.X_ring_base.translation());
+        v.segment<3>(L.reg() + 3) = e;
+        description = std::string("ring frame rotation about ") + axes[k] +
+                      ": all base points + registration";
+      } else {  // helmet frame translation in the tool frame
+        for (int i = 0; i < L.n; ++i) v.segment<3>(L.h(i)) = e;
+        v.segment<3>(L.tcp()) = -e;
+        description = std::string("helmet frame translation along tool ") + axes[k] +
+                      ": all helmet points - TCP offset";
+      }
+      if ((J * v).norm() > 1e-6 * scale * v.norm()) continue;
+      ++named;
+      Unidentifiable u = DescribeNullSpace(v, names, L).front();
+      u.description = description;
+      id.gauge_freedoms.push_back(u);
+    }
+  }
+  if (L.size() - all.rank > named) {
+    for (auto& u : DescribeNullSpace(all.V.rightCols(L.size() - all.rank - named), names, L)) {
+      u.description = "other: " + u.description;
+      id.gauge_freedoms.push_back(u);
+    }
+  }
   const Eigen::MatrixXd Jf = J * N;
   const ScaledSvd free = Analyse(Jf, options.rank_tolerance);
   id.parameters = static_cast<int>(N.cols());
@@ -546,9 +585,10 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
     solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
     solver_options.linear_solver_type = ceres::DENSE_QR;
     solver_options.max_num_iterations = options.max_iterations;
-    solver_options.function_tolerance = 1e-14;
-    solver_options.parameter_tolerance = 1e-14;
-    solver_options.gradient_tolerance = 1e-16;
+    // Relative changes: far below what 1 nm of geometry changes.
+    solver_options.function_tolerance = 1e-12;
+    solver_options.parameter_tolerance = 1e-12;
+    solver_options.gradient_tolerance = 1e-14;
     solver_options.num_threads = 1;
     solver_options.logging_type = ceres::SILENT;
     ceres::Solver::Summary summary;

@@ -50,8 +50,13 @@ TEST(CalibrationScenario, CalibratesBeatsTheConstantOffsetAndFeedsBack) {
   const double constant = c["holdout_rms_mm"]["constant_offset"];
   const double calibrated = c["holdout_rms_mm"]["calibrated_fixed"];
   EXPECT_LT(calibrated, constant / 2) << summary.dump(2);
-  EXPECT_LT(c["rotation_rms_deg"]["calibrated_fixed"].get<double>(),
-            c["rotation_rms_deg"]["constant_offset"].get<double>());
+  EXPECT_LT(c["holdout_max_mm"]["calibrated_fixed"].get<double>(),
+            c["holdout_max_mm"]["constant_offset"].get<double>());
+  // The gauge freedoms come out by name: three of the ring frame's translation, three of its
+  // rotation, three of the helmet frame's translation.
+  ASSERT_EQ(c["gauge_freedoms"].size(), 9u);
+  EXPECT_NE(c["gauge_freedoms"][0].get<std::string>().find("ring frame translation x"),
+            std::string::npos);
   EXPECT_TRUE(c["holdout_max_mm"].contains("calibrated_channel"));
   EXPECT_EQ(c["pose_sets"]["published"]["poses"], 67);  // home + 66
   EXPECT_EQ(c["pose_sets"]["designed"]["poses"], 51);

@@ -76,7 +76,7 @@ struct CalibrationOptions {
   bool fit_scale_error = true;    // the UR3's scale error (the dial-indicator table: -1.35 %)
   bool fit_tcp_z = true;          // the TCP offset along tool z (merged: see docs/calibration.md)
   double common_offset_m = 3e-3;  // the constant offset the written rig file assumes
-  int max_iterations = 100;
+  int max_iterations = 200;
   // Singular values below this fraction of the largest (column-scaled Jacobian) count as zero.
   double rank_tolerance = 1e-8;
 };

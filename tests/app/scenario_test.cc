@@ -55,8 +55,9 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\n"), "kind: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: axis_sweep\n"),
             "version: unsupported version '3' (this build reads 1)");
-  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: run\n"),
-            "kind: unknown kind 'run' (axis_sweep, offset_sweep, ideal_rig_sweep or walk)");
+  EXPECT_EQ(
+      ErrorOf("format: pettwin-scenario\nversion: 1\nkind: run\n"),
+      "kind: unknown kind 'run' (axis_sweep, offset_sweep, ideal_rig_sweep, walk or calibration)");
   EXPECT_EQ(ErrorOf(kHeader + "predictor: oracle\n"),
             "predictor: expected one of 'gait_phase', 'constant_velocity', 'none', got 'oracle'");
   EXPECT_EQ(ErrorOf(kHeader + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),

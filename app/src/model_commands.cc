@@ -4,6 +4,7 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
+#include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 #include "src/walk_command.h"
@@ -20,7 +21,9 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&)
               return fmt::format("{} ({:.2f} s)", motion.source, motion.duration_s);
             }()
       : IsStudy(scenario.kind) ? fmt::format("{} robot poses", StudyReadingCount(scenario))
-                               : fmt::format("{} steps", StepCount(scenario));
+      : scenario.kind == ScenarioKind::kCalibration
+          ? fmt::format("{} poses", CalibrationStepCount(scenario))
+          : fmt::format("{} steps", StepCount(scenario));
   fmt::print(out, "{}: valid {} scenario '{}', {}, rig '{}' with {} strings\n",
              options.scenario ? options.scenario->string() : "<built-in default>",
              ToString(scenario.kind), scenario.name, what, rig.name, rig.string_count());

@@ -11,6 +11,7 @@
 #include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/sim/encoder_model.h"
+#include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/hil_loopback.h"
 #include "src/output_files.h"
@@ -178,6 +179,9 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
       throw ScenarioError("--video: kind " + ToString(scenario.kind) +
                           " films nothing; run an axis_sweep for a video");
     }
+    if (scenario.kind == ScenarioKind::kCalibration) {
+      throw ScenarioError("--video: kind calibration is not filmed");
+    }
     video.emplace(
         VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
   }
@@ -198,6 +202,13 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     return RunWalkScenario(scenario, rig, *motion, *backends, spec, dir, video, out, err);
   }
   if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, out, err);
+  if (scenario.kind == ScenarioKind::kCalibration) {
+    try {
+      return RunCalibrationScenario(scenario, rig, dir, out, err);
+    } catch (const std::exception& e) {
+      return ReportFailure(scenario, dir, e.what(), err, "");
+    }
+  }
 
   CsvLog steps(dir / "steps.csv",
                "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +

@@ -27,6 +27,7 @@ enum class ScenarioKind {
   kOffsetCalibration,  // the string offset swept over the calibration poses
   kAccuracyTest,       // one axis at a time, then the combined motions
   kPaperStudy,         // offset calibration, accuracy test and combined motions in one run
+  kCalibration,    // the UR3 bench: calibration motion, kinematic calibration, held-out check
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -36,6 +37,9 @@ struct Scenario {
   std::string name = "axis_sweep";
   std::uint64_t seed = 1;
   std::filesystem::path rig;  // rig geometry the estimator uses; empty: the shipped nominal rig
+  // The drawing the twin is built from (with the seed's deviations); empty: the shipped nominal
+  // rig. Apart from `rig`, so a calibrated rig file changes only what the estimator knows.
+  std::filesystem::path twin_rig;
   std::string solver = "production";  // production | published
 
   // Pose set: each axis from -range to +range in steps.
@@ -87,6 +91,13 @@ struct Scenario {
   double ur3_scale_error = -0.0135;  // the fit of the published dial-indicator table
   double ur3_tcp_offset_error_mm = 0.5;
   double ur3_repeatability_mm = 0.03;  // the UR3's specification, +-
+
+  // Calibration (docs/calibration.md).
+  int calibration_poses = 66;        // poses of the designed set (the published pattern has 66)
+  int calibration_candidates = 600;  // random safe poses the design chooses from
+  int holdout_poses = 40;            // combined random poses for the held-out check
+  std::string calibration_loss = "none";  // none | huber | cauchy
+  double calibration_loss_scale_mm = 0.02;
 
   // Walk: the head motion, a recording or the synthetic gait ("synthetic").
   std::filesystem::path motion = "synthetic";
@@ -161,6 +172,8 @@ std::filesystem::path RigPath(const Scenario& scenario);
 
 // Kinds that replay head motion in the closed loop (walk, hil_loopback).
 bool IsWalkKind(ScenarioKind kind);
+// The drawing the twin is built from (its own or the shipped nominal rig).
+std::filesystem::path TwinRigPath(const Scenario& scenario);
 
 // True when a walk replays the synthetic gait rather than a recording.
 bool IsSyntheticMotion(const Scenario& scenario);

@@ -57,7 +57,8 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
             "version: unsupported version '3' (this build reads 1)");
   EXPECT_EQ(
       ErrorOf("format: pettwin-scenario\nversion: 1\nkind: run\n"),
-      "kind: unknown kind 'run' (axis_sweep, offset_sweep, ideal_rig_sweep, walk or calibration)");
+      "kind: unknown kind 'run' (axis_sweep, offset_sweep, ideal_rig_sweep, walk, hil_loopback, "
+      "offset_calibration, accuracy_test, paper_study, calibration)");
   EXPECT_EQ(ErrorOf(kHeader + "predictor: oracle\n"),
             "predictor: expected one of 'gait_phase', 'constant_velocity', 'none', got 'oracle'");
   EXPECT_EQ(ErrorOf(kHeader + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),

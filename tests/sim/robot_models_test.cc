@@ -1,15 +1,16 @@
 // The UR3 and UR5 MJCF models against the standard Denavit-Hartenberg chain they were written
-// from (docs/robots.md): the flange site must sit where the DH product puts frame 6.
+// from (docs/robots.md, hw/ur_kinematics.h): the flange site must sit where the DH product puts
+// frame 6.
 #include <gtest/gtest.h>
 
 #include <Eigen/Geometry>
-#include <array>
 #include <cmath>
 #include <fstream>
 #include <random>
 #include <sstream>
 #include <string>
 
+#include "pettwin/hw/ur_kinematics.h"
 #include "pettwin/sim/mujoco_model.h"
 
 namespace pettwin::sim {
@@ -19,27 +20,12 @@ constexpr double kPi = 3.14159265358979323846;
 
 struct DhTable {
   const char* file;
-  std::array<double, 6> d;
-  std::array<double, 6> a;
+  hw::UrModel model;
   double tcp_from_flange_m;
 };
 
-// The published tables; alpha is pi/2 0 0 pi/2 -pi/2 0 for both arms.
-constexpr DhTable kUr3 = {
-    "ur3.xml", {0.1519, 0, 0, 0.11235, 0.08535, 0.0819}, {0, -0.24365, -0.21325, 0, 0, 0}, 0.15};
-constexpr DhTable kUr5 = {
-    "ur5.xml", {0.089159, 0, 0, 0.10915, 0.09465, 0.0823}, {0, -0.425, -0.39225, 0, 0, 0}, 0.0};
-constexpr std::array<double, 6> kAlpha = {kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0};
-
-Eigen::Isometry3d DhFlange(const DhTable& dh, const std::array<double, 6>& q) {
-  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  for (int i = 0; i < 6; ++i) {
-    X = X * Eigen::AngleAxisd(q[i], Eigen::Vector3d::UnitZ()) *
-        Eigen::Translation3d(dh.a[i], 0, dh.d[i]) *
-        Eigen::AngleAxisd(kAlpha[i], Eigen::Vector3d::UnitX());
-  }
-  return X;
-}
+constexpr DhTable kUr3 = {"ur3.xml", hw::UrModel::kUr3, 0.15};
+constexpr DhTable kUr5 = {"ur5.xml", hw::UrModel::kUr5, 0.0};
 
 Eigen::Isometry3d SitePose(const mjModel* model, const mjData* data, const char* name) {
   const int id = RequireId(model, mjOBJ_SITE, name);
@@ -70,11 +56,11 @@ TEST_P(RobotModel, FlangeSiteMatchesTheDhChainAtRandomJointAngles) {
   std::mt19937_64 rng(5);
   std::uniform_real_distribution<double> angle(-kPi, kPi);
   for (int trial = 0; trial < 50; ++trial) {
-    std::array<double, 6> q{};
+    hw::UrJoints q;
     for (int i = 0; i < 6; ++i) q[i] = data->qpos[i] = angle(rng);
     mj_kinematics(model.get(), data.get());
     ThrowOnWarnings(data.get());
-    const Eigen::Isometry3d expected = DhFlange(dh, q);
+    const Eigen::Isometry3d expected = hw::UrForward(hw::Ur(dh.model), q);
     const Eigen::Isometry3d flange = SitePose(model.get(), data.get(), "flange");
     EXPECT_LT((flange.translation() - expected.translation()).norm(), 1e-9) << "trial " << trial;
     EXPECT_LT((flange.linear() - expected.linear()).norm(), 1e-9) << "trial " << trial;

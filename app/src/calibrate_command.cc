@@ -13,15 +13,6 @@
 namespace pettwin::app {
 namespace {
 
-std::string UtcNow() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
-
 void PrintNullSpace(std::ostream& out, const char* title,
                     const std::vector<estimator::Unidentifiable>& list) {
   if (list.empty()) return;

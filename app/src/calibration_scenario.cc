@@ -64,19 +64,23 @@ std::vector<Eigen::Isometry3d> RandomSafePoses(const Scenario& s, const estimato
   return poses;
 }
 
+// The pose at `fraction` of the range along one axis (0-2 translation, 3-5 roll, pitch, yaw).
+Eigen::Isometry3d AxisPose(const Scenario& s, int axis, double fraction) {
+  estimator::PoseXyzZyx pose;
+  if (axis < 3) pose.p[axis] = fraction * s.range_mm * 1e-3;
+  const double angle = fraction * s.range_deg * kDegToRad;
+  if (axis == 3) pose.roll = angle;
+  if (axis == 4) pose.pitch = angle;
+  if (axis == 5) pose.yaw = angle;
+  return estimator::ToIsometry(pose);
+}
+
 // The single-axis poses between the pattern's: odd steps, never calibrated on.
 std::vector<Eigen::Isometry3d> OddAxisPoses(const Scenario& s) {
   std::vector<Eigen::Isometry3d> poses;
   for (int axis = 0; axis < 6; ++axis) {
     for (int k = -kPatternStepsEachSide; k < kPatternStepsEachSide; ++k) {
-      const double fraction = (2 * k + 1) / (2.0 * kPatternStepsEachSide);
-      estimator::PoseXyzZyx pose;
-      if (axis < 3) pose.p[axis] = fraction * s.range_mm * 1e-3;
-      const double angle = fraction * s.range_deg * kDegToRad;
-      if (axis == 3) pose.roll = angle;
-      if (axis == 4) pose.pitch = angle;
-      if (axis == 5) pose.yaw = angle;
-      poses.push_back(estimator::ToIsometry(pose));
+      poses.push_back(AxisPose(s, axis, (2 * k + 1) / (2.0 * kPatternStepsEachSide)));
     }
   }
   return poses;
@@ -199,15 +203,6 @@ Scores ScoreModel(const RigModel& model, const Recorded& holdout) {
   return scores;
 }
 
-std::string UtcNow() {
-  const std::time_t now = std::chrono::system_clock::to_time_t(std::chrono::system_clock::now());
-  std::tm tm{};
-  gmtime_r(&now, &tm);
-  char text[32];
-  std::strftime(text, sizeof text, "%Y-%m-%dT%H:%M:%SZ", &tm);
-  return text;
-}
-
 // The twin's true points in the calibration's gauge (docs/calibration.md): base deviations less
 // their mean and net rotation, helmet deviations less their mean z. Channel centres and eyelet
 // centres: the effective exit points the strings see differ from these by the guide-channel
@@ -270,14 +265,7 @@ std::vector<Eigen::Isometry3d> PublishedCalibrationPattern(const Scenario& s) {
   std::vector<Eigen::Isometry3d> poses;
   for (int axis = 0; axis < 6; ++axis) {
     for (int k = -kPatternStepsEachSide; k <= kPatternStepsEachSide; ++k) {
-      const double fraction = static_cast<double>(k) / kPatternStepsEachSide;
-      estimator::PoseXyzZyx pose;
-      if (axis < 3) pose.p[axis] = fraction * s.range_mm * 1e-3;
-      const double angle = fraction * s.range_deg * kDegToRad;
-      if (axis == 3) pose.roll = angle;
-      if (axis == 4) pose.pitch = angle;
-      if (axis == 5) pose.yaw = angle;
-      poses.push_back(estimator::ToIsometry(pose));
+      poses.push_back(AxisPose(s, axis, static_cast<double>(k) / kPatternStepsEachSide));
     }
   }
   return poses;

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <string>
+
 #include "pettwin/hw/atomic_file.h"
 
 namespace pettwin::app {
@@ -18,5 +20,8 @@ class InterruptGuard {
   static bool requested();
   static int signal_number();
 };
+
+// The current time in UTC, ISO 8601 to the second, for what a file records of its making.
+std::string UtcNow();
 
 }  // namespace pettwin::app

@@ -135,6 +135,19 @@ struct Scores {
   int failures = 0;
   std::vector<estimator::PoseError> per_pose;  // failed solves hold NaN
 
+  // One held-out pose: its solve, or a failure.
+  void Add(bool solved, const Eigen::Isometry3d& X, const Eigen::Isometry3d& X_true) {
+    if (!solved) {
+      ++failures;
+      per_pose.push_back({Eigen::Vector3d::Constant(NAN), NAN, NAN});
+      return;
+    }
+    const estimator::PoseError e = estimator::ComputePoseError(X, X_true);
+    translation_m.Add(e.dP_norm_m);
+    rotation_rad.Add(e.rotation_rad);
+    per_pose.push_back(e);
+  }
+
   // The mean error vector over the solved poses: a constant frame offset.
   Eigen::Vector3d MeanError() const {
     Eigen::Vector3d sum = Eigen::Vector3d::Zero();
@@ -167,15 +180,9 @@ Scores ScoreRig(const estimator::RigGeometry& rig, double common_offset_m, const
   for (std::size_t k = 0; k < holdout.frames.size(); ++k) {
     ToLengths(rig, holdout.frames[k], conversions, common_offset_m, &lengths);
     Eigen::Isometry3d X;
-    if (!fk.Solve(lengths, estimator::ForwardKinematics::NominalPose(), &X).converged()) {
-      ++scores.failures;
-      scores.per_pose.push_back({Eigen::Vector3d::Constant(NAN), NAN, NAN});
-      continue;
-    }
-    const estimator::PoseError e = estimator::ComputePoseError(X, holdout.X_ring_helmet_true[k]);
-    scores.translation_m.Add(e.dP_norm_m);
-    scores.rotation_rad.Add(e.rotation_rad);
-    scores.per_pose.push_back(e);
+    const bool solved =
+        fk.Solve(lengths, estimator::ForwardKinematics::NominalPose(), &X).converged();
+    scores.Add(solved, X, holdout.X_ring_helmet_true[k]);
   }
   return scores;
 }
@@ -190,15 +197,9 @@ Scores ScoreModel(const RigModel& model, const Recorded& holdout) {
       lengths[i] = holdout.data.CountsInMetres(k, i) + model.strings[i].offset_m;
     }
     Eigen::Isometry3d X;
-    if (!estimator::SolvePose(model, lengths, estimator::ForwardKinematics::NominalPose(), &X)) {
-      ++scores.failures;
-      scores.per_pose.push_back({Eigen::Vector3d::Constant(NAN), NAN, NAN});
-      continue;
-    }
-    const estimator::PoseError e = estimator::ComputePoseError(X, holdout.X_ring_helmet_true[k]);
-    scores.translation_m.Add(e.dP_norm_m);
-    scores.rotation_rad.Add(e.rotation_rad);
-    scores.per_pose.push_back(e);
+    const bool solved =
+        estimator::SolvePose(model, lengths, estimator::ForwardKinematics::NominalPose(), &X);
+    scores.Add(solved, X, holdout.X_ring_helmet_true[k]);
   }
   return scores;
 }

@@ -22,6 +22,16 @@ std::string PoseColumns(const Eigen::Isometry3d& X) {
                      p.p.z() * 1e3, p.roll * kRadToDeg, p.pitch * kRadToDeg, p.yaw * kRadToDeg);
 }
 
+nlohmann::ordered_json PoseJson(const Eigen::Isometry3d& X) {
+  const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
+  return {{"x_mm", p.p.x() * 1e3},
+          {"y_mm", p.p.y() * 1e3},
+          {"z_mm", p.p.z() * 1e3},
+          {"roll_deg", p.roll * kRadToDeg},
+          {"pitch_deg", p.pitch * kRadToDeg},
+          {"yaw_deg", p.yaw * kRadToDeg}};
+}
+
 std::string PoseHeader(const char* which) {
   return fmt::format("x_{0}_mm,y_{0}_mm,z_{0}_mm,roll_{0}_deg,pitch_{0}_deg,yaw_{0}_deg", which);
 }

@@ -17,6 +17,8 @@ namespace pettwin::app {
 // x, y, z [mm] and the published roll, pitch, yaw [deg] of a pose, as CSV columns.
 std::string PoseColumns(const Eigen::Isometry3d& X);
 std::string PoseHeader(const char* which);
+// The same pose as JSON: x_mm, y_mm, z_mm, roll_deg, pitch_deg, yaw_deg.
+nlohmann::ordered_json PoseJson(const Eigen::Isometry3d& X);
 
 // Progress on long runs: a line at most once a second.
 class Progress {

@@ -13,6 +13,7 @@
 #include "pettwin/estimator/pose.h"
 #include "src/commands.h"
 #include "src/parse_number.h"
+#include "src/run_logs.h"
 
 namespace pettwin::app {
 namespace {
@@ -82,17 +83,12 @@ std::vector<Row> ReadCsv(const std::filesystem::path& path, int expected) {
 }
 
 nlohmann::ordered_json ToJson(const Eigen::Isometry3d& X, const estimator::FkSummary& summary) {
-  const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
-  return {{"x_mm", p.p.x() * 1e3},
-          {"y_mm", p.p.y() * 1e3},
-          {"z_mm", p.p.z() * 1e3},
-          {"roll_deg", p.roll * kRadToDeg},
-          {"pitch_deg", p.pitch * kRadToDeg},
-          {"yaw_deg", p.yaw * kRadToDeg},
-          {"status", std::string(estimator::ToString(summary.status))},
-          {"iterations", summary.iterations},
-          {"residual_mm", summary.residual_m * 1e3},
-          {"condition_number", summary.condition_number}};
+  nlohmann::ordered_json json = PoseJson(X);
+  json["status"] = std::string(estimator::ToString(summary.status));
+  json["iterations"] = summary.iterations;
+  json["residual_mm"] = summary.residual_m * 1e3;
+  json["condition_number"] = summary.condition_number;
+  return json;
 }
 
 }  // namespace

@@ -18,16 +18,6 @@ namespace {
 
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
-nlohmann::ordered_json PoseJson(const Eigen::Isometry3d& X) {
-  const estimator::PoseXyzZyx p = estimator::ToXyzZyx(X);
-  return {{"x_mm", p.p.x() * 1e3},
-          {"y_mm", p.p.y() * 1e3},
-          {"z_mm", p.p.z() * 1e3},
-          {"roll_deg", p.roll * kRadToDeg},
-          {"pitch_deg", p.pitch * kRadToDeg},
-          {"yaw_deg", p.yaw * kRadToDeg}};
-}
-
 // A table written twice: as CSV for tools and as Markdown for people.
 class Table {
  public:

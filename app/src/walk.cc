@@ -83,7 +83,6 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
   TwinRig* const twin = hardware.twin;
   if (bus.Open() != hw::BusStatus::kOk) throw std::runtime_error("the encoder bus did not open");
   if (robot.Open() != hw::RobotStatus::kOk) throw std::runtime_error("the ring robot did not open");
-  if (hardware.ring != nullptr && hardware.ring != hardware.robot) hardware.ring->Open();
   using Clock = std::chrono::steady_clock;
   const Clock::time_point clock_start = Clock::now();
   const auto clock_s = [&] {

@@ -9,6 +9,7 @@ add_library(pettwin_estimator
   src/pose_error.cc
   src/registration.cc
   src/rig_geometry.cc
+  src/string_path.cc
 )
 add_library(pettwin::estimator ALIAS pettwin_estimator)
 target_include_directories(pettwin_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -8,7 +8,7 @@ version: 1
 kind: calibration
 name: calibration
 seed: 1
-calibration_poses: 66
+calibration_poses: 200
 calibration_candidates: 600
 holdout_poses: 40
 calibration_loss: none

@@ -25,6 +25,7 @@ pettwin_add_test(estimator_tests unit
     estimator/pose_test.cc
     estimator/registration_test.cc
     estimator/rig_geometry_test.cc
+    estimator/string_path_test.cc
   LIBS pettwin::estimator pettwin_test_support)
 
 # The calibration library (Ceres) apart from the Eigen-only estimator.
@@ -68,6 +69,7 @@ pettwin_add_test(sim_tests unit
     sim/ring_robot_model_test.cc
     sim/robot_models_test.cc
     sim/string_path_solver_test.cc
+    sim/string_path_twin_test.cc
     sim/twin_encoder_bus_test.cc
     sim/ur3_error_model_test.cc
     sim/ur_emulator_test.cc

@@ -32,19 +32,29 @@ void PrintNullSpace(std::ostream& out, const char* title,
 int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
   // Everything is read and checked before anything is written.
   const estimator::CalibrationData data = estimator::LoadCalibrationData(options.data);
-  const estimator::RigGeometry rig = estimator::LoadRigGeometry(
+  const std::filesystem::path rig_path =
       options.rig.empty() ? std::filesystem::path(PETTWIN_MODELS_DIR) / "rig_nominal.yaml"
-                          : options.rig);
+                          : options.rig;
+  const estimator::RigGeometry rig = estimator::LoadRigGeometry(rig_path);
   estimator::CalibrationOptions calibration;
-  calibration.model = options.model == "channel" ? estimator::ExitPointModel::kChannel
-                                                 : estimator::ExitPointModel::kFixed;
+  // Default: the contact model where the rig file describes its channels.
+  const std::string model =
+      options.model.empty() ? (rig.channels ? "contact" : "fixed") : options.model;
+  if (model == "contact" && !rig.channels) {
+    throw estimator::RigGeometryError(
+        fmt::format("{}: channels: missing; --model contact needs the guide channels "
+                    "(docs/rig-geometry.md)",
+                    rig_path.string()));
+  }
+  calibration.model =
+      model == "contact" ? estimator::ExitPointModel::kContact : estimator::ExitPointModel::kFixed;
   calibration.loss = options.loss == "huber"    ? estimator::RobustLoss::kHuber
                      : options.loss == "cauchy" ? estimator::RobustLoss::kCauchy
                                                 : estimator::RobustLoss::kNone;
   calibration.loss_scale_m = options.loss_scale_mm * 1e-3;
   calibration.common_offset_m = options.common_offset_mm * 1e-3;
   calibration.fit_scale_error = !options.no_scale_error;
-  calibration.fit_tcp_z = !options.no_tcp_z;
+  calibration.fit_tcp = !options.no_tcp;
   if (data.string_count() != rig.string_count()) {
     throw estimator::CalibrationDataError(
         fmt::format("{}:0: {} counts columns, but the rig '{}' has {} strings",
@@ -81,7 +91,7 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
   for (const auto& p : result.parameters) {
     if (!p.free) continue;
     const bool dimensionless = p.name == "scale_error";
-    const bool angle = p.name.rfind("registration.r", 0) == 0;
+    const bool angle = p.name.rfind("registration.r", 0) == 0 || p.name.rfind("tcp.r", 0) == 0;
     const double unit = dimensionless ? 1.0 : angle ? 180.0 / 3.14159265358979323846 : 1e3;
     fmt::print(out, "{:<18} {:>12.5f} {:>12.5f} {:>10.5f} {}\n", p.name, p.initial * unit,
                p.value * unit, p.stddev * unit,

@@ -171,81 +171,108 @@ struct Scores {
   }
 };
 
-// The estimator with a rig file: counts -> lengths -> production FK, as every scenario runs it.
-Scores ScoreRig(const estimator::RigGeometry& rig, double common_offset_m, const Recorded& holdout,
-                const estimator::ChannelConversions& conversions) {
-  Scores scores;
+// The estimator with a rig file: counts -> lengths -> production FK, as every scenario runs it;
+// nothing where the solve failed.
+using Estimates = std::vector<std::optional<Eigen::Isometry3d>>;
+
+Estimates Estimate(const estimator::RigGeometry& rig, double common_offset_m,
+                   const Recorded& holdout, const estimator::ChannelConversions& conversions) {
+  Estimates estimates;
   const estimator::ProductionFk fk(rig);
   estimator::StringVector lengths;
-  for (std::size_t k = 0; k < holdout.frames.size(); ++k) {
-    ToLengths(rig, holdout.frames[k], conversions, common_offset_m, &lengths);
+  for (const auto& frame : holdout.frames) {
+    ToLengths(rig, frame, conversions, common_offset_m, &lengths);
     Eigen::Isometry3d X;
     const bool solved =
         fk.Solve(lengths, estimator::ForwardKinematics::NominalPose(), &X).converged();
-    scores.Add(solved, X, holdout.X_ring_helmet_true[k]);
+    estimates.push_back(solved ? std::optional(X) : std::nullopt);
   }
-  return scores;
+  return estimates;
 }
 
-// A calibration model with terms the rig file cannot hold (the channel model).
-Scores ScoreModel(const RigModel& model, const Recorded& holdout) {
+Scores Score(const Estimates& estimates, const std::vector<Eigen::Isometry3d>& truth) {
   Scores scores;
-  const int n = static_cast<int>(model.strings.size());
-  estimator::StringVector lengths(n);
-  for (int k = 0; k < holdout.data.pose_count(); ++k) {
-    for (int i = 0; i < n; ++i) {
-      lengths[i] = holdout.data.CountsInMetres(k, i) + model.strings[i].offset_m;
-    }
-    Eigen::Isometry3d X;
-    const bool solved =
-        estimator::SolvePose(model, lengths, estimator::ForwardKinematics::NominalPose(), &X);
-    scores.Add(solved, X, holdout.X_ring_helmet_true[k]);
+  for (std::size_t k = 0; k < estimates.size(); ++k) {
+    scores.Add(estimates[k].has_value(), estimates[k].value_or(truth[k]), truth[k]);
   }
   return scores;
 }
 
-// The twin's true points in the calibration's gauge (docs/calibration.md): base deviations less
-// their mean and net rotation, helmet deviations less their mean z. Channel centres and eyelet
-// centres: the effective exit points the strings see differ from these by the guide-channel
-// contact, which is why not every parameter can match.
+// The twin's truth in the calibration's gauge (docs/calibration.md). No string reading sees a
+// rigid motion of all channels, nor of all eyelets, so the calibration pins the ring frame to
+// the channels and the helmet frame to the eyelets (their mean position and orientation those of
+// the drawing): the frames the built rig realizes. They differ from the twin's body frames by
+// the mean as-built error of those features.
 struct GaugedTruth {
-  std::vector<Eigen::Vector3d> base;
-  std::vector<Eigen::Vector3d> helmet;
-  double tcp_z_m = 0;
+  std::vector<Eigen::Vector3d> base;    // channel outer-face centres, realized ring frame
+  std::vector<Eigen::Vector3d> helmet;  // eyelet centres, realized helmet frame
+  Eigen::Isometry3d X_tool_helmet = Eigen::Isometry3d::Identity();  // realized helmet frame
+  double bore_clearance_m = 0;                                      // the strings' mean
+  double eyelet_clearance_m = 0;
+  Eigen::Isometry3d X_realized_ring = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d X_helmet_realized = Eigen::Isometry3d::Identity();
+
+  Eigen::Isometry3d InRealizedFrames(const Eigen::Isometry3d& X_ring_helmet) const {
+    return X_realized_ring * X_ring_helmet * X_helmet_realized;
+  }
 };
+
+// The frame a point set realizes: the rigid motion that takes the built points' mean and net
+// rotation about their centroid out of the deviations (to first order), as X_realized_body.
+// `gauged`: the built points in the realized frame.
+Eigen::Isometry3d RealizedFrame(const std::vector<Eigen::Vector3d>& drawn,
+                                const std::vector<Eigen::Vector3d>& deviations,
+                                std::vector<Eigen::Vector3d>* gauged) {
+  const auto n = static_cast<double>(drawn.size());
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < drawn.size(); ++i) {
+    mean += deviations[i] / n;
+    centroid += drawn[i] / n;
+  }
+  // The small rotation w about the centroid with sum (p - c) x (d - mean - w x (p - c)) = 0.
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < drawn.size(); ++i) {
+    const Eigen::Vector3d p = drawn[i] - centroid;
+    Eigen::Matrix3d K;
+    K << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+    A -= K * K;
+    rhs += K * (deviations[i] - mean);
+  }
+  const Eigen::Vector3d w = A.ldlt().solve(rhs);
+  gauged->clear();
+  for (std::size_t i = 0; i < drawn.size(); ++i) {
+    gauged->push_back(drawn[i] + deviations[i] - mean - w.cross(drawn[i] - centroid));
+  }
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.linear() = estimator::RotationFromVector(-w);
+  X.translation() = centroid - mean - X.linear() * centroid;
+  return X;
+}
 
 GaugedTruth TruthInGauge(const Scenario& s, const estimator::RigGeometry& drawing) {
   const int n = drawing.string_count();
   const sim::AsBuiltDeviations dev =
       sim::DrawAsBuilt(Tolerances(s), n, SeedFor(s.seed, Stream::kAsBuilt));
+  std::vector<Eigen::Vector3d> drawn_base;
+  std::vector<Eigen::Vector3d> drawn_helmet;
+  for (const auto& a : drawing.strings) {
+    drawn_base.push_back(a.p_ring_B);
+    drawn_helmet.push_back(a.p_helmet_H);
+  }
   GaugedTruth truth;
-  std::vector<Eigen::Vector3d> db = dev.base_m;
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& d : db) mean += d / n;
-  for (auto& d : db) d -= mean;
-  // Centred points decouple the two: d -> d - w x (b - mean b) keeps the mean.
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& a : drawing.strings) centroid += a.p_ring_B / n;
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  truth.X_realized_ring = RealizedFrame(drawn_base, dev.base_m, &truth.base);
+  truth.X_helmet_realized = RealizedFrame(drawn_helmet, dev.helmet_m, &truth.helmet).inverse();
+  // The UR3's TCP setting misses the helmet's body origin by its offset error along tool z.
+  truth.X_tool_helmet = truth.X_helmet_realized;
+  truth.X_tool_helmet.translation().z() += s.ur3_tcp_offset_error_mm * 1e-3;
+  const sim::ChannelParams channel = Channel(s);
   for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d b = drawing.strings[i].p_ring_B - centroid;
-    Eigen::Matrix3d K;
-    K << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
-    A -= K * K;
-    rhs += K * db[i];
+    truth.bore_clearance_m +=
+        0.5 * (channel.bore_diameter_m + dev.bore_m[i] - channel.string_diameter_m) / n;
   }
-  const Eigen::Vector3d w = A.ldlt().solve(rhs);
-  double mean_hz = 0;
-  for (const auto& d : dev.helmet_m) mean_hz += d.z() / n;
-  for (int i = 0; i < n; ++i) {
-    truth.base.push_back(drawing.strings[i].p_ring_B + db[i] -
-                         w.cross(drawing.strings[i].p_ring_B));
-    Eigen::Vector3d dh = dev.helmet_m[i];
-    dh.z() -= mean_hz;
-    truth.helmet.push_back(drawing.strings[i].p_helmet_H + dh);
-  }
-  truth.tcp_z_m = s.ur3_tcp_offset_error_mm * 1e-3 + mean_hz;
+  truth.eyelet_clearance_m = channel.helmet_clearance_m;
   return truth;
 }
 
@@ -284,12 +311,15 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   Ur3Bench bench(scenario, rig);
   const int n = rig.string_count();
   std::mt19937_64 rng(SeedFor(scenario.seed, Stream::kCalibration));
+  // The estimator's drawing with the guide channels as drawn: the contact model's start.
+  estimator::RigGeometry drawing = rig;
+  drawing.channels = DrawnChannels(scenario);
 
   // Pose-set design on the drawing, before any data: greedy D-optimal from random safe poses.
-  const RigModel design_model = estimator::DrawingModel(rig, bench.X_ring_base_true());
+  const RigModel design_model = estimator::DrawingModel(drawing, bench.X_ring_base_true());
   const CalibrationOptions fixed_options = OptionsFor(scenario, estimator::ExitPointModel::kFixed);
-  const CalibrationOptions channel_options =
-      OptionsFor(scenario, estimator::ExitPointModel::kChannel);
+  const CalibrationOptions contact_options =
+      OptionsFor(scenario, estimator::ExitPointModel::kContact);
   const std::vector<Eigen::Isometry3d> candidates =
       RandomSafePoses(scenario, rig, scenario.calibration_candidates, rng);
   const std::vector<Eigen::Isometry3d> published = PublishedCalibrationPattern(scenario);
@@ -299,15 +329,23 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
     return X_base_tcp;
   };
   const Eigen::VectorXd column_scale =
-      estimator::ObservabilityColumnScale(design_model, commands(candidates), fixed_options);
-  const std::vector<int> chosen = estimator::SelectPoses(
-      design_model, commands(candidates), scenario.calibration_poses, column_scale, fixed_options);
+      estimator::ObservabilityColumnScale(design_model, commands(candidates), contact_options);
+  const std::vector<int> chosen =
+      estimator::SelectPoses(design_model, commands(candidates), scenario.calibration_poses,
+                             column_scale, contact_options);
   std::vector<Eigen::Isometry3d> designed;
   for (int c : chosen) designed.push_back(candidates[c]);
   const estimator::Observability published_index = estimator::ComputeObservability(
-      design_model, commands(published), column_scale, fixed_options);
+      design_model, commands(published), column_scale, contact_options);
   const estimator::Observability designed_index = estimator::ComputeObservability(
-      design_model, commands(designed), column_scale, fixed_options);
+      design_model, commands(designed), column_scale, contact_options);
+  // The greedy order is nested: its first poses are the design for a smaller count, here the
+  // published pattern's, for a comparison at equal cost.
+  const std::size_t same_count = std::min(designed.size(), published.size());
+  const std::vector<Eigen::Isometry3d> designed_same(designed.begin(),
+                                                     designed.begin() + same_count);
+  const estimator::Observability designed_same_index = estimator::ComputeObservability(
+      design_model, commands(designed_same), column_scale, contact_options);
 
   // The held-out poses: combined random motions and the single-axis poses between the pattern's.
   std::vector<Eigen::Isometry3d> holdout_poses =
@@ -326,76 +364,107 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   WriteFileAtomically(dir / "calibration_designed.csv",
                       estimator::FormatCalibrationData(designed_run.data));
   WriteFileAtomically(dir / "holdout.csv", estimator::FormatCalibrationData(holdout.data));
+  WriteFileAtomically(dir / "drawing.yaml", estimator::FormatRigGeometry(drawing));
 
-  const CalibrationResult fixed = estimator::Calibrate(rig, designed_run.data, fixed_options);
-  const CalibrationResult channel = estimator::Calibrate(rig, designed_run.data, channel_options);
-  const CalibrationResult fixed_published =
-      estimator::Calibrate(rig, published_run.data, fixed_options);
+  fmt::print(err, "pettwin run: calibrating (contact and fixed models, two pose sets)\n");
+  const CalibrationResult contact =
+      estimator::Calibrate(drawing, designed_run.data, contact_options);
+  const CalibrationResult fixed = estimator::Calibrate(drawing, designed_run.data, fixed_options);
+  const CalibrationResult contact_published =
+      estimator::Calibrate(drawing, published_run.data, contact_options);
+  Recorded designed_same_run = designed_run;  // home and the first same_count poses
+  const std::size_t rows = std::min(designed_run.frames.size(), same_count + 1);
+  designed_same_run.data.X_base_tcp.resize(rows);
+  designed_same_run.data.counts.resize(rows);
+  const CalibrationResult contact_same =
+      estimator::Calibrate(drawing, designed_same_run.data, contact_options);
   // Whether the UR3's scale error must be a parameter: the same fit without it.
-  CalibrationOptions no_scale_options = fixed_options;
+  CalibrationOptions no_scale_options = contact_options;
   no_scale_options.fit_scale_error = false;
-  const CalibrationResult fixed_no_scale =
-      estimator::Calibrate(rig, designed_run.data, no_scale_options);
+  const CalibrationResult contact_no_scale =
+      estimator::Calibrate(drawing, designed_run.data, no_scale_options);
   const std::string date = UtcNow();
-  const auto rig_file = [&](const CalibrationResult& result, const CalibrationOptions& options,
-                            const std::string& name, const std::string& data_file) {
-    if (!result.ok()) return;
-    WriteFileAtomically(dir / name, estimator::FormatRigGeometry(estimator::CalibratedRig(
-                                        rig, designed_run.data, result, options,
-                                        (dir / data_file).lexically_normal().string(), date)));
+  const auto calibrated_rig = [&](const CalibrationResult& result,
+                                  const CalibrationOptions& options, const Recorded& run,
+                                  const std::string& data_file) {
+    return estimator::CalibratedRig(drawing, run.data, result, options,
+                                    (dir / data_file).lexically_normal().string(), date);
   };
-  rig_file(fixed, fixed_options, "calibrated_fixed.yaml", "calibration_designed.csv");
-  rig_file(channel, channel_options, "calibrated_channel.yaml", "calibration_designed.csv");
-
-  // Held-out scores: the drawing, the published constant offset, the calibrated models.
-  const estimator::ChannelConversions& conversions = bench.conversions();
-  std::vector<std::pair<std::string, Scores>> models;
-  models.emplace_back("nominal", ScoreRig(rig, 0.0, holdout, conversions));
-  models.emplace_back("constant_offset",
-                      ScoreRig(rig, scenario.string_offset_mm * 1e-3, holdout, conversions));
-  const auto calibrated_rig = [&](const CalibrationResult& result) {
-    return estimator::CalibratedRig(rig, designed_run.data, result, fixed_options, "", date);
-  };
+  if (contact.ok()) {
+    WriteFileAtomically(dir / "calibrated_contact.yaml",
+                        estimator::FormatRigGeometry(calibrated_rig(
+                            contact, contact_options, designed_run, "calibration_designed.csv")));
+  }
   if (fixed.ok()) {
-    models.emplace_back(
-        "calibrated_fixed",
-        ScoreRig(calibrated_rig(fixed), fixed_options.common_offset_m, holdout, conversions));
-  }
-  if (channel.ok()) models.emplace_back("calibrated_channel", ScoreModel(channel.model, holdout));
-  if (fixed_no_scale.ok()) {
-    models.emplace_back("calibrated_fixed_no_scale",
-                        ScoreRig(estimator::CalibratedRig(rig, designed_run.data, fixed_no_scale,
-                                                          no_scale_options, "", date),
-                                 fixed_options.common_offset_m, holdout, conversions));
-  }
-  std::optional<Scores> published_scores;
-  if (fixed_published.ok()) {
-    published_scores = ScoreRig(
-        estimator::CalibratedRig(rig, published_run.data, fixed_published, fixed_options, "", date),
-        fixed_options.common_offset_m, holdout, conversions);
+    WriteFileAtomically(dir / "calibrated_fixed.yaml",
+                        estimator::FormatRigGeometry(calibrated_rig(
+                            fixed, fixed_options, designed_run, "calibration_designed.csv")));
   }
 
-  // Per held-out pose, every model's error.
+  // Held-out scores: the drawing, the published constant offset, the calibrated models, each
+  // against the truth in the frames the rig realizes and in the twin's body frames.
+  const GaugedTruth truth = TruthInGauge(scenario, TwinDrawing(scenario, rig));
+  std::vector<Eigen::Isometry3d> realized_truth;
+  for (const auto& X : holdout.X_ring_helmet_true)
+    realized_truth.push_back(truth.InRealizedFrames(X));
+  struct Scored {
+    std::string name;
+    Scores realized;
+    Scores body;
+  };
+  std::vector<Scored> models;
+  const estimator::ChannelConversions& conversions = bench.conversions();
+  const auto score = [&](const std::string& name, const estimator::RigGeometry& model_rig,
+                         double common_offset_m) {
+    const Estimates estimates = Estimate(model_rig, common_offset_m, holdout, conversions);
+    models.push_back(
+        {name, Score(estimates, realized_truth), Score(estimates, holdout.X_ring_helmet_true)});
+  };
+  score("nominal", rig, 0.0);
+  score("constant_offset", rig, scenario.string_offset_mm * 1e-3);
+  const double common_offset_m = contact_options.common_offset_m;
+  if (fixed.ok()) {
+    score("calibrated_fixed", calibrated_rig(fixed, fixed_options, designed_run, ""),
+          common_offset_m);
+  }
+  if (contact.ok()) {
+    score("calibrated_contact", calibrated_rig(contact, contact_options, designed_run, ""),
+          common_offset_m);
+  }
+  if (contact_no_scale.ok()) {
+    score("calibrated_contact_no_scale",
+          calibrated_rig(contact_no_scale, no_scale_options, designed_run, ""), common_offset_m);
+  }
+  const auto set_scores = [&](const CalibrationResult& result,
+                              const Recorded& run) -> std::optional<Scores> {
+    if (!result.ok()) return std::nullopt;
+    return Score(Estimate(calibrated_rig(result, contact_options, run, ""), common_offset_m,
+                          holdout, conversions),
+                 realized_truth);
+  };
+  const std::optional<Scores> published_scores = set_scores(contact_published, published_run);
+  const std::optional<Scores> same_scores = set_scores(contact_same, designed_same_run);
+
+  // Per held-out pose, every model's error (realized frames).
   std::string csv = "pose,kind";
-  for (const auto& [name, s] : models) csv += fmt::format(",{0}_dP_mm,{0}_rotation_deg", name);
+  for (const auto& m : models) csv += fmt::format(",{0}_dP_mm,{0}_rotation_deg", m.name);
   csv += "\n";
   for (int k = 0; k < holdout.data.pose_count(); ++k) {
     csv += fmt::format("{},{}", k, k < scenario.holdout_poses ? "combined" : "single_axis");
-    for (const auto& [name, s] : models) {
-      csv += fmt::format(",{:.6f},{:.6f}", s.per_pose[k].dP_norm_m * 1e3,
-                         s.per_pose[k].rotation_rad * kRadToDeg);
+    for (const auto& m : models) {
+      csv += fmt::format(",{:.6f},{:.6f}", m.realized.per_pose[k].dP_norm_m * 1e3,
+                         m.realized.per_pose[k].rotation_rad * kRadToDeg);
     }
     csv += "\n";
   }
   WriteFileAtomically(dir / "holdout_errors.csv", csv);
 
-  // The parameters against the twin's truth (in the calibration's gauge).
-  const GaugedTruth truth = TruthInGauge(scenario, TwinDrawing(scenario, rig));
+  // The contact model's parameters against the twin's truth (in the calibration's gauge).
   nlohmann::ordered_json parameters = nlohmann::ordered_json::array();
   int compared = 0;
   int within_1sd = 0;
   int within_3sd = 0;
-  const auto& estimates = fixed.parameters;
+  const auto& estimates = contact.parameters;
   for (std::size_t j = 0; j < estimates.size(); ++j) {
     const auto& p = estimates[j];
     const int index = static_cast<int>(j);
@@ -405,9 +474,18 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
       true_value = truth.helmet[(index - 3 * n) / 3][(index - 3 * n) % 3];
     }
     if (p.name == "scale_error") true_value = scenario.ur3_scale_error;
-    if (p.name == "tcp.z") true_value = truth.tcp_z_m;
+    const Eigen::AngleAxisd tcp_rotation(truth.X_tool_helmet.linear());
+    for (int k = 0; k < 3; ++k) {
+      const std::string axis(1, "xyz"[k]);
+      if (p.name == "tcp." + axis) true_value = truth.X_tool_helmet.translation()[k];
+      if (p.name == "tcp.r" + axis) {
+        true_value = tcp_rotation.angle() * tcp_rotation.axis()[k];
+      }
+    }
+    if (p.name == "bore_clearance") true_value = truth.bore_clearance_m;
+    if (p.name == "eyelet_clearance") true_value = truth.eyelet_clearance_m;
     const bool dimensionless = p.name == "scale_error";
-    const bool angle = p.name.rfind("registration.r", 0) == 0;
+    const bool angle = p.name.rfind("registration.r", 0) == 0 || p.name.rfind("tcp.r", 0) == 0;
     const double unit = dimensionless ? 1.0 : angle ? kRadToDeg : 1e3;
     nlohmann::ordered_json entry = {{"name", p.name},
                                     {"unit", dimensionless ? ""
@@ -430,35 +508,33 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
     parameters.push_back(entry);
   }
 
-  const auto find = [&](const std::string& name) -> const Scores* {
-    for (const auto& [m, s] : models) {
-      if (m == name) return &s;
+  const auto find = [&](const std::string& name) -> const Scored* {
+    for (const auto& m : models) {
+      if (m.name == name) return &m;
     }
     return nullptr;
   };
-  nlohmann::ordered_json rms;
-  nlohmann::ordered_json max;
-  nlohmann::ordered_json rotation;
-  nlohmann::ordered_json offset_removed;
-  nlohmann::ordered_json mean_error;
-  for (const auto& [name, s] : models) {
-    offset_removed[name] = s.OffsetRemovedRms() * 1e3;
-    const Eigen::Vector3d mean = s.MeanError() * 1e3;
-    mean_error[name] = {mean.x(), mean.y(), mean.z()};
-    rms[name] = s.translation_m.rms() * 1e3;
-    max[name] = s.translation_m.max() * 1e3;
-    rotation[name] = s.rotation_rad.rms() * kRadToDeg;
-  }
-  const Scores* constant = find("constant_offset");
-  const Scores* best = find("calibrated_fixed");
-  nlohmann::ordered_json target = {{"holdout_rms_mm", kTargetRmsMm},
+  const auto per_model = [&](auto value) {
+    nlohmann::ordered_json j;
+    for (const auto& m : models) j[m.name] = value(m);
+    return j;
+  };
+  const auto mm = [](double metres) { return metres * 1e3; };
+  const auto vector_mm = [](const Eigen::Vector3d& v) {
+    return nlohmann::ordered_json{v.x() * 1e3, v.y() * 1e3, v.z() * 1e3};
+  };
+  const Scored* constant = find("constant_offset");
+  const Scored* best = find("calibrated_contact");
+  nlohmann::ordered_json target = {{"model", "calibrated_contact"},
+                                   {"holdout_rms_mm", kTargetRmsMm},
                                    {"rotation_rms_deg", kTargetRotationDeg},
                                    {"improvement", kTargetImprovement}};
   if (best != nullptr) {
-    const double improvement = constant->translation_m.rms() / best->translation_m.rms();
-    target["calibrated_fixed_improvement"] = improvement;
-    target["met"] = best->translation_m.rms() * 1e3 <= kTargetRmsMm &&
-                    best->rotation_rad.rms() * kRadToDeg <= kTargetRotationDeg &&
+    const double improvement =
+        constant->realized.translation_m.rms() / best->realized.translation_m.rms();
+    target["achieved_improvement"] = improvement;
+    target["met"] = mm(best->realized.translation_m.rms()) <= kTargetRmsMm &&
+                    best->realized.rotation_rad.rms() * kRadToDeg <= kTargetRotationDeg &&
                     improvement >= kTargetImprovement;
   }
   const auto null_space = [](const std::vector<estimator::Unidentifiable>& list) {
@@ -467,56 +543,81 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
     return j;
   };
   const auto set_json = [&](const estimator::Observability& index, const CalibrationResult& result,
-                            const Scores* scores, int poses) {
+                            const std::optional<Scores>& scores, int poses) {
     nlohmann::ordered_json j = {{"poses", poses},
                                 {"min_singular_value", index.min_singular_value},
                                 {"condition_number", index.condition_number},
                                 {"rank", index.rank},
                                 {"calibration", std::string(estimator::ToString(result.status))},
                                 {"fit_condition_number", result.identifiability.condition_number}};
-    if (scores != nullptr) {
-      j["holdout_rms_mm"] = scores->translation_m.rms() * 1e3;
-      j["holdout_max_mm"] = scores->translation_m.max() * 1e3;
+    if (scores) {
+      j["holdout_rms_mm"] = mm(scores->translation_m.rms());
+      j["holdout_max_mm"] = mm(scores->translation_m.max());
       j["rotation_rms_deg"] = scores->rotation_rad.rms() * kRadToDeg;
     }
     return j;
   };
+  const Eigen::AngleAxisd ring_rotation(truth.X_realized_ring.linear());
+  const Eigen::AngleAxisd helmet_rotation(truth.X_helmet_realized.linear());
   nlohmann::ordered_json calibration = {
-      {"status", std::string(estimator::ToString(fixed.status))},
-      {"message", fixed.message},
+      {"model", "contact"},
+      {"status", std::string(estimator::ToString(contact.status))},
+      {"message", contact.message},
       {"parameters", parameters},
-      {"free_parameters", fixed.identifiability.parameters},
-      {"rank", fixed.identifiability.rank},
-      {"condition_number", fixed.identifiability.condition_number},
-      {"all_parameters", fixed.identifiability.all_parameters},
-      {"all_rank", fixed.identifiability.all_rank},
-      {"gauge_freedoms", null_space(fixed.identifiability.gauge_freedoms)},
-      {"unidentifiable", null_space(fixed.identifiability.free_null_space)},
-      {"residual_rms_mm", fixed.residual_rms_m * 1e3},
-      {"residual_max_mm", fixed.residual_max_m * 1e3},
-      {"initial_residual_rms_mm", fixed.initial_residual_rms_m * 1e3},
-      {"channel_model",
-       {{"status", std::string(estimator::ToString(channel.status))},
-        {"free_parameters", channel.identifiability.parameters},
-        {"rank", channel.identifiability.rank},
-        {"condition_number", channel.identifiability.condition_number},
-        {"residual_rms_mm", channel.residual_rms_m * 1e3}}},
+      {"free_parameters", contact.identifiability.parameters},
+      {"rank", contact.identifiability.rank},
+      {"condition_number", contact.identifiability.condition_number},
+      {"all_parameters", contact.identifiability.all_parameters},
+      {"all_rank", contact.identifiability.all_rank},
+      {"gauge_freedoms", null_space(contact.identifiability.gauge_freedoms)},
+      {"unidentifiable", null_space(contact.identifiability.free_null_space)},
+      {"residual_rms_mm", mm(contact.residual_rms_m)},
+      {"residual_max_mm", mm(contact.residual_max_m)},
+      {"initial_residual_rms_mm", mm(contact.initial_residual_rms_m)},
+      {"fixed_model",
+       {{"status", std::string(estimator::ToString(fixed.status))},
+        {"free_parameters", fixed.identifiability.parameters},
+        {"rank", fixed.identifiability.rank},
+        {"condition_number", fixed.identifiability.condition_number},
+        {"residual_rms_mm", mm(fixed.residual_rms_m)}}},
       {"holdout_poses", holdout.data.pose_count()},
-      {"holdout_rms_mm", rms},
-      {"holdout_max_mm", max},
-      {"rotation_rms_deg", rotation},
-      {"holdout_mean_error_mm", mean_error},
-      {"holdout_offset_removed_rms_mm", offset_removed},
+      {"holdout_rms_mm",
+       per_model([&](const Scored& m) { return mm(m.realized.translation_m.rms()); })},
+      {"holdout_max_mm",
+       per_model([&](const Scored& m) { return mm(m.realized.translation_m.max()); })},
+      {"rotation_rms_deg",
+       per_model([&](const Scored& m) { return m.realized.rotation_rad.rms() * kRadToDeg; })},
+      {"holdout_mean_error_mm",
+       per_model([&](const Scored& m) { return vector_mm(m.realized.MeanError()); })},
+      {"holdout_offset_removed_rms_mm",
+       per_model([&](const Scored& m) { return mm(m.realized.OffsetRemovedRms()); })},
+      {"body_frames",
+       {{"holdout_rms_mm",
+         per_model([&](const Scored& m) { return mm(m.body.translation_m.rms()); })},
+        {"holdout_max_mm",
+         per_model([&](const Scored& m) { return mm(m.body.translation_m.max()); })},
+        {"rotation_rms_deg",
+         per_model([&](const Scored& m) { return m.body.rotation_rad.rms() * kRadToDeg; })},
+        {"holdout_mean_error_mm",
+         per_model([&](const Scored& m) { return vector_mm(m.body.MeanError()); })}}},
+      {"realized_frames",
+       {{"ring_translation_mm", vector_mm(truth.X_realized_ring.translation())},
+        {"ring_rotation_deg", ring_rotation.angle() * kRadToDeg},
+        {"helmet_translation_mm", vector_mm(truth.X_helmet_realized.translation())},
+        {"helmet_rotation_deg", helmet_rotation.angle() * kRadToDeg}}},
       {"recovery",
        {{"compared", compared}, {"within_1sd", within_1sd}, {"within_3sd", within_3sd}}},
       {"pose_sets",
        {{"index",
          "smallest singular value of the column-scaled identification Jacobian per "
          "sqrt(pose); selection: greedy D-optimal"},
-        {"published",
-         set_json(published_index, fixed_published, published_scores ? &*published_scores : nullptr,
-                  published_run.data.pose_count())},
-        {"designed", set_json(designed_index, fixed, best, designed_run.data.pose_count())}}},
+        {"published", set_json(published_index, contact_published, published_scores,
+                               published_run.data.pose_count())},
+        {"designed_same_count", set_json(designed_same_index, contact_same, same_scores,
+                                         designed_same_run.data.pose_count())},
+        {"designed",
+         set_json(designed_index, contact, best ? std::optional(best->realized) : std::nullopt,
+                  designed_run.data.pose_count())}}},
       {"target", target},
   };
   const double wall_time_s =
@@ -536,37 +637,41 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
 
   fmt::print(out,
-             "calibration '{}': {} free parameters, rank {}, condition number {:.3g}, "
-             "fit residual RMS {:.4f} mm ({})\n",
-             scenario.name, fixed.identifiability.parameters, fixed.identifiability.rank,
-             fixed.identifiability.condition_number, fixed.residual_rms_m * 1e3,
-             estimator::ToString(fixed.status));
-  fmt::print(out, "held-out poses: {}\n{:<26} {:>8} {:>8} {:>13} {:>17}\n",
-             holdout.data.pose_count(), "model", "rms_mm", "max_mm", "rotation_deg",
-             "offset_removed_mm");
-  for (const auto& [name, s] : models) {
-    fmt::print(out, "{:<26} {:>8.4f} {:>8.4f} {:>13.4f} {:>17.4f}\n", name,
-               s.translation_m.rms() * 1e3, s.translation_m.max() * 1e3,
-               s.rotation_rad.rms() * kRadToDeg, s.OffsetRemovedRms() * 1e3);
+             "calibration '{}' (contact model): {} free parameters, rank {}, condition number "
+             "{:.3g}, fit residual RMS {:.4f} mm ({})\n",
+             scenario.name, contact.identifiability.parameters, contact.identifiability.rank,
+             contact.identifiability.condition_number, mm(contact.residual_rms_m),
+             estimator::ToString(contact.status));
+  fmt::print(out, "held-out poses: {} (realized frames; body frames in the last two columns)\n",
+             holdout.data.pose_count());
+  fmt::print(out, "{:<28} {:>8} {:>8} {:>13} {:>12} {:>13}\n", "model", "rms_mm", "max_mm",
+             "rotation_deg", "body_rms_mm", "body_rot_deg");
+  for (const auto& m : models) {
+    fmt::print(out, "{:<28} {:>8.4f} {:>8.4f} {:>13.4f} {:>12.4f} {:>13.4f}\n", m.name,
+               mm(m.realized.translation_m.rms()), mm(m.realized.translation_m.max()),
+               m.realized.rotation_rad.rms() * kRadToDeg, mm(m.body.translation_m.rms()),
+               m.body.rotation_rad.rms() * kRadToDeg);
   }
-  fmt::print(out,
-             "pose sets: published {} poses (min sv {:.4g}, cond {:.4g}), designed {} poses "
-             "(min sv {:.4g}, cond {:.4g})\n",
-             published_run.data.pose_count(), published_index.min_singular_value,
-             published_index.condition_number, designed_run.data.pose_count(),
-             designed_index.min_singular_value, designed_index.condition_number);
-  if (published_scores) {
-    fmt::print(out,
-               "held-out after calibrating on the published set: rms {:.4f} mm, rotation "
-               "{:.4f} deg\n",
-               published_scores->translation_m.rms() * 1e3,
-               published_scores->rotation_rad.rms() * kRadToDeg);
-  }
+  const auto print_set = [&](const char* name, const estimator::Observability& index,
+                             const std::optional<Scores>& scores, int poses) {
+    fmt::print(out, "pose set {:<20} {:>4} poses, min sv {:.4g}, cond {:.4g}", name, poses,
+               index.min_singular_value, index.condition_number);
+    if (scores) {
+      fmt::print(out, "; held-out rms {:.4f} mm, rotation {:.4f} deg",
+                 mm(scores->translation_m.rms()), scores->rotation_rad.rms() * kRadToDeg);
+    }
+    fmt::print(out, "\n");
+  };
+  print_set("published", published_index, published_scores, published_run.data.pose_count());
+  print_set("designed_same_count", designed_same_index, same_scores,
+            designed_same_run.data.pose_count());
+  print_set("designed", designed_index, best ? std::optional(best->realized) : std::nullopt,
+            designed_run.data.pose_count());
   fmt::print(err, "pettwin run: calibration in {:.1f} s; results in {}\n", wall_time_s,
              dir.string());
-  if (!fixed.ok()) {
-    fmt::print(err, "pettwin run: calibration {}: {}\n", estimator::ToString(fixed.status),
-               fixed.message);
+  if (!contact.ok()) {
+    fmt::print(err, "pettwin run: calibration {}: {}\n", estimator::ToString(contact.status),
+               contact.message);
     return kExitNotConverged;
   }
   return kExitOk;

@@ -237,8 +237,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   calibrate_cmd->add_option("--rig", calibrate_rig,
                             "Starting rig geometry (default: models/rig_nominal.yaml)");
   calibrate_cmd
-      ->add_option("--model", calibrate.model, "Exit-point model: fixed (default) or channel")
-      ->check(CLI::IsMember({"fixed", "channel"}));
+      ->add_option("--model", calibrate.model,
+                   "Exit-point model: contact (the default where the rig file has channels) or "
+                   "fixed (the default otherwise)")
+      ->check(CLI::IsMember({"fixed", "contact"}));
   calibrate_cmd->add_option("--loss", calibrate.loss, "Robust loss: none (default), huber, cauchy")
       ->check(CLI::IsMember({"none", "huber", "cauchy"}));
   calibrate_cmd
@@ -250,8 +252,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
                             "scenario's string_offset_mm (3)");
   calibrate_cmd->add_flag("--no-scale-error", calibrate.no_scale_error,
                           "Trust the robot's scale (do not fit its scale error)");
-  calibrate_cmd->add_flag("--no-tcp-z", calibrate.no_tcp_z,
-                          "Trust the robot's TCP setting along tool z (do not fit it)");
+  calibrate_cmd->add_flag("--no-tcp", calibrate.no_tcp,
+                          "Trust the robot's TCP setting: the helmet frame is the TCP frame (do "
+                          "not fit the TCP transform)");
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {

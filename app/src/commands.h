@@ -95,12 +95,12 @@ struct CalibrateOptions {
   std::filesystem::path data;   // the recorded data (CSV)
   std::filesystem::path out;    // the rig file to write
   std::filesystem::path rig;    // the starting geometry; empty: the shipped nominal rig
-  std::string model = "fixed";  // fixed | channel
+  std::string model;  // fixed | contact; empty: contact where the rig file has channels
   std::string loss = "none";    // none | huber | cauchy
   double loss_scale_mm = 0.02;
   double common_offset_mm = 3;  // the constant offset the written length offsets assume
   bool no_scale_error = false;  // do not fit the robot's scale error
-  bool no_tcp_z = false;        // do not fit the TCP offset along tool z
+  bool no_tcp = false;          // the helmet frame is the robot's TCP frame as set
 };
 
 // The scenario a run would use: the file or the built-in default, with --set and the video

@@ -107,7 +107,7 @@ std::vector<std::string> EmulatedHardwareNames() {
 int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostream& err) {
   if (options.board == "ur") return EmulateUr(options, out, err);
   const Scenario scenario = ResolveScenario(options.scenario);
-  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  const estimator::RigGeometry rig = LoadEstimatorRig(scenario);
   sim::FpgaEmulatorOptions board = options.emulator;
   const auto code = HardwareCodes().find(options.hardware);
   if (code == HardwareCodes().end()) {

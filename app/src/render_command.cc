@@ -33,7 +33,7 @@ void CheckPngPath(const std::filesystem::path& path) {
 int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream& err) {
   // Everything is checked before the run starts; the still is written only once it exists.
   const Scenario scenario = ResolveScenario(options.scenario);
-  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  const estimator::RigGeometry rig = LoadEstimatorRig(scenario);
   if (scenario.kind == ScenarioKind::kIdealRigSweep) {
     throw ScenarioError("kind ideal_rig_sweep has no twin to render");
   }

@@ -147,7 +147,7 @@ sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator:
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) {
   // Everything the run reads is checked before anything is written.
   const Scenario scenario = ResolveScenario(options);
-  const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  const estimator::RigGeometry rig = LoadEstimatorRig(scenario);
   std::optional<HeadMotion> motion;
   if (IsWalkKind(scenario.kind)) motion = LoadHeadMotion(scenario);
   const HardwareSpec spec = ParseHardware(options.backend, options.robot);

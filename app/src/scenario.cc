@@ -466,6 +466,20 @@ std::filesystem::path RigPath(const Scenario& scenario) {
   return scenario.rig.empty() ? ShippedRigPath() : scenario.rig;
 }
 
+estimator::RigGeometry LoadEstimatorRig(const Scenario& scenario) {
+  const std::filesystem::path path = RigPath(scenario);
+  estimator::RigGeometry rig = estimator::LoadRigGeometry(path);
+  if (rig.calibration &&
+      std::abs(rig.calibration->common_offset_mm - scenario.string_offset_mm) > 1e-9) {
+    throw ScenarioError(fmt::format(
+        "rig: {}: calibrated for string_offset_mm {} (calibration.common_offset_mm), the scenario "
+        "sets {}; add --set string_offset_mm={}",
+        path.string(), rig.calibration->common_offset_mm, scenario.string_offset_mm,
+        rig.calibration->common_offset_mm));
+  }
+  return rig;
+}
+
 bool IsWalkKind(ScenarioKind kind) {
   return kind == ScenarioKind::kWalk || kind == ScenarioKind::kHilLoopback;
 }

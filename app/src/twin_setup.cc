@@ -51,6 +51,17 @@ sim::ChannelParams Channel(const Scenario& s) {
   return channel;
 }
 
+estimator::GuideChannels DrawnChannels(const Scenario& s) {
+  const sim::ChannelParams c = Channel(s);
+  estimator::GuideChannels g;
+  g.bore_clearance_m = c.channel_clearance_m();
+  g.plate_thickness_m = c.plate_thickness_m;
+  g.spool_distance_m = c.spool_distance_m;
+  g.spool_tilt_rad = c.encoder_tilt_rad;
+  g.eyelet_clearance_m = c.helmet_clearance_m;
+  return g;
+}
+
 sim::AsBuiltTolerances Tolerances(const Scenario& s) {
   sim::AsBuiltTolerances tolerances;
   tolerances.base_point_m = s.base_tolerance_mm * 1e-3;

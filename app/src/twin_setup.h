@@ -30,6 +30,8 @@ std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
 
 sim::ChannelParams Channel(const Scenario& scenario);
 sim::AsBuiltTolerances Tolerances(const Scenario& scenario);
+// The guide channels as the scenario draws them (no as-built errors): what an estimator may know.
+estimator::GuideChannels DrawnChannels(const Scenario& scenario);
 // The encoder on each string, with the seed's first-index positions and counter phases.
 std::vector<sim::EncoderModelParams> Encoders(const Scenario& scenario, int strings);
 

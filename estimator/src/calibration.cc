@@ -11,6 +11,7 @@
 
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/string_path.h"
 
 namespace pettwin::estimator {
 namespace {
@@ -20,15 +21,16 @@ constexpr double kPi = 3.14159265358979323846;
 // Where each parameter sits in the full parameter vector theta.
 struct Layout {
   int n = 0;
-  bool channel = false;
+  bool contact = false;
   int b(int i) const { return 3 * i; }
   int h(int i) const { return 3 * n + 3 * i; }
   int o(int i) const { return 6 * n + i; }
-  int reg() const { return 7 * n; }  // twist increment of X_ring_base: [dp, dtheta], ring frame
-  int tcp() const { return 7 * n + 6; }
-  int scale() const { return 7 * n + 9; }
-  int q(int i) const { return 7 * n + 10 + 3 * i; }
-  int size() const { return 7 * n + 10 + (channel ? 3 * n : 0); }
+  int reg() const { return 7 * n; }      // twist increment of X_ring_base: [dp, dtheta], ring frame
+  int tcp() const { return 7 * n + 6; }  // [translation, rotation increment], tool frame
+  int scale() const { return 7 * n + 12; }
+  int bore() const { return 7 * n + 13; }  // the contact model's clearances
+  int eyelet() const { return 7 * n + 14; }
+  int size() const { return 7 * n + 13 + (contact ? 2 : 0); }
 };
 
 std::vector<std::string> ParameterNames(const Layout& L, const std::vector<int>& ids) {
@@ -39,7 +41,6 @@ std::vector<std::string> ParameterNames(const Layout& L, const std::vector<int>&
     for (int k = 0; k < 3; ++k) {
       names[L.b(i) + k] = "B" + id + "." + axes[k];
       names[L.h(i) + k] = "H" + id + "." + axes[k];
-      if (L.channel) names[L.q(i) + k] = "channel" + id + ".q" + std::to_string(k);
     }
     names[L.o(i)] = "offset" + id;
   }
@@ -47,8 +48,13 @@ std::vector<std::string> ParameterNames(const Layout& L, const std::vector<int>&
     names[L.reg() + k] = std::string("registration.") + axes[k];
     names[L.reg() + 3 + k] = std::string("registration.r") + axes[k];
     names[L.tcp() + k] = std::string("tcp.") + axes[k];
+    names[L.tcp() + 3 + k] = std::string("tcp.r") + axes[k];
   }
   names[L.scale()] = "scale_error";
+  if (L.contact) {
+    names[L.bore()] = "bore_clearance";
+    names[L.eyelet()] = "eyelet_clearance";
+  }
   return names;
 }
 
@@ -59,9 +65,10 @@ std::string GroupOf(const Layout& L, int j) {
   if (j < 7 * L.n) return "length offsets";
   if (j < L.reg() + 3) return "registration translation";
   if (j < L.reg() + 6) return "registration rotation";
-  if (j < L.scale()) return "TCP offset";
+  if (j < L.tcp() + 3) return "TCP translation";
+  if (j < L.scale()) return "TCP rotation";
   if (j == L.scale()) return "scale error";
-  return "channel terms";
+  return "clearances";
 }
 
 Eigen::VectorXd ThetaOf(const RigModel& m, const Layout& L) {
@@ -70,45 +77,66 @@ Eigen::VectorXd ThetaOf(const RigModel& m, const Layout& L) {
     theta.segment<3>(L.b(i)) = m.strings[i].p_ring_B;
     theta.segment<3>(L.h(i)) = m.strings[i].p_helmet_H;
     theta[L.o(i)] = m.strings[i].offset_m;
-    if (L.channel) theta.segment<3>(L.q(i)) = m.strings[i].channel_q;
   }
-  theta.segment<3>(L.tcp()) = m.p_tool_tcp;
+  theta.segment<3>(L.tcp()) = m.X_tool_helmet.translation();
   theta[L.scale()] = m.scale_error;
+  if (L.contact) {
+    theta[L.bore()] = m.channels->bore_clearance_m;
+    theta[L.eyelet()] = m.channels->eyelet_clearance_m;
+  }
   return theta;
 }
 
-// The model at theta; `base` gives the registration the increment applies to and the fixed
-// channel bases and scale centre.
+// The model at theta; `base` gives the registration the increment applies to, the channels'
+// fixed geometry and the scale centre.
 RigModel ModelOf(const Eigen::VectorXd& theta, const RigModel& base, const Layout& L) {
   RigModel m = base;
   for (int i = 0; i < L.n; ++i) {
     m.strings[i].p_ring_B = theta.segment<3>(L.b(i));
     m.strings[i].p_helmet_H = theta.segment<3>(L.h(i));
     m.strings[i].offset_m = theta[L.o(i)];
-    m.strings[i].channel_q.setZero();
-    if (L.channel) m.strings[i].channel_q = theta.segment<3>(L.q(i));
   }
   m.X_ring_base = ApplyTwist(base.X_ring_base, theta.segment<6>(L.reg()));
-  m.p_tool_tcp = theta.segment<3>(L.tcp());
+  m.X_tool_helmet.translation() = theta.segment<3>(L.tcp());
+  m.X_tool_helmet.linear() =
+      base.X_tool_helmet.linear() * RotationFromVector(theta.segment<3>(L.tcp() + 3));
   m.scale_error = theta[L.scale()];
+  if (L.contact) {
+    m.channels->bore_clearance_m = theta[L.bore()];
+    m.channels->eyelet_clearance_m = theta[L.eyelet()];
+  }
   return m;
 }
 
-// Length of string s to the helmet point x (ring frame) and d(length)/dx in *w.
-double LengthAndDirection(const StringModel& s, const Eigen::Vector3d& x, Eigen::Vector3d* w,
-                          Eigen::Vector3d* channel_features) {
-  const Eigen::Vector3d d = x - s.p_ring_B;
-  const double length = d.norm();
-  const Eigen::Vector3d u = d / length;
-  const double t1 = s.e1.dot(u);
-  const double t2 = s.e2.dot(u);
-  const Eigen::Vector3d& q = s.channel_q;
-  *channel_features = Eigen::Vector3d(t1 * t1, t1 * t2, t2 * t2);
-  const double dt1 = 2 * q[0] * t1 + q[1] * t2;
-  const double dt2 = q[1] * t1 + 2 * q[2] * t2;
-  const Eigen::Vector3d g = dt1 * s.e1 + dt2 * s.e2;
-  *w = u + (g - u * u.dot(g)) / length;
-  return length + q.dot(*channel_features);
+// A string's predicted reading at a helmet pose in the ring frame, with what its derivatives
+// need: the free span's direction and the measuring end in the helmet frame (H itself for the
+// fixed model, where the reading is the centre-to-centre length).
+struct Prediction {
+  double reading = 0;
+  Eigen::Vector3d u = Eigen::Vector3d::Zero();
+  Eigen::Vector3d p_helmet_end = Eigen::Vector3d::Zero();
+  double d_bore_clearance = 0;
+  double d_eyelet_clearance = 0;
+};
+
+Prediction Predict(const RigModel& m, int i, const Eigen::Isometry3d& X_ring_helmet) {
+  const StringModel& s = m.strings[i];
+  Prediction p;
+  if (m.channels) {
+    const StringPath path = SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H),
+                                            s.p_helmet_H, X_ring_helmet, *m.channels);
+    p.reading = path.reading_m;
+    p.u = path.u;
+    p.p_helmet_end = path.p_helmet_end;
+    p.d_bore_clearance = path.d_bore_clearance;
+    p.d_eyelet_clearance = path.d_eyelet_clearance;
+    return p;
+  }
+  const Eigen::Vector3d d = X_ring_helmet * s.p_helmet_H - s.p_ring_B;
+  p.reading = d.norm();
+  p.u = d / p.reading;
+  p.p_helmet_end = s.p_helmet_H;
+  return p;
 }
 
 Eigen::Isometry3d ScaledTcp(const RigModel& m, const Eigen::Isometry3d& X_base_tcp) {
@@ -119,32 +147,38 @@ Eigen::Isometry3d ScaledTcp(const RigModel& m, const Eigen::Isometry3d& X_base_t
 }
 
 // Predicted length of string i at a reported TCP pose, and its gradient by theta (sparse).
+// The path's derivatives by the geometry are those of a straight string from the exit point to
+// the measuring end (the envelope theorem, string_path.h).
 double PredictWithGradient(const RigModel& m, const Layout& L, const Eigen::Isometry3d& X_base_tcp,
                            int i, std::vector<std::pair<int, double>>* gradient) {
-  const StringModel& s = m.strings[i];
   const Eigen::Isometry3d X_tool = ScaledTcp(m, X_base_tcp);
-  const Eigen::Vector3d q_base = X_tool * (s.p_helmet_H + m.p_tool_tcp);
-  const Eigen::Vector3d y = m.X_ring_base.linear() * q_base;
-  const Eigen::Vector3d x = y + m.X_ring_base.translation();
-  Eigen::Vector3d w;
-  Eigen::Vector3d features;
-  const double predicted = LengthAndDirection(s, x, &w, &features);
+  const Prediction p = Predict(m, i, m.X_ring_base * X_tool * m.X_tool_helmet);
   if (gradient != nullptr) {
     gradient->clear();
-    const Eigen::Vector3d dh = (m.X_ring_base.linear() * X_tool.linear()).transpose() * w;
-    const Eigen::Vector3d dtheta = y.cross(w);
+    const Eigen::Vector3d& u = p.u;
+    const Eigen::Vector3d y =
+        m.X_ring_base.linear() * (X_tool * (m.X_tool_helmet * p.p_helmet_end));
+    // By the measuring end in the tool frame, and in the helmet frame.
+    const Eigen::Vector3d d_tool = (m.X_ring_base.linear() * X_tool.linear()).transpose() * u;
+    const Eigen::Vector3d dh = m.X_tool_helmet.linear().transpose() * d_tool;
+    const Eigen::Vector3d d_tcp_rotation = p.p_helmet_end.cross(dh);
+    const Eigen::Vector3d dtheta = y.cross(u);
     for (int k = 0; k < 3; ++k) {
-      gradient->emplace_back(L.b(i) + k, -w[k]);
+      gradient->emplace_back(L.b(i) + k, -u[k]);
       gradient->emplace_back(L.h(i) + k, dh[k]);
-      gradient->emplace_back(L.tcp() + k, dh[k]);
-      gradient->emplace_back(L.reg() + k, w[k]);
+      gradient->emplace_back(L.tcp() + k, d_tool[k]);
+      gradient->emplace_back(L.tcp() + 3 + k, d_tcp_rotation[k]);
+      gradient->emplace_back(L.reg() + k, u[k]);
       gradient->emplace_back(L.reg() + 3 + k, dtheta[k]);
-      if (L.channel) gradient->emplace_back(L.q(i) + k, features[k]);
     }
-    gradient->emplace_back(L.scale(), w.dot(m.X_ring_base.linear() *
+    gradient->emplace_back(L.scale(), u.dot(m.X_ring_base.linear() *
                                             (X_base_tcp.translation() - m.scale_centre_base_m)));
+    if (L.contact) {
+      gradient->emplace_back(L.bore(), p.d_bore_clearance);
+      gradient->emplace_back(L.eyelet(), p.d_eyelet_clearance);
+    }
   }
-  return predicted;
+  return p.reading;
 }
 
 // Rows of the identification Jacobian d(residual)/d(theta), residual = measured - predicted.
@@ -164,9 +198,25 @@ Eigen::MatrixXd FullJacobian(const RigModel& m, const Layout& L,
   return J;
 }
 
+// The rows of a frame gauge on a point set: the points keep the drawing's mean position and
+// mean orientation (sum of deviations = 0, sum of p x deviation = 0).
+void FrameGauge(int first, int n, const std::vector<Eigen::Vector3d>& drawing, int size,
+                std::vector<Eigen::VectorXd>* rows) {
+  for (int k = 0; k < 3; ++k) {
+    Eigen::VectorXd translation = Eigen::VectorXd::Zero(size);
+    Eigen::VectorXd rotation = Eigen::VectorXd::Zero(size);
+    for (int i = 0; i < n; ++i) {
+      translation[first + 3 * i + k] = 1;
+      rotation.segment<3>(first + 3 * i) = Eigen::Vector3d::Unit(k).cross(drawing[i]);
+    }
+    rows->push_back(translation);
+    rows->push_back(rotation);
+  }
+}
+
 // Orthonormal basis of the parameter directions the fit may move: the fixed parameters and the
 // gauge constraints (docs/calibration.md) removed.
-Eigen::MatrixXd FreeBasis(const Layout& L, const std::vector<Eigen::Vector3d>& drawing_base,
+Eigen::MatrixXd FreeBasis(const Layout& L, const RigModel& drawing,
                           const CalibrationOptions& options) {
   std::vector<Eigen::VectorXd> rows;
   const auto unit = [&](int j) {
@@ -174,33 +224,26 @@ Eigen::MatrixXd FreeBasis(const Layout& L, const std::vector<Eigen::Vector3d>& d
     r[j] = 1;
     rows.push_back(r);
   };
-  // Ring frame: the base points keep the drawing's mean position and mean orientation; the
-  // registration carries the rest.
-  for (int k = 0; k < 3; ++k) {
-    Eigen::VectorXd translation = Eigen::VectorXd::Zero(L.size());
-    Eigen::VectorXd rotation = Eigen::VectorXd::Zero(L.size());
-    for (int i = 0; i < L.n; ++i) {
-      translation[L.b(i) + k] = 1;
-      Eigen::Matrix3d cross;
-      const Eigen::Vector3d& b = drawing_base[i];
-      cross << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
-      rotation.segment<3>(L.b(i)) = cross.row(k).transpose();
-    }
-    rows.push_back(translation);
-    rows.push_back(rotation);
+  std::vector<Eigen::Vector3d> base;
+  std::vector<Eigen::Vector3d> helmet;
+  for (const auto& s : drawing.strings) {
+    base.push_back(s.p_ring_B);
+    helmet.push_back(s.p_helmet_H);
   }
-  // Helmet frame: the robot's TCP setting fixes x and y; along tool z the TCP offset and the
-  // helmet points' mean z cannot be told apart, so the helmet points keep the drawing's mean z.
-  unit(L.tcp() + 0);
-  unit(L.tcp() + 1);
-  if (options.fit_tcp_z) {
-    Eigen::VectorXd mean_z = Eigen::VectorXd::Zero(L.size());
-    for (int i = 0; i < L.n; ++i) mean_z[L.h(i) + 2] = 1;
-    rows.push_back(mean_z);
+  // Ring frame: the channels realize it; the registration carries the rest.
+  FrameGauge(L.b(0), L.n, base, L.size(), &rows);
+  if (options.fit_tcp) {
+    // Helmet frame: the eyelets realize it; the TCP transform carries the rest.
+    FrameGauge(L.h(0), L.n, helmet, L.size(), &rows);
   } else {
-    unit(L.tcp() + 2);
+    // The helmet frame is the robot's TCP frame as set.
+    for (int k = 0; k < 6; ++k) unit(L.tcp() + k);
   }
   if (!options.fit_scale_error) unit(L.scale());
+  if (L.contact && !options.fit_clearances) {
+    unit(L.bore());
+    unit(L.eyelet());
+  }
   Eigen::MatrixXd A(static_cast<Eigen::Index>(rows.size()), L.size());
   for (std::size_t r = 0; r < rows.size(); ++r) {
     A.row(static_cast<Eigen::Index>(r)) = rows[r].transpose().normalized();
@@ -283,7 +326,7 @@ Identifiability ComputeIdentifiability(const RigModel& m, const Layout& L,
   const char* axes[3] = {"x", "y", "z"};
   const double scale = J.norm() / std::sqrt(static_cast<double>(L.size()));
   int named = 0;
-  for (int kind = 0; kind < 3; ++kind) {
+  for (int kind = 0; kind < 4; ++kind) {
     for (int k = 0; k < 3; ++k) {
       Eigen::VectorXd v = Eigen::VectorXd::Zero(L.size());
       const Eigen::Vector3d e = Eigen::Vector3d::Unit(k);
@@ -299,11 +342,16 @@ Identifiability ComputeIdentifiability(const RigModel& m, const Layout& L,
         v.segment<3>(L.reg() + 3) = e;
         description = std::string("ring frame rotation about ") + axes[k] +
                       ": all base points + registration";
-      } else {  // helmet frame translation in the tool frame
+      } else if (kind == 2) {  // helmet frame translation
         for (int i = 0; i < L.n; ++i) v.segment<3>(L.h(i)) = e;
-        v.segment<3>(L.tcp()) = -e;
-        description = std::string("helmet frame translation along tool ") + axes[k] +
-                      ": all helmet points - TCP offset";
+        v.segment<3>(L.tcp()) = -(m.X_tool_helmet.linear() * e);
+        description = std::string("helmet frame translation along ") + axes[k] +
+                      ": all helmet points - TCP translation";
+      } else {  // helmet frame rotation about the helmet origin
+        for (int i = 0; i < L.n; ++i) v.segment<3>(L.h(i)) = e.cross(m.strings[i].p_helmet_H);
+        v.segment<3>(L.tcp() + 3) = -e;
+        description = std::string("helmet frame rotation about ") + axes[k] +
+                      ": all helmet points - TCP rotation";
       }
       if ((J * v).norm() > 1e-6 * scale * v.norm()) continue;
       ++named;
@@ -407,20 +455,14 @@ double ResidualStats(const RigModel& m, const Layout& L, const CalibrationData& 
 Layout LayoutFor(int strings, const CalibrationOptions& options) {
   Layout L;
   L.n = strings;
-  L.channel = options.model == ExitPointModel::kChannel;
+  L.contact = options.model == ExitPointModel::kContact;
   return L;
-}
-
-std::vector<Eigen::Vector3d> BasePoints(const RigModel& m) {
-  std::vector<Eigen::Vector3d> points;
-  for (const auto& s : m.strings) points.push_back(s.p_ring_B);
-  return points;
 }
 
 }  // namespace
 
 std::string_view ToString(ExitPointModel model) {
-  return model == ExitPointModel::kFixed ? "fixed" : "channel";
+  return model == ExitPointModel::kFixed ? "fixed" : "contact";
 }
 
 std::string_view ToString(RobustLoss loss) {
@@ -450,41 +492,11 @@ std::string_view ToString(CalibrationStatus status) {
 }
 
 double RigModel::PredictLength(int i, const Eigen::Isometry3d& X_ring_helmet) const {
-  Eigen::Vector3d w;
-  Eigen::Vector3d features;
-  return LengthAndDirection(strings[i], X_ring_helmet * strings[i].p_helmet_H, &w, &features);
+  return Predict(*this, i, X_ring_helmet).reading;
 }
 
 Eigen::Isometry3d RigModel::HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const {
-  return X_ring_base * ScaledTcp(*this, X_base_tcp_reported) * Eigen::Translation3d(p_tool_tcp);
-}
-
-bool SolvePose(const RigModel& model, const StringVector& lengths_m,
-               const Eigen::Isometry3d& initial_guess, Eigen::Isometry3d* X_ring_helmet) {
-  const int n = static_cast<int>(model.strings.size());
-  Eigen::Isometry3d X = initial_guess;
-  for (int iteration = 0; iteration < 30; ++iteration) {
-    Eigen::MatrixXd J(n, 6);
-    Eigen::VectorXd r(n);
-    for (int i = 0; i < n; ++i) {
-      const StringModel& s = model.strings[i];
-      const Eigen::Vector3d arm = X.linear() * s.p_helmet_H;
-      Eigen::Vector3d w;
-      Eigen::Vector3d features;
-      r[i] = lengths_m[i] - LengthAndDirection(s, arm + X.translation(), &w, &features);
-      J.row(i).head<3>() = w.transpose();
-      J.row(i).tail<3>() = arm.cross(w).transpose();
-    }
-    const Vector6d step = J.colPivHouseholderQr().solve(r);
-    if (!step.allFinite()) return false;
-    X = ApplyTwist(X, step);
-    if (step.head<3>().norm() < 1e-10 && step.tail<3>().norm() < 1e-9) {
-      *X_ring_helmet = X;
-      return true;
-    }
-  }
-  *X_ring_helmet = X;
-  return false;
+  return X_ring_base * ScaledTcp(*this, X_base_tcp_reported) * X_tool_helmet;
 }
 
 RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_base) {
@@ -493,12 +505,9 @@ RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_ba
     StringModel s;
     s.p_ring_B = a.p_ring_B;
     s.p_helmet_H = a.p_helmet_H;
-    // The channel terms' basis: perpendicular to the string's direction at the nominal pose.
-    const Eigen::Vector3d u0 = (a.p_helmet_H - a.p_ring_B).normalized();
-    s.e1 = Eigen::Vector3d::UnitZ().cross(u0).normalized();
-    s.e2 = u0.cross(s.e1);
     m.strings.push_back(s);
   }
+  m.channels = rig.channels;
   m.X_ring_base = X_ring_base;
   return m;
 }
@@ -541,15 +550,22 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
       return result;
     }
   }
+  if (options.model == ExitPointModel::kContact && !rig.channels) {
+    result.message = "the contact model needs the rig file's channels: block";
+    return result;
+  }
   const Layout L = LayoutFor(n, options);
   const std::vector<std::string> names = ParameterNames(L, data.string_ids);
   FitState state;
   state.data = &data;
   state.layout = L;
-  state.base = InitialModel(rig, data, options.common_offset_m);
+  // The fixed model is the estimator without channels: it starts from that estimator.
+  RigGeometry start = rig;
+  if (!L.contact) start.channels.reset();
+  state.base = InitialModel(start, data, options.common_offset_m);
   const RigModel initial = state.base;
   state.theta0 = ThetaOf(state.base, L);
-  state.N = FreeBasis(L, BasePoints(initial), options);
+  state.N = FreeBasis(L, initial, options);
   double max_abs = 0;
   result.initial_residual_rms_m = ResidualStats(initial, L, data, &max_abs);
   result.residuals = data.pose_count() * n;
@@ -565,46 +581,63 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
     return result;
   }
 
-  // Levenberg-Marquardt from the initial model; after each solve the registration increment
-  // is folded into the base pose so the final Jacobian is exact at the solution.
-  bool converged = false;
-  for (int outer = 0; outer < 4; ++outer) {
-    std::vector<double> z(static_cast<std::size_t>(state.N.cols()), 0.0);
-    ceres::Problem::Options problem_options;
-    ceres::Problem problem(problem_options);
-    for (int k = 0; k < data.pose_count(); ++k) {
-      for (int i = 0; i < n; ++i) {
-        ceres::LossFunction* loss = nullptr;
-        if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale_m);
-        if (options.loss == RobustLoss::kCauchy) loss = new ceres::CauchyLoss(options.loss_scale_m);
-        problem.AddResidualBlock(new StringResidual(&state, k, i), loss, z.data());
+  // Levenberg-Marquardt from the initial model; after each solve the rotation increments are
+  // folded into their base poses so the final Jacobian is exact at the solution.
+  const auto fit = [&]() {
+    bool converged = false;
+    for (int outer = 0; outer < 4; ++outer) {
+      std::vector<double> z(static_cast<std::size_t>(state.N.cols()), 0.0);
+      ceres::Problem::Options problem_options;
+      ceres::Problem problem(problem_options);
+      for (int k = 0; k < data.pose_count(); ++k) {
+        for (int i = 0; i < n; ++i) {
+          ceres::LossFunction* loss = nullptr;
+          if (options.loss == RobustLoss::kHuber) loss = new ceres::HuberLoss(options.loss_scale_m);
+          if (options.loss == RobustLoss::kCauchy)
+            loss = new ceres::CauchyLoss(options.loss_scale_m);
+          problem.AddResidualBlock(new StringResidual(&state, k, i), loss, z.data());
+        }
       }
+      ceres::Solver::Options solver_options;
+      solver_options.minimizer_type = ceres::TRUST_REGION;
+      solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
+      solver_options.linear_solver_type = ceres::DENSE_QR;
+      solver_options.max_num_iterations = options.max_iterations;
+      // Relative changes: far below what 1 nm of geometry changes.
+      solver_options.function_tolerance = 1e-12;
+      solver_options.parameter_tolerance = 1e-12;
+      solver_options.gradient_tolerance = 1e-14;
+      solver_options.num_threads = 1;
+      solver_options.logging_type = ceres::SILENT;
+      ceres::Solver::Summary summary;
+      ceres::Solve(solver_options, &problem, &summary);
+      result.iterations += static_cast<int>(summary.iterations.size());
+      const Eigen::Map<const Eigen::VectorXd> zv(z.data(), static_cast<Eigen::Index>(z.size()));
+      const Eigen::VectorXd theta = state.theta0 + state.N * zv;
+      const RigModel m = ModelOf(theta, state.base, L);
+      const double increment =
+          theta.segment<6>(L.reg()).norm() + theta.segment<3>(L.tcp() + 3).norm();
+      state.base = m;
+      state.theta0 = ThetaOf(m, L);
+      state.cached_z.clear();
+      converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
+      result.message = summary.BriefReport();
+      if (increment < 1e-12 && converged) break;
     }
-    ceres::Solver::Options solver_options;
-    solver_options.minimizer_type = ceres::TRUST_REGION;
-    solver_options.trust_region_strategy_type = ceres::LEVENBERG_MARQUARDT;
-    solver_options.linear_solver_type = ceres::DENSE_QR;
-    solver_options.max_num_iterations = options.max_iterations;
-    // Relative changes: far below what 1 nm of geometry changes.
-    solver_options.function_tolerance = 1e-12;
-    solver_options.parameter_tolerance = 1e-12;
-    solver_options.gradient_tolerance = 1e-14;
-    solver_options.num_threads = 1;
-    solver_options.logging_type = ceres::SILENT;
-    ceres::Solver::Summary summary;
-    ceres::Solve(solver_options, &problem, &summary);
-    result.iterations += static_cast<int>(summary.iterations.size());
-    const Eigen::Map<const Eigen::VectorXd> zv(z.data(), static_cast<Eigen::Index>(z.size()));
-    const Eigen::VectorXd theta = state.theta0 + state.N * zv;
-    const RigModel m = ModelOf(theta, state.base, L);
-    const double increment = theta.segment<6>(L.reg()).norm();
-    state.base = m;
-    state.theta0 = ThetaOf(m, L);
+    return converged;
+  };
+  // The clearances only once the rest is close: from the drawing's far start the first steps
+  // could close a channel, where a clearance has no gradient left.
+  if (L.contact && options.fit_clearances) {
+    CalibrationOptions staged = options;
+    staged.fit_clearances = false;
+    const Eigen::MatrixXd N = state.N;
+    state.N = FreeBasis(L, initial, staged);
+    fit();
+    state.N = N;
     state.cached_z.clear();
-    converged = summary.IsSolutionUsable() && summary.termination_type == ceres::CONVERGENCE;
-    result.message = summary.BriefReport();
-    if (increment < 1e-12 && converged) break;
   }
+  const bool converged = fit();
   result.model = state.base;
   result.residual_rms_m = ResidualStats(result.model, L, data, &result.residual_max_m);
 
@@ -631,6 +664,7 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
   const Eigen::AngleAxisd dR(result.model.X_ring_base.linear() *
                              initial.X_ring_base.linear().transpose());
   registration_increment.tail<3>() = dR.angle() * dR.axis();
+  const Eigen::AngleAxisd tcp_rotation(result.model.X_tool_helmet.linear());
   const Eigen::VectorXd free_weight = state.N.rowwise().squaredNorm();
   for (int j = 0; j < L.size(); ++j) {
     ParameterEstimate p;
@@ -640,6 +674,10 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
     if (j >= L.reg() && j < L.reg() + 6) {
       p.initial = 0;
       p.value = registration_increment[j - L.reg()];
+    }
+    if (j >= L.tcp() + 3 && j < L.tcp() + 6) {
+      p.initial = 0;
+      p.value = tcp_rotation.angle() * tcp_rotation.axis()[j - L.tcp() - 3];
     }
     p.stddev = std::sqrt(std::max(0.0, cov(j, j)));
     p.free = free_weight[j] > 1e-12;
@@ -680,7 +718,6 @@ RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
     for (int k = 0; k < 3; ++k) {
       e.base_sd_mm[k] = sd_mm(L.b(i) + k);
       e.helmet_sd_mm[k] = sd_mm(L.h(i) + k);
-      e.channel_q_mm[k] = m.channel_q[k] * 1e3;
     }
     e.length_offset_sd_mm = sd_mm(L.o(i));
     record.strings.push_back(e);
@@ -690,11 +727,17 @@ RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
     record.registration_mm[k] = result.model.X_ring_base.translation()[k] * 1e3;
     record.registration_deg[k] = rotation.angle() * rotation.axis()[k] * 180.0 / kPi;
   }
-  record.tcp_z_mm = result.model.p_tool_tcp.z() * 1e3;
-  record.tcp_z_sd_mm = sd_mm(L.tcp() + 2);
+  const Eigen::AngleAxisd tcp_rotation(result.model.X_tool_helmet.linear());
+  for (int k = 0; k < 3; ++k) {
+    record.tcp_mm[k] = result.model.X_tool_helmet.translation()[k] * 1e3;
+    record.tcp_sd_mm[k] = sd_mm(L.tcp() + k);
+    record.tcp_deg[k] = tcp_rotation.angle() * tcp_rotation.axis()[k] * 180.0 / kPi;
+  }
   record.scale_error = result.model.scale_error;
   record.scale_error_sd = result.parameters[L.scale()].stddev;
+  if (L.contact) record.clearance_sd_mm = {sd_mm(L.bore()), sd_mm(L.eyelet())};
   RigGeometry calibrated = MakeRigGeometry(rig.name + " (calibrated)", strings);
+  calibrated.channels = result.model.channels;
   calibrated.calibration = record;
   return calibrated;
 }
@@ -717,7 +760,7 @@ Eigen::MatrixXd FreeJacobian(const RigModel& model,
                              const std::vector<Eigen::Isometry3d>& X_base_tcp,
                              const CalibrationOptions& options) {
   const Layout L = LayoutFor(static_cast<int>(model.strings.size()), options);
-  return FullJacobian(model, L, X_base_tcp) * FreeBasis(L, BasePoints(model), options);
+  return FullJacobian(model, L, X_base_tcp) * FreeBasis(L, model, options);
 }
 
 }  // namespace

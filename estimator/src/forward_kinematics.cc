@@ -69,6 +69,11 @@ ForwardKinematics::ForwardKinematics(RigGeometry rig) : rig_(std::move(rig)) {
   const int pairs = n * (n - 1) / 2;
   pair_min_sum_m_.resize(pairs);
   pair_max_diff_m_.resize(pairs);
+  // With guide channels a reading lies below the centre-to-centre length by at most the path's
+  // play: each face and the eyelet move their point by at most their clearance.
+  const double slack = rig_.channels ? 2 * rig_.channels->bore_clearance_m +
+                                           rig_.channels->eyelet_clearance_m
+                                     : 0.0;
   int k = 0;
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j, ++k) {
@@ -76,8 +81,8 @@ ForwardKinematics::ForwardKinematics(RigGeometry rig) : rig_(std::move(rig)) {
       // sum, and the two string vectors have lengths L_i and L_j.
       const double base = (rig_.strings[i].p_ring_B - rig_.strings[j].p_ring_B).norm();
       const double helmet = (rig_.strings[i].p_helmet_H - rig_.strings[j].p_helmet_H).norm();
-      pair_min_sum_m_[k] = std::abs(base - helmet);
-      pair_max_diff_m_[k] = base + helmet;
+      pair_min_sum_m_[k] = std::abs(base - helmet) - 2 * slack;
+      pair_max_diff_m_[k] = base + helmet + slack;
     }
   }
 }

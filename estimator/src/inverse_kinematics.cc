@@ -1,5 +1,7 @@
 #include "pettwin/estimator/inverse_kinematics.h"
 
+#include "pettwin/estimator/string_path.h"
+
 namespace pettwin::estimator {
 
 void StringLengths(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
@@ -8,7 +10,11 @@ void StringLengths(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helme
   lengths->resize(n);
   for (int i = 0; i < n; ++i) {
     const auto& s = rig.strings[i];
-    (*lengths)[i] = (X_ring_helmet * s.p_helmet_H - s.p_ring_B).norm();
+    (*lengths)[i] = rig.channels
+                        ? SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H),
+                                          s.p_helmet_H, X_ring_helmet, *rig.channels)
+                              .reading_m
+                        : (X_ring_helmet * s.p_helmet_H - s.p_ring_B).norm();
   }
 }
 
@@ -21,6 +27,15 @@ void StringLengthsAndJacobian(const RigGeometry& rig, const Eigen::Isometry3d& X
   const Eigen::Vector3d& p = X_ring_helmet.translation();
   for (int i = 0; i < n; ++i) {
     const auto& s = rig.strings[i];
+    if (rig.channels) {
+      // The real path: the measuring end where its play puts it (the envelope theorem).
+      const StringPath path = SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H),
+                                              s.p_helmet_H, X_ring_helmet, *rig.channels);
+      (*lengths)[i] = path.reading_m;
+      jacobian->row(i).head<3>() = path.u.transpose();
+      jacobian->row(i).tail<3>() = (R * path.p_helmet_end).cross(path.u).transpose();
+      continue;
+    }
     const Eigen::Vector3d r = R * s.p_helmet_H;  // helmet point relative to the helmet origin
     const Eigen::Vector3d d = p + r - s.p_ring_B;
     const double length = d.norm();

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
+#include <numbers>
 #include <set>
 #include <sstream>
 
@@ -133,12 +134,28 @@ std::string ReadString(const YAML::Node& node, const std::string& source,
 RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::string& source) {
   const std::string w = "calibration";
   if (!c.IsMap()) Fail(source, w, "expected a mapping");
-  RejectUnknownKeys(
-      c,
-      {"data", "date", "model", "loss", "poses", "parameters", "rank", "condition_number",
-       "residual_rms_mm", "residual_max_mm", "common_offset_mm", "registration_mm",
-       "registration_deg", "tcp_z_mm", "tcp_z_sd_mm", "scale_error", "scale_error_sd", "strings"},
-      source, w);
+  RejectUnknownKeys(c,
+                    {"data",
+                     "date",
+                     "model",
+                     "loss",
+                     "poses",
+                     "parameters",
+                     "rank",
+                     "condition_number",
+                     "residual_rms_mm",
+                     "residual_max_mm",
+                     "common_offset_mm",
+                     "registration_mm",
+                     "registration_deg",
+                     "tcp_mm",
+                     "tcp_sd_mm",
+                     "tcp_deg",
+                     "scale_error",
+                     "scale_error_sd",
+                     "clearance_sd_mm",
+                     "strings"},
+                    source, w);
   RigCalibrationRecord r;
   const auto number = [&](const char* key) {
     return ReadFinite(Require(c, key, source, w), source, w + "." + key);
@@ -149,8 +166,8 @@ RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::stri
   r.data = ReadString(Require(c, "data", source, w), source, w + ".data");
   r.date = ReadString(Require(c, "date", source, w), source, w + ".date");
   r.model = ReadString(Require(c, "model", source, w), source, w + ".model");
-  if (r.model != "fixed" && r.model != "channel") {
-    Fail(source, w + ".model", "expected fixed or channel, got '" + r.model + "'");
+  if (r.model != "fixed" && r.model != "contact") {
+    Fail(source, w + ".model", "expected fixed or contact, got '" + r.model + "'");
   }
   r.loss = ReadString(Require(c, "loss", source, w), source, w + ".loss");
   r.poses = integer("poses");
@@ -167,19 +184,23 @@ RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::stri
       ReadNumbers<3>(Require(c, "registration_mm", source, w), source, w + ".registration_mm");
   r.registration_deg =
       ReadNumbers<3>(Require(c, "registration_deg", source, w), source, w + ".registration_deg");
-  r.tcp_z_mm = number("tcp_z_mm");
-  r.tcp_z_sd_mm = number("tcp_z_sd_mm");
+  r.tcp_mm = ReadNumbers<3>(Require(c, "tcp_mm", source, w), source, w + ".tcp_mm");
+  r.tcp_sd_mm = ReadNumbers<3>(Require(c, "tcp_sd_mm", source, w), source, w + ".tcp_sd_mm");
+  r.tcp_deg = ReadNumbers<3>(Require(c, "tcp_deg", source, w), source, w + ".tcp_deg");
   r.scale_error = number("scale_error");
   r.scale_error_sd = number("scale_error_sd");
+  if (r.model == "contact") {
+    r.clearance_sd_mm =
+        ReadNumbers<2>(Require(c, "clearance_sd_mm", source, w), source, w + ".clearance_sd_mm");
+  }
   const YAML::Node strings = Require(c, "strings", source, w);
   if (!strings.IsSequence()) Fail(source, w + ".strings", "expected a list");
   for (std::size_t i = 0; i < strings.size(); ++i) {
     const YAML::Node s = strings[i];
     const std::string where = w + ".strings[" + std::to_string(i) + "]";
     if (!s.IsMap()) Fail(source, where, "expected a mapping");
-    RejectUnknownKeys(s,
-                      {"id", "base_sd_mm", "helmet_sd_mm", "length_offset_sd_mm", "channel_q_mm"},
-                      source, where);
+    RejectUnknownKeys(s, {"id", "base_sd_mm", "helmet_sd_mm", "length_offset_sd_mm"}, source,
+                      where);
     RigCalibrationRecord::String e;
     e.id = ReadInt(Require(s, "id", source, where), source, where + ".id");
     e.base_sd_mm =
@@ -188,11 +209,35 @@ RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::stri
         ReadNumbers<3>(Require(s, "helmet_sd_mm", source, where), source, where + ".helmet_sd_mm");
     e.length_offset_sd_mm = ReadFinite(Require(s, "length_offset_sd_mm", source, where), source,
                                        where + ".length_offset_sd_mm");
-    e.channel_q_mm =
-        ReadNumbers<3>(Require(s, "channel_q_mm", source, where), source, where + ".channel_q_mm");
     r.strings.push_back(e);
   }
   return r;
+}
+
+GuideChannels ParseChannels(const YAML::Node& c, const std::string& source) {
+  const std::string w = "channels";
+  if (!c.IsMap()) Fail(source, w, "expected a mapping");
+  RejectUnknownKeys(c,
+                    {"bore_clearance_mm", "plate_thickness_mm", "spool_distance_mm",
+                     "spool_tilt_deg", "eyelet_clearance_mm"},
+                    source, w);
+  const auto read = [&](const std::string& key, double low, double high) {
+    const std::string field = w + "." + key;
+    const double v = ReadFinite(Require(c, key, source, w), source, field);
+    if (v < low || v > high) {
+      std::ostringstream range;
+      range << "must lie in [" << low << ", " << high << "], got " << v;
+      Fail(source, field, range.str());
+    }
+    return v;
+  };
+  GuideChannels g;
+  g.bore_clearance_m = read("bore_clearance_mm", 0, 10) * kMetresPerMm;
+  g.plate_thickness_m = read("plate_thickness_mm", 0.1, 100) * kMetresPerMm;
+  g.spool_distance_m = read("spool_distance_mm", 0.1, 1000) * kMetresPerMm;
+  g.spool_tilt_rad = read("spool_tilt_deg", 0, 89) * std::numbers::pi / 180;
+  g.eyelet_clearance_m = read("eyelet_clearance_mm", 0, 10) * kMetresPerMm;
+  return g;
 }
 
 }  // namespace
@@ -205,7 +250,8 @@ RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& so
     throw RigGeometryError(source + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
   }
   if (!root.IsMap()) Fail(source, "<document>", "expected a mapping");
-  RejectUnknownKeys(root, {"format", "version", "name", "strings", "calibration"}, source, "");
+  RejectUnknownKeys(root, {"format", "version", "name", "strings", "channels", "calibration"},
+                    source, "");
 
   const YAML::Node format = Require(root, "format", source, "");
   if (!format.IsScalar() || format.Scalar() != "pettwin-rig-geometry") {
@@ -240,6 +286,7 @@ RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& so
     rig.strings.push_back(a);
   }
   Validate(rig.strings, source);
+  if (const YAML::Node c = root["channels"]) rig.channels = ParseChannels(c, source);
   if (const YAML::Node c = root["calibration"]) {
     rig.calibration = ParseCalibrationRecord(c, source);
     for (std::size_t i = 0; i < rig.calibration->strings.size(); ++i) {
@@ -285,6 +332,15 @@ std::string FormatRigGeometry(const RigGeometry& rig) {
         << ", helmet_mm: " << mm(s.p_helmet_H) << ", length_offset_mm: " << s.length_offset_m * 1e3
         << "}\n";
   }
+  if (rig.channels) {
+    const GuideChannels& g = *rig.channels;
+    out << "# The guide channels and eyelets: the estimator predicts the strings' real paths.\n"
+        << "channels:\n  bore_clearance_mm: " << g.bore_clearance_m * 1e3
+        << "\n  plate_thickness_mm: " << g.plate_thickness_m * 1e3
+        << "\n  spool_distance_mm: " << g.spool_distance_m * 1e3
+        << "\n  spool_tilt_deg: " << g.spool_tilt_rad * 180 / std::numbers::pi
+        << "\n  eyelet_clearance_mm: " << g.eyelet_clearance_m * 1e3 << "\n";
+  }
   if (rig.calibration) {
     const RigCalibrationRecord& c = *rig.calibration;
     out << "# How the points above were fitted (docs/calibration.md); the estimator ignores it.\n"
@@ -298,14 +354,18 @@ std::string FormatRigGeometry(const RigGeometry& rig) {
         << "\n  common_offset_mm: " << c.common_offset_mm
         << "\n  registration_mm: " << std::setprecision(12) << list(c.registration_mm)
         << "\n  registration_deg: " << list(c.registration_deg) << std::setprecision(6)
-        << "\n  tcp_z_mm: " << c.tcp_z_mm << "\n  tcp_z_sd_mm: " << c.tcp_z_sd_mm
-        << "\n  scale_error: " << c.scale_error << "\n  scale_error_sd: " << c.scale_error_sd
-        << "\n  strings:\n";
+        << "\n  tcp_mm: " << list(c.tcp_mm) << "\n  tcp_sd_mm: " << list(c.tcp_sd_mm)
+        << "\n  tcp_deg: " << list(c.tcp_deg) << "\n  scale_error: " << c.scale_error
+        << "\n  scale_error_sd: " << c.scale_error_sd;
+    if (c.clearance_sd_mm) {
+      out << "\n  clearance_sd_mm: [" << (*c.clearance_sd_mm)[0] << ", " << (*c.clearance_sd_mm)[1]
+          << "]";
+    }
+    out << "\n  strings:\n";
     for (const auto& s : c.strings) {
       out << "    - {id: " << s.id << ", base_sd_mm: " << list(s.base_sd_mm)
           << ", helmet_sd_mm: " << list(s.helmet_sd_mm)
-          << ", length_offset_sd_mm: " << s.length_offset_sd_mm
-          << ", channel_q_mm: " << list(s.channel_q_mm) << "}\n";
+          << ", length_offset_sd_mm: " << s.length_offset_sd_mm << "}\n";
     }
   }
   return out.str();

@@ -1,5 +1,6 @@
 // Forward-kinematics speed: the production solver (cold and warm start) against the published
-// baseline, in one run on the same machine. See docs/benchmarks.md for how to run and read it.
+// baseline, and with the guide channels' string paths (a rig file with `channels:`), in one run
+// on the same machine. See docs/benchmarks.md for how to run and read it.
 #include <benchmark/benchmark.h>
 
 #include <cmath>
@@ -20,8 +21,17 @@ const RigGeometry& Rig() {
   return rig;
 }
 
+const RigGeometry& ChannelRig() {
+  static const RigGeometry rig = [] {
+    RigGeometry r = Rig();
+    r.channels = GuideChannels{};
+    return r;
+  }();
+  return rig;
+}
+
 // Seeded poses within +-10 mm / +-10 deg: the accurate region of the published tests.
-std::vector<StringVector> ColdCases() {
+std::vector<StringVector> ColdCases(const RigGeometry& rig) {
   std::mt19937_64 rng(42);
   std::uniform_real_distribution<double> t(-0.010, 0.010);
   std::uniform_real_distribution<double> r(-10 * kPi / 180, 10 * kPi / 180);
@@ -32,13 +42,13 @@ std::vector<StringVector> ColdCases() {
     pose.roll = r(rng);
     pose.pitch = r(rng);
     pose.yaw = r(rng);
-    StringLengths(Rig(), ToIsometry(pose), &lengths);
+    StringLengths(rig, ToIsometry(pose), &lengths);
   }
   return cases;
 }
 
 // A 1 kHz head trajectory (20 mm, 5 deg, gait-like frequencies) for warm starts.
-std::vector<StringVector> WarmTrajectory() {
+std::vector<StringVector> WarmTrajectory(const RigGeometry& rig) {
   std::vector<StringVector> samples(2000);
   for (std::size_t k = 0; k < samples.size(); ++k) {
     const double t = static_cast<double>(k) * 1e-3;
@@ -47,13 +57,13 @@ std::vector<StringVector> WarmTrajectory() {
                              0.004 * std::cos(4 * kPi * t));
     pose.roll = 5 * kPi / 180 * std::sin(2 * kPi * t);
     pose.yaw = 3 * kPi / 180 * std::cos(2 * kPi * t);
-    StringLengths(Rig(), ToIsometry(pose), &samples[k]);
+    StringLengths(rig, ToIsometry(pose), &samples[k]);
   }
   return samples;
 }
 
 void Cold(benchmark::State& state, const ForwardKinematics& fk) {
-  const std::vector<StringVector> cases = ColdCases();
+  const std::vector<StringVector> cases = ColdCases(fk.rig());
   std::size_t k = 0;
   double iterations = 0;
   for (auto _ : state) {
@@ -68,7 +78,7 @@ void Cold(benchmark::State& state, const ForwardKinematics& fk) {
 }
 
 void Warm(benchmark::State& state, const ForwardKinematics& fk) {
-  const std::vector<StringVector> samples = WarmTrajectory();
+  const std::vector<StringVector> samples = WarmTrajectory(fk.rig());
   Eigen::Isometry3d previous = ForwardKinematics::NominalPose();
   std::size_t k = 0;
   double iterations = 0;
@@ -89,11 +99,19 @@ void BM_ProductionFkCold(benchmark::State& state) { Cold(state, ProductionFk(Rig
 void BM_ProductionFkWarm(benchmark::State& state) { Warm(state, ProductionFk(Rig())); }
 void BM_PublishedFkCold(benchmark::State& state) { Cold(state, PublishedFk(Rig())); }
 void BM_PublishedFkWarm(benchmark::State& state) { Warm(state, PublishedFk(Rig())); }
+void BM_ProductionFkColdChannels(benchmark::State& state) {
+  Cold(state, ProductionFk(ChannelRig()));
+}
+void BM_ProductionFkWarmChannels(benchmark::State& state) {
+  Warm(state, ProductionFk(ChannelRig()));
+}
 
 BENCHMARK(BM_ProductionFkCold);
 BENCHMARK(BM_ProductionFkWarm);
 BENCHMARK(BM_PublishedFkCold);
 BENCHMARK(BM_PublishedFkWarm);
+BENCHMARK(BM_ProductionFkColdChannels);
+BENCHMARK(BM_ProductionFkWarmChannels);
 
 }  // namespace
 }  // namespace pettwin::estimator

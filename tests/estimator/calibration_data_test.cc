@@ -77,7 +77,7 @@ TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
   RigCalibrationRecord record;
   record.data = "runs/calibration.csv";
   record.date = "2026-12-15T05:00:00Z";
-  record.model = "fixed";
+  record.model = "contact";
   record.loss = "huber";
   record.poses = 66;
   record.parameters = 50;
@@ -87,7 +87,9 @@ TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
   record.residual_max_mm = 0.012;
   record.common_offset_mm = 3;
   record.registration_mm = {1, 2, -300};
-  record.tcp_z_mm = 0.51;
+  record.tcp_mm = {0.1, -0.2, 0.51};
+  record.tcp_deg = {0.01, 0, -0.02};
+  record.clearance_sd_mm = std::array<double, 2>{0.016, 0.019};
   record.scale_error = -0.0134;
   for (const auto& s : rig.strings) {
     RigCalibrationRecord::String e;
@@ -107,6 +109,10 @@ TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
   EXPECT_DOUBLE_EQ(back.calibration->residual_rms_mm, 0.0051);
   EXPECT_DOUBLE_EQ(back.calibration->strings[3].base_sd_mm[1], 0.02);
   EXPECT_DOUBLE_EQ(back.calibration->registration_mm[2], -300);
+  EXPECT_DOUBLE_EQ(back.calibration->tcp_mm[2], 0.51);
+  EXPECT_DOUBLE_EQ(back.calibration->tcp_deg[2], -0.02);
+  ASSERT_TRUE(back.calibration->clearance_sd_mm);
+  EXPECT_DOUBLE_EQ((*back.calibration->clearance_sd_mm)[1], 0.019);
   // A plain rig file has no record.
   EXPECT_FALSE(testing::NominalRig().calibration.has_value());
 }
@@ -115,7 +121,7 @@ TEST(RigGeometryFile, RejectsABadCalibrationBlock) {
   RigGeometry rig = testing::NominalRig();
   RigCalibrationRecord record;
   record.model = "fixed";
-  for (const auto& s : rig.strings) record.strings.push_back({s.id, {}, {}, 0, {}});
+  for (const auto& s : rig.strings) record.strings.push_back({s.id, {}, {}, 0});
   rig.calibration = record;
   std::string text = FormatRigGeometry(rig);
   const auto replace = [&](const std::string& from, const std::string& to) {
@@ -127,10 +133,19 @@ TEST(RigGeometryFile, RejectsABadCalibrationBlock) {
                RigGeometryError);
   EXPECT_THROW(ParseRigGeometry(replace("rank: 0", "rank: many"), "r.yaml"), RigGeometryError);
   try {
-    ParseRigGeometry(replace("tcp_z_mm: 0", "tcp_z_mm: .nan"), "r.yaml");
+    ParseRigGeometry(replace("tcp_mm: [0, 0, 0]", "tcp_mm: [0, .nan, 0]"), "r.yaml");
     ADD_FAILURE();
   } catch (const RigGeometryError& e) {
-    EXPECT_NE(std::string(e.what()).find("r.yaml: calibration.tcp_z_mm: must be finite"),
+    EXPECT_NE(std::string(e.what()).find("r.yaml: calibration.tcp_mm[1]: must be finite"),
+              std::string::npos)
+        << e.what();
+  }
+  // The contact model's record carries the clearances' standard deviations.
+  try {
+    ParseRigGeometry(replace("model: fixed", "model: contact"), "r.yaml");
+    ADD_FAILURE();
+  } catch (const RigGeometryError& e) {
+    EXPECT_NE(std::string(e.what()).find("r.yaml: calibration.clearance_sd_mm: missing"),
               std::string::npos)
         << e.what();
   }

@@ -31,8 +31,34 @@ std::vector<Eigen::Isometry3d> PublishedPattern() {
   return poses;
 }
 
-// A rig that truly differs from the drawing, in the gauge the calibration reports in: base
-// deviations with zero mean and no net rotation, helmet deviations with zero mean z.
+// Deviations less their mean and their best-fit small rotation about the points' centroid: the
+// part a rigid motion of the whole set cannot produce.
+void RemoveRigidPart(const std::vector<Eigen::Vector3d>& points, std::vector<Eigen::Vector3d>* d) {
+  const auto n = static_cast<double>(points.size());
+  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
+  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    mean += (*d)[i] / n;
+    centroid += points[i] / n;
+  }
+  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
+  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    const Eigen::Vector3d p = points[i] - centroid;
+    Eigen::Matrix3d K;
+    K << 0, -p.z(), p.y(), p.z(), 0, -p.x(), -p.y(), p.x(), 0;
+    // Require sum p x (d - mean - w x p) = 0.
+    A -= K * K;
+    rhs += K * ((*d)[i] - mean);
+  }
+  const Eigen::Vector3d w = A.ldlt().solve(rhs);
+  for (std::size_t i = 0; i < points.size(); ++i) {
+    (*d)[i] -= mean + w.cross(points[i] - centroid);
+  }
+}
+
+// A rig that truly differs from the drawing, in the gauge the calibration reports in: base and
+// helmet deviations without a rigid part (docs/calibration.md).
 struct Truth {
   RigModel model;
   RigGeometry drawing = NominalRig();
@@ -47,45 +73,40 @@ Truth MakeTruth(std::uint64_t seed) {
   const int n = truth.drawing.string_count();
   std::vector<Eigen::Vector3d> db(n);
   std::vector<Eigen::Vector3d> dh(n);
+  std::vector<Eigen::Vector3d> drawn_b;
+  std::vector<Eigen::Vector3d> drawn_h;
   for (int i = 0; i < n; ++i) {
     db[i] = {base(rng), base(rng), base(rng)};
     dh[i] = {helmet(rng), helmet(rng), helmet(rng)};
+    drawn_b.push_back(truth.drawing.strings[i].p_ring_B);
+    drawn_h.push_back(truth.drawing.strings[i].p_helmet_H);
   }
-  // Remove the mean and the best-fit small rotation of the base deviations.
-  Eigen::Vector3d mean = Eigen::Vector3d::Zero();
-  for (const auto& d : db) mean += d / n;
-  for (auto& d : db) d -= mean;
-  // Centred points decouple the two: d -> d - w x (b - mean b) keeps the mean.
-  Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const auto& a : truth.drawing.strings) centroid += a.p_ring_B / n;
-  Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
-  Eigen::Vector3d rhs = Eigen::Vector3d::Zero();
-  for (int i = 0; i < n; ++i) {
-    const Eigen::Vector3d b = truth.drawing.strings[i].p_ring_B - centroid;
-    Eigen::Matrix3d K;
-    K << 0, -b.z(), b.y(), b.z(), 0, -b.x(), -b.y(), b.x(), 0;
-    // Require sum b x (d - w x b) = 0.
-    A -= K * K;
-    rhs += K * db[i];
-  }
-  const Eigen::Vector3d w = A.ldlt().solve(rhs);
-  for (int i = 0; i < n; ++i) db[i] -= w.cross(truth.drawing.strings[i].p_ring_B - centroid);
-  double mean_hz = 0;
-  for (const auto& d : dh) mean_hz += d.z() / n;
-  for (auto& d : dh) d.z() -= mean_hz;
+  RemoveRigidPart(drawn_b, &db);
+  RemoveRigidPart(drawn_h, &dh);
   for (int i = 0; i < n; ++i) {
     StringModel s;
-    s.p_ring_B = truth.drawing.strings[i].p_ring_B + db[i];
-    s.p_helmet_H = truth.drawing.strings[i].p_helmet_H + dh[i];
+    s.p_ring_B = drawn_b[i] + db[i];
+    s.p_helmet_H = drawn_h[i] + dh[i];
     s.offset_m = offset(rng);
     truth.model.strings.push_back(s);
   }
-  // The UR3 base below the ring, axes aligned; a TCP set 0.5 mm short; the dial-table scale.
+  // The UR3 base below the ring, axes aligned; a TCP set off by 0.5 mm along the tool and a
+  // little sideways and askew; the dial-table scale.
   truth.model.X_ring_base = Eigen::Isometry3d::Identity();
   truth.model.X_ring_base.translation() = Eigen::Vector3d(0.05, -0.02, -0.35);
   truth.model.X_ring_base.linear() = RotationFromVector(Eigen::Vector3d(0.01, -0.02, 0.015));
-  truth.model.p_tool_tcp = Eigen::Vector3d(0, 0, 0.5e-3);
+  truth.model.X_tool_helmet.translation() = Eigen::Vector3d(0.1e-3, -0.2e-3, 0.5e-3);
+  truth.model.X_tool_helmet.linear() = RotationFromVector(Eigen::Vector3d(1e-3, -2e-3, 1.5e-3));
   truth.model.scale_error = -0.0135;
+  return truth;
+}
+
+// The same rig with guide channels: the drawing gets the nominal ones, the truth others.
+Truth WithChannels(Truth truth) {
+  truth.drawing.channels = GuideChannels{};
+  truth.model.channels = GuideChannels{};
+  truth.model.channels->bore_clearance_m = 0.9e-3;
+  truth.model.channels->eyelet_clearance_m = 1.1e-3;
   return truth;
 }
 
@@ -101,9 +122,9 @@ CalibrationData Record(const Truth& truth, const std::vector<Eigen::Isometry3d>&
     data.homing_offset_m.push_back(0.002 * (i + 1));
   }
   // The robot reports the commanded pose; it travels (1 + s) times each displacement from the
-  // first pose, and the true TCP sits p_tool_tcp further along the tool.
+  // first pose, and the true helmet frame sits at X_tool_helmet in the tool frame.
   const RigModel& m = truth.model;
-  const Eigen::Isometry3d X_tcp_helmet(Eigen::Translation3d(m.p_tool_tcp));
+  const Eigen::Isometry3d& X_tcp_helmet = m.X_tool_helmet;
   const Eigen::Isometry3d X_base_reference =
       m.X_ring_base.inverse() * X_ring_helmet[0] * X_tcp_helmet.inverse();
   for (const auto& X : X_ring_helmet) {
@@ -152,14 +173,21 @@ TEST(Calibration, RecoversKnownParameterErrorsFromExactData) {
         << "offset" << i + 1;
   }
   EXPECT_NEAR(result.model.scale_error, truth.model.scale_error, 1e-6);
-  EXPECT_NEAR(result.model.p_tool_tcp.z(), truth.model.p_tool_tcp.z(), 1e-7);
+  EXPECT_LT(
+      (result.model.X_tool_helmet.translation() - truth.model.X_tool_helmet.translation()).norm(),
+      1e-7);
+  EXPECT_LT(Eigen::AngleAxisd(result.model.X_tool_helmet.linear().transpose() *
+                              truth.model.X_tool_helmet.linear())
+                .angle(),
+            1e-7);
   // The registration with the scale and TCP corrections puts the helmet where it truly was.
   for (int k = 0; k < data.pose_count(); ++k) {
     const Eigen::Isometry3d X = result.model.HelmetInRing(data.X_base_tcp[k]);
     EXPECT_LT((X.translation() - poses[k].translation()).norm(), 1e-7) << "pose " << k;
   }
-  // Before the gauge choices the full parameter set has the nine freedoms of the two frames.
-  EXPECT_EQ(result.identifiability.all_parameters - result.identifiability.all_rank, 9);
+  // Before the gauge choices the full parameter set has the twelve freedoms of the two frames.
+  EXPECT_EQ(result.identifiability.all_parameters - result.identifiability.all_rank, 12);
+  EXPECT_EQ(result.identifiability.gauge_freedoms.size(), 12u);
   EXPECT_TRUE(std::isfinite(result.identifiability.condition_number));
 }
 
@@ -220,39 +248,56 @@ TEST(Calibration, ReportsRankDeficientDataInsteadOfFitting) {
   EXPECT_EQ(result.model.strings[0].p_ring_B, truth.drawing.strings[0].p_ring_B);
 }
 
-TEST(Calibration, ChannelModelRecoversAQuadraticExitPointEffect) {
-  Truth truth = MakeTruth(5);
-  const RigModel initial_shape =
-      InitialModel(truth.drawing, Record(truth, {Eigen::Isometry3d::Identity()}, 1e6), 0);
-  for (std::size_t i = 0; i < truth.model.strings.size(); ++i) {
-    truth.model.strings[i].e1 = initial_shape.strings[i].e1;
-    truth.model.strings[i].e2 = initial_shape.strings[i].e2;
-    truth.model.strings[i].channel_q = Eigen::Vector3d(1.0e-3, -0.5e-3, 2.0e-3);
-  }
+TEST(Calibration, ContactModelRecoversTheChannelsWhereTheFixedModelCannot) {
+  const Truth truth = WithChannels(MakeTruth(5));
   std::vector<Eigen::Isometry3d> poses = PublishedPattern();
   for (const auto& X : CombinedPoses(9, 60)) poses.push_back(X);
   const CalibrationData data = Record(truth, poses, 1e6);
-  CalibrationOptions fixed;
-  const CalibrationResult fixed_result = Calibrate(truth.drawing, data, fixed);
-  CalibrationOptions channel;
-  channel.model = ExitPointModel::kChannel;
-  const CalibrationResult channel_result = Calibrate(truth.drawing, data, channel);
-  ASSERT_TRUE(channel_result.ok()) << channel_result.message;
-  EXPECT_LT(channel_result.residual_rms_m, 1e-8);
-  EXPECT_GT(fixed_result.residual_rms_m, 10 * channel_result.residual_rms_m);
-  EXPECT_LT((channel_result.model.strings[2].channel_q - truth.model.strings[2].channel_q).norm(),
-            1e-6);
+  const CalibrationResult fixed = Calibrate(truth.drawing, data, {});
+  CalibrationOptions contact_options;
+  contact_options.model = ExitPointModel::kContact;
+  const CalibrationResult contact = Calibrate(truth.drawing, data, contact_options);
+  ASSERT_TRUE(contact.ok()) << contact.message;
+  EXPECT_EQ(contact.identifiability.rank, contact.identifiability.parameters);
+  EXPECT_LT(contact.residual_rms_m, 1e-8);
+  EXPECT_GT(fixed.residual_rms_m, 100 * contact.residual_rms_m);
+  for (int i = 0; i < truth.drawing.string_count(); ++i) {
+    EXPECT_LT((contact.model.strings[i].p_ring_B - truth.model.strings[i].p_ring_B).norm(), 1e-7)
+        << "B" << i + 1;
+    EXPECT_LT((contact.model.strings[i].p_helmet_H - truth.model.strings[i].p_helmet_H).norm(),
+              1e-7)
+        << "H" << i + 1;
+  }
+  ASSERT_TRUE(contact.model.channels);
+  EXPECT_NEAR(contact.model.channels->bore_clearance_m, 0.9e-3, 1e-7);
+  EXPECT_NEAR(contact.model.channels->eyelet_clearance_m, 1.1e-3, 1e-7);
+
+  // The rig file it writes gives the estimator the same readings as the true rig.
+  const RigGeometry rig = CalibratedRig(truth.drawing, data, contact, contact_options, "d", "t");
+  ASSERT_TRUE(rig.channels);
+  ASSERT_TRUE(rig.calibration);
+  EXPECT_EQ(rig.calibration->model, "contact");
+  ASSERT_TRUE(rig.calibration->clearance_sd_mm);
+  StringVector lengths;
+  StringLengths(rig, poses[40], &lengths);
+  for (int i = 0; i < rig.string_count(); ++i) {
+    const double reading = truth.model.PredictLength(i, poses[40]) -
+                           truth.model.strings[i].offset_m + data.homing_offset_m[i] +
+                           rig.strings[i].length_offset_m + contact_options.common_offset_m;
+    EXPECT_NEAR(lengths[i], reading, 1e-7) << "string " << i + 1;
+  }
 }
 
-TEST(Calibration, SolvePoseInvertsThePrediction) {
-  const Truth truth = MakeTruth(2);
-  std::mt19937_64 rng(4);
-  const Eigen::Isometry3d X = testing::RandomPose(rng, 8e-3, Degrees(8));
-  StringVector lengths(6);
-  for (int i = 0; i < 6; ++i) lengths[i] = truth.model.PredictLength(i, X);
-  Eigen::Isometry3d solved;
-  ASSERT_TRUE(SolvePose(truth.model, lengths, Eigen::Isometry3d::Identity(), &solved));
-  EXPECT_LT((solved.translation() - X.translation()).norm(), 1e-10);
+TEST(Calibration, ContactModelNeedsTheRigsChannels) {
+  const Truth truth = WithChannels(MakeTruth(5));
+  const CalibrationData data = Record(truth, PublishedPattern(), 60);
+  RigGeometry no_channels = truth.drawing;
+  no_channels.channels.reset();
+  CalibrationOptions options;
+  options.model = ExitPointModel::kContact;
+  const CalibrationResult result = Calibrate(no_channels, data, options);
+  EXPECT_EQ(result.status, CalibrationStatus::kBadInput);
+  EXPECT_NE(result.message.find("channels"), std::string::npos) << result.message;
 }
 
 TEST(PoseSetDesign, GreedyChoiceBeatsThePublishedPatternOnMinimumSingularValue) {

@@ -117,6 +117,64 @@ TEST(ParseRigGeometry, RejectsDuplicateChannels) {
   EXPECT_EQ(ErrorOf(text), "rig.yaml: strings[5].channel: must be a unique channel 0-7, got 0");
 }
 
+std::string ChannelsBlock(const std::string& tilt = "spool_tilt_deg: 30") {
+  const std::string head =
+      "channels:\n  bore_clearance_mm: 0.75\n  plate_thickness_mm: 4\n  spool_distance_mm: 25\n";
+  return head + "  " + tilt + "\n  eyelet_clearance_mm: 0.5\n";
+}
+
+TEST(ParseRigGeometry, ReadsTheChannelsBlockInSiUnits) {
+  const RigGeometry rig =
+      ParseRigGeometry(Header() + ValidStrings(6) + ChannelsBlock(), "rig.yaml");
+  ASSERT_TRUE(rig.channels.has_value());
+  EXPECT_NEAR(rig.channels->bore_clearance_m, 0.75e-3, 1e-15);
+  EXPECT_NEAR(rig.channels->plate_thickness_m, 4e-3, 1e-15);
+  EXPECT_NEAR(rig.channels->spool_distance_m, 25e-3, 1e-15);
+  EXPECT_NEAR(rig.channels->spool_tilt_rad, testing::Degrees(30), 1e-15);
+  EXPECT_NEAR(rig.channels->eyelet_clearance_m, 0.5e-3, 1e-15);
+}
+
+TEST(ParseRigGeometry, ARigWithoutTheChannelsBlockHasNoChannels) {
+  EXPECT_FALSE(testing::NominalRig().channels.has_value());
+  EXPECT_FALSE(ParseRigGeometry(Header() + ValidStrings(6), "rig.yaml").channels.has_value());
+}
+
+TEST(FormatRigGeometry, RoundTripsTheChannels) {
+  RigGeometry rig = testing::NominalRig();
+  rig.channels = GuideChannels{};
+  rig.channels->bore_clearance_m = 0.8123e-3;
+  rig.channels->spool_tilt_rad = 0.7;
+  const RigGeometry back = ParseRigGeometry(FormatRigGeometry(rig), "formatted");
+  ASSERT_TRUE(back.channels.has_value());
+  EXPECT_NEAR(back.channels->bore_clearance_m, rig.channels->bore_clearance_m, 1e-12);
+  EXPECT_NEAR(back.channels->plate_thickness_m, rig.channels->plate_thickness_m, 1e-12);
+  EXPECT_NEAR(back.channels->spool_distance_m, rig.channels->spool_distance_m, 1e-12);
+  EXPECT_NEAR(back.channels->spool_tilt_rad, rig.channels->spool_tilt_rad, 1e-10);
+  EXPECT_NEAR(back.channels->eyelet_clearance_m, rig.channels->eyelet_clearance_m, 1e-12);
+  EXPECT_FALSE(
+      ParseRigGeometry(FormatRigGeometry(testing::NominalRig()), "formatted").channels.has_value());
+}
+
+TEST(ParseRigGeometry, RejectsBadChannelValuesNamingTheField) {
+  const std::string rig = Header() + ValidStrings(6);
+  EXPECT_EQ(ErrorOf(rig + std::regex_replace(ChannelsBlock(), std::regex("bore_clearance_mm: 0.75"),
+                                             "bore_clearance_mm: -0.1")),
+            "rig.yaml: channels.bore_clearance_mm: must lie in [0, 10], got -0.1");
+  EXPECT_EQ(
+      ErrorOf(rig + std::regex_replace(ChannelsBlock(), std::regex("eyelet_clearance_mm: 0.5"),
+                                       "eyelet_clearance_mm: -1")),
+      "rig.yaml: channels.eyelet_clearance_mm: must lie in [0, 10], got -1");
+  EXPECT_EQ(ErrorOf(rig + ChannelsBlock("spool_tilt_deg: 90")),
+            "rig.yaml: channels.spool_tilt_deg: must lie in [0, 89], got 90");
+  EXPECT_EQ(ErrorOf(rig + ChannelsBlock("spool_tilt_deg: 30\n  bore_diameter_mm: 2.8")),
+            "rig.yaml: channels.bore_diameter_mm: unknown key");
+  EXPECT_EQ(ErrorOf(rig + ChannelsBlock("# no tilt")),
+            "rig.yaml: channels.spool_tilt_deg: missing");
+  EXPECT_EQ(ErrorOf(rig + ChannelsBlock("spool_tilt_deg: steep")),
+            "rig.yaml: channels.spool_tilt_deg: expected a number, got 'steep'");
+  EXPECT_EQ(ErrorOf(rig + "channels: [1, 2]\n"), "rig.yaml: channels: expected a mapping");
+}
+
 TEST(LoadRigGeometry, NamesTheFileItCannotOpen) {
   try {
     LoadRigGeometry("/nonexistent/rig.yaml");

@@ -6,6 +6,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "pettwin/estimator/rig_geometry.h"
+
 namespace pettwin::app {
 
 // Bad scenario input: the message names the file and the key.
@@ -27,7 +29,7 @@ enum class ScenarioKind {
   kOffsetCalibration,  // the string offset swept over the calibration poses
   kAccuracyTest,       // one axis at a time, then the combined motions
   kPaperStudy,         // offset calibration, accuracy test and combined motions in one run
-  kCalibration,    // the UR3 bench: calibration motion, kinematic calibration, held-out check
+  kCalibration,        // the UR3 bench: calibration motion, kinematic calibration, held-out check
 };
 
 // One typed scenario with in-class defaults: the built-in default is the twin axis sweep. Units
@@ -93,7 +95,7 @@ struct Scenario {
   double ur3_repeatability_mm = 0.03;  // the UR3's specification, +-
 
   // Calibration (docs/calibration.md).
-  int calibration_poses = 66;        // poses of the designed set (the published pattern has 66)
+  int calibration_poses = 200;       // poses of the designed set (the published pattern has 66)
   int calibration_candidates = 600;  // random safe poses the design chooses from
   int holdout_poses = 40;            // combined random poses for the held-out check
   std::string calibration_loss = "none";  // none | huber | cauchy
@@ -169,6 +171,10 @@ std::filesystem::path ShippedRigPath();
 
 // The rig file a scenario uses (its own or the shipped nominal rig).
 std::filesystem::path RigPath(const Scenario& scenario);
+
+// That rig, loaded. Throws ScenarioError when it is a calibrated rig fitted for another
+// constant offset than the scenario's string_offset_mm: its length offsets assume that one.
+estimator::RigGeometry LoadEstimatorRig(const Scenario& scenario);
 
 // Kinds that replay head motion in the closed loop (walk, hil_loopback).
 bool IsWalkKind(ScenarioKind kind);

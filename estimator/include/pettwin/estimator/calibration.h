@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <optional>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -17,8 +18,9 @@ namespace pettwin::estimator {
 
 // Where the string leaves its guide channel.
 enum class ExitPointModel {
-  kFixed,    // a fixed base point per string (what the estimator's rig file holds)
-  kChannel,  // plus a length correction quadratic in the string's direction (guide channel)
+  kFixed,    // a fixed base point per string: the centre-to-centre length
+  kContact,  // the string's real path through its channel and eyelet (string_path.h), with the
+             // rig file's `channels:` geometry and its two clearances fitted
 };
 
 enum class RobustLoss { kNone, kHuber, kCauchy };
@@ -28,34 +30,32 @@ std::string_view ToString(RobustLoss loss);
 
 // The identified model: the rig's points, per-string total length offsets and the robot side.
 //   measured length_i = counts_i / counts_per_m_i + offset_m_i
-//   predicted length_i = |X_ring_base * X_base_tcp' * (h_i + p_tool_tcp) - b_i| + channel_i(u_i)
-// with X_base_tcp' the reported pose whose translation is scaled by (1 + scale_error) about
-// scale_centre_base_m (the UR3 travels each commanded displacement (1 + s) times), u_i the unit
-// string direction and channel_i = q0 t1^2 + q1 t1 t2 + q2 t2^2, t = (e1 . u, e2 . u), e1, e2 a
-// fixed basis perpendicular to the string's nominal direction.
+//   predicted length_i = |X_ring_base * X_base_tcp' * X_tool_helmet * h_i - b_i|   (fixed model)
+// or the string's path reading at that helmet pose (contact model), with X_base_tcp' the
+// reported pose whose translation is scaled by (1 + scale_error) about scale_centre_base_m (the
+// UR3 travels each commanded displacement (1 + s) times).
 struct StringModel {
   Eigen::Vector3d p_ring_B = Eigen::Vector3d::Zero();
   Eigen::Vector3d p_helmet_H = Eigen::Vector3d::Zero();
   double offset_m = 0;  // total: homing offset + rig length offset + common offset
-  Eigen::Vector3d channel_q = Eigen::Vector3d::Zero();  // [m]; zero for the fixed model
-  Eigen::Vector3d e1 = Eigen::Vector3d::UnitX();
-  Eigen::Vector3d e2 = Eigen::Vector3d::UnitY();
 };
 
 struct RigModel {
   std::vector<StringModel> strings;
+  std::optional<GuideChannels> channels;  // the contact model's; none for the fixed model
   Eigen::Isometry3d X_ring_base = Eigen::Isometry3d::Identity();
-  Eigen::Vector3d p_tool_tcp = Eigen::Vector3d::Zero();  // TCP offset correction, tool frame
+  // The helmet frame (the one its eyelets realize) in the robot's tool frame: the TCP correction.
+  Eigen::Isometry3d X_tool_helmet = Eigen::Isometry3d::Identity();
   double scale_error = 0;
   Eigen::Vector3d scale_centre_base_m = Eigen::Vector3d::Zero();
 
-  // Centre-to-centre length (with the channel correction) at a helmet pose in the ring frame.
+  // The predicted reading at a helmet pose in the ring frame.
   double PredictLength(int i, const Eigen::Isometry3d& X_ring_helmet) const;
   // The helmet pose in the ring frame for a reported TCP pose (scale and TCP offset applied).
   Eigen::Isometry3d HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const;
 };
 
-// The drawing as a model (offsets zero, no channel terms) with a registration, e.g. for designing
+// The drawing as a model (offsets zero, the rig's channels) with a registration, e.g. for designing
 // a pose set before any data exist.
 RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_base);
 
@@ -64,17 +64,15 @@ RigModel DrawingModel(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_ba
 // registration), no scale or TCP correction.
 RigModel InitialModel(const RigGeometry& rig, const CalibrationData& data, double common_offset_m);
 
-// Helmet pose from measured lengths with a model (Gauss-Newton; the channel term included).
-// Returns false when it did not converge.
-bool SolvePose(const RigModel& model, const StringVector& lengths_m,
-               const Eigen::Isometry3d& initial_guess, Eigen::Isometry3d* X_ring_helmet);
-
 struct CalibrationOptions {
   ExitPointModel model = ExitPointModel::kFixed;
   RobustLoss loss = RobustLoss::kNone;
   double loss_scale_m = 0.02e-3;  // where Huber/Cauchy start to down-weight a residual
   bool fit_scale_error = true;    // the UR3's scale error (the dial-indicator table: -1.35 %)
-  bool fit_tcp_z = true;          // the TCP offset along tool z (merged: see docs/calibration.md)
+  // The TCP transform (6), with the helmet frame pinned to the eyelets; false: the helmet frame
+  // is the robot's TCP frame as set, the eyelets' mean position and orientation fitted.
+  bool fit_tcp = true;
+  bool fit_clearances = true;     // the contact model's bore and eyelet clearances
   double common_offset_m = 3e-3;  // the constant offset the written rig file assumes
   int max_iterations = 200;
   // Singular values below this fraction of the largest (column-scaled Jacobian) count as zero.

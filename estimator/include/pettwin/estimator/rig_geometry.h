@@ -25,7 +25,7 @@ struct StringAttachment {
 struct RigCalibrationRecord {
   std::string data;   // the recorded data file the fit used
   std::string date;   // when it was fitted (ISO 8601, UTC)
-  std::string model;  // exit-point model: fixed | channel
+  std::string model;  // exit-point model: fixed | contact
   std::string loss;   // none | huber | cauchy
   int poses = 0;
   int parameters = 0;  // free parameters after the gauge choices
@@ -39,15 +39,28 @@ struct RigCalibrationRecord {
     std::array<double, 3> base_sd_mm{};
     std::array<double, 3> helmet_sd_mm{};
     double length_offset_sd_mm = 0;
-    std::array<double, 3> channel_q_mm{};  // the channel model's terms (unused by the estimator)
   };
   std::vector<String> strings;
   std::array<double, 3> registration_mm{};   // X_ring_base translation
   std::array<double, 3> registration_deg{};  // X_ring_base rotation vector
-  double tcp_z_mm = 0;
-  double tcp_z_sd_mm = 0;
+  std::array<double, 3> tcp_mm{};  // the TCP correction: the helmet frame in the tool frame
+  std::array<double, 3> tcp_sd_mm{};
+  std::array<double, 3> tcp_deg{};  // its rotation vector
   double scale_error = 0;
   double scale_error_sd = 0;
+  // The contact model's: standard deviations of the fitted bore and eyelet clearances.
+  std::optional<std::array<double, 2>> clearance_sd_mm;
+};
+
+// The guide channels and eyelets as drawn (the optional `channels:` block, docs/rig-geometry.md),
+// the same for every string. With them the estimator predicts each reading from the string's
+// real path (string_path.h) instead of the centre-to-centre length.
+struct GuideChannels {
+  double bore_clearance_m = 1e-3;   // radial play of the string's centre line: (bore - string) / 2
+  double plate_thickness_m = 3e-3;  // the channel's length, inner face to outer face
+  double spool_distance_m = 20e-3;  // the string leaves the spool this far behind the inner face,
+  double spool_tilt_rad = 0.7853981633974483;  // tilted this much from the channel axis
+  double eyelet_clearance_m = 1e-3;            // radial play of the measuring end in its eyelet
 };
 
 // Immutable description of the rig. Built by LoadRigGeometry or MakeRigGeometry, which validate.
@@ -55,6 +68,7 @@ struct RigGeometry {
   std::string name;
   int version = 0;
   std::vector<StringAttachment> strings;
+  std::optional<GuideChannels> channels;
   std::optional<RigCalibrationRecord> calibration;
 
   int string_count() const { return static_cast<int>(strings.size()); }

@@ -92,11 +92,11 @@ struct ImportOptions {
 
 // `pettwin calibrate` (docs/calibration.md): a recorded calibration run to a calibrated rig file.
 struct CalibrateOptions {
-  std::filesystem::path data;   // the recorded data (CSV)
-  std::filesystem::path out;    // the rig file to write
-  std::filesystem::path rig;    // the starting geometry; empty: the shipped nominal rig
-  std::string model;  // fixed | contact; empty: contact where the rig file has channels
-  std::string loss = "none";    // none | huber | cauchy
+  std::filesystem::path data;  // the recorded data (CSV)
+  std::filesystem::path out;   // the rig file to write
+  std::filesystem::path rig;   // the starting geometry; empty: the shipped nominal rig
+  std::string model;           // fixed | contact; empty: contact where the rig file has channels
+  std::string loss = "none";   // none | huber | cauchy
   double loss_scale_mm = 0.02;
   double common_offset_mm = 3;  // the constant offset the written length offsets assume
   bool no_scale_error = false;  // do not fit the robot's scale error

@@ -1,6 +1,9 @@
 #pragma once
 
+#include <iomanip>
 #include <random>
+#include <sstream>
+#include <string>
 
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/rig_geometry.h"
@@ -9,6 +12,21 @@ namespace pettwin::testing {
 
 inline estimator::RigGeometry NominalRig() {
   return estimator::LoadRigGeometry(PETTWIN_MODELS_DIR "/rig_nominal.yaml");
+}
+
+// The nominal rig with the default guide channels (1 mm clearances): the estimator solves the
+// strings' real paths.
+inline estimator::RigGeometry NominalRigWithChannels() {
+  estimator::RigGeometry rig = NominalRig();
+  rig.channels = estimator::GuideChannels{};
+  return rig;
+}
+
+// A measured value for the test report (RecordProperty), in full.
+inline std::string Scientific(double value) {
+  std::ostringstream out;
+  out << std::scientific << std::setprecision(3) << value;
+  return out.str();
 }
 
 // A pose drawn uniformly in +-range_m per translation axis and +-range_rad per Euler angle.

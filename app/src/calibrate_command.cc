@@ -70,7 +70,7 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
              "identification Jacobian: {} parameters, rank {} before the gauge choices; {} free, "
              "rank {}, condition number {:.4g}\n",
              id.all_parameters, id.all_rank, id.parameters, id.rank, id.condition_number);
-  PrintNullSpace(out, "gauge freedoms (fixed or merged, docs/calibration.md)", id.gauge_freedoms);
+  PrintNullSpace(out, "gauge freedoms (removed by the gauge choices, docs/calibration.md)", id.gauge_freedoms);
   PrintNullSpace(out, "NOT IDENTIFIABLE from this data", id.free_null_space);
   if (result.status == estimator::CalibrationStatus::kRankDeficient) {
     fmt::print(err, "pettwin calibrate: rank-deficient data: {}; {} not written\n", result.message,

@@ -71,9 +71,8 @@ ForwardKinematics::ForwardKinematics(RigGeometry rig) : rig_(std::move(rig)) {
   pair_max_diff_m_.resize(pairs);
   // With guide channels a reading lies below the centre-to-centre length by at most the path's
   // play: each face and the eyelet move their point by at most their clearance.
-  const double slack = rig_.channels ? 2 * rig_.channels->bore_clearance_m +
-                                           rig_.channels->eyelet_clearance_m
-                                     : 0.0;
+  const double slack =
+      rig_.channels ? 2 * rig_.channels->bore_clearance_m + rig_.channels->eyelet_clearance_m : 0.0;
   int k = 0;
   for (int i = 0; i < n; ++i) {
     for (int j = i + 1; j < n; ++j, ++k) {

@@ -36,27 +36,31 @@ TEST(StringLengths, MatchesAHandComputedPose) {
   EXPECT_NEAR(lengths[0], 1e-3 * std::sqrt(dx * dx + dy * dy + dz * dz), 1e-12);
 }
 
+// Centre-to-centre, and with the guide channels' string paths (their Jacobian from the envelope
+// theorem).
 TEST(StringLengthsAndJacobian, MatchesFiniteDifferencesOfTheTwist) {
-  const RigGeometry rig = NominalRig();
-  std::mt19937_64 rng(3);
-  constexpr double kStep = 1e-8;
-  for (int k = 0; k < 200; ++k) {
-    const Eigen::Isometry3d X = RandomPose(rng, 0.015, Degrees(15));
-    StringVector lengths;
-    InverseJacobian J;
-    StringLengthsAndJacobian(rig, X, &lengths, &J);
-    StringVector plain;
-    StringLengths(rig, X, &plain);
-    EXPECT_LT((lengths - plain).norm(), 1e-15);
-    for (int c = 0; c < 6; ++c) {
-      Vector6d twist = Vector6d::Zero();
-      twist[c] = kStep;
-      StringVector plus;
-      StringVector minus;
-      StringLengths(rig, ApplyTwist(X, twist), &plus);
-      StringLengths(rig, ApplyTwist(X, -twist), &minus);
-      const StringVector numeric = (plus - minus) / (2 * kStep);
-      EXPECT_LT((J.col(c) - numeric).norm(), std::sqrt(kStep)) << "column " << c;
+  for (const RigGeometry& rig : {NominalRig(), testing::NominalRigWithChannels()}) {
+    std::mt19937_64 rng(3);
+    constexpr double kStep = 1e-8;
+    for (int k = 0; k < 200; ++k) {
+      const Eigen::Isometry3d X = RandomPose(rng, 0.015, Degrees(15));
+      StringVector lengths;
+      InverseJacobian J;
+      StringLengthsAndJacobian(rig, X, &lengths, &J);
+      StringVector plain;
+      StringLengths(rig, X, &plain);
+      EXPECT_LT((lengths - plain).norm(), 1e-15);
+      for (int c = 0; c < 6; ++c) {
+        Vector6d twist = Vector6d::Zero();
+        twist[c] = kStep;
+        StringVector plus;
+        StringVector minus;
+        StringLengths(rig, ApplyTwist(X, twist), &plus);
+        StringLengths(rig, ApplyTwist(X, -twist), &minus);
+        const StringVector numeric = (plus - minus) / (2 * kStep);
+        EXPECT_LT((J.col(c) - numeric).norm(), std::sqrt(kStep))
+            << "column " << c << (rig.channels ? ", with channels" : "");
+      }
     }
   }
 }

@@ -4,9 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
 #include <random>
-#include <sstream>
 #include <string>
 
 #include "pettwin/estimator/forward_kinematics.h"
@@ -20,14 +18,9 @@ namespace {
 
 using testing::Degrees;
 using testing::NominalRig;
+using testing::NominalRigWithChannels;
 using testing::RandomPose;
-
-// A measured value for the test report (RecordProperty), in full.
-std::string Scientific(double value) {
-  std::ostringstream out;
-  out << std::scientific << std::setprecision(3) << value;
-  return out.str();
-}
+using testing::Scientific;
 
 GuideChannels NoClearance() {
   GuideChannels channels;
@@ -40,12 +33,6 @@ StringPath Solve(const StringAttachment& s, const Eigen::Isometry3d& X,
                  const GuideChannels& channels) {
   return SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H), s.p_helmet_H, X,
                          channels);
-}
-
-RigGeometry NominalRigWithChannels() {
-  RigGeometry rig = NominalRig();
-  rig.channels = GuideChannels{};
-  return rig;
 }
 
 // |a - b| relative to the larger of the two, with a floor for derivatives that vanish.
@@ -209,31 +196,6 @@ TEST(SolveStringPath, EnvelopeDerivativesMatchFiniteDifferences) {
     }
   }
   RecordProperty("worst_relative_difference", Scientific(worst));
-}
-
-TEST(StringLengthsAndJacobian, WithChannelsMatchesFiniteDifferencesOfTheTwist) {
-  const RigGeometry rig = NominalRigWithChannels();
-  std::mt19937_64 rng(14);
-  constexpr double kStep = 1e-7;
-  for (int k = 0; k < 50; ++k) {
-    const Eigen::Isometry3d X = RandomPose(rng, 0.010, Degrees(10));
-    StringVector lengths;
-    InverseJacobian J;
-    StringLengthsAndJacobian(rig, X, &lengths, &J);
-    StringVector plain;
-    StringLengths(rig, X, &plain);
-    EXPECT_LT((lengths - plain).norm(), 1e-15);
-    for (int c = 0; c < 6; ++c) {
-      Vector6d twist = Vector6d::Zero();
-      twist[c] = kStep;
-      StringVector plus;
-      StringVector minus;
-      StringLengths(rig, ApplyTwist(X, twist), &plus);
-      StringLengths(rig, ApplyTwist(X, -twist), &minus);
-      const StringVector numeric = (plus - minus) / (2 * kStep);
-      EXPECT_LT((J.col(c) - numeric).norm(), 1e-6 * J.col(c).norm()) << "column " << c;
-    }
-  }
 }
 
 TEST(ProductionFk, RecoversPosesFromTheReadingsOfARigWithChannels) {

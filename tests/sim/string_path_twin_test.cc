@@ -7,10 +7,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
-#include <iomanip>
 #include <iostream>
 #include <random>
-#include <sstream>
 #include <string>
 
 #include "pettwin/estimator/string_path.h"
@@ -24,13 +22,7 @@ namespace {
 using testing::Degrees;
 using testing::NominalRig;
 using testing::RandomPose;
-
-// A measured value for the test report (RecordProperty), in full.
-std::string Scientific(double value) {
-  std::ostringstream out;
-  out << std::scientific << std::setprecision(3) << value;
-  return out.str();
-}
+using testing::Scientific;
 
 // What the estimator would be told if it knew the built rig: string i's points with their
 // deviations, its channel frame tilted as mounted, and its bore's real clearance.

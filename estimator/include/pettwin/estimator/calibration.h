@@ -94,7 +94,7 @@ struct ParameterEstimate {
   double initial = 0;
   double value = 0;
   double stddev = 0;
-  bool free = true;  // false: fixed or merged (see docs/calibration.md)
+  bool free = true;  // false: fixed, or moved only by the gauge (docs/calibration.md)
 };
 
 // A direction in parameter space the data does not see, described by its largest components.

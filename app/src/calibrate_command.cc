@@ -70,7 +70,8 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
              "identification Jacobian: {} parameters, rank {} before the gauge choices; {} free, "
              "rank {}, condition number {:.4g}\n",
              id.all_parameters, id.all_rank, id.parameters, id.rank, id.condition_number);
-  PrintNullSpace(out, "gauge freedoms (removed by the gauge choices, docs/calibration.md)", id.gauge_freedoms);
+  PrintNullSpace(out, "gauge freedoms (removed by the gauge choices, docs/calibration.md)",
+                 id.gauge_freedoms);
   PrintNullSpace(out, "NOT IDENTIFIABLE from this data", id.free_null_space);
   if (result.status == estimator::CalibrationStatus::kRankDeficient) {
     fmt::print(err, "pettwin calibrate: rank-deficient data: {}; {} not written\n", result.message,
@@ -90,14 +91,9 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
   fmt::print(out, "{:<18} {:>12} {:>12} {:>10}\n", "parameter", "initial", "value", "sd");
   for (const auto& p : result.parameters) {
     if (!p.free) continue;
-    const bool dimensionless = p.name == "scale_error";
-    const bool angle = p.name.rfind("registration.r", 0) == 0 || p.name.rfind("tcp.r", 0) == 0;
-    const double unit = dimensionless ? 1.0 : angle ? 180.0 / 3.14159265358979323846 : 1e3;
+    const double unit = p.per_si_unit;
     fmt::print(out, "{:<18} {:>12.5f} {:>12.5f} {:>10.5f} {}\n", p.name, p.initial * unit,
-               p.value * unit, p.stddev * unit,
-               dimensionless ? ""
-               : angle       ? "deg"
-                             : "mm");
+               p.value * unit, p.stddev * unit, p.unit);
   }
   const estimator::RigGeometry calibrated = estimator::CalibratedRig(
       rig, data, result, calibration,

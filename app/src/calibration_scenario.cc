@@ -484,13 +484,9 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
     }
     if (p.name == "bore_clearance") true_value = truth.bore_clearance_m;
     if (p.name == "eyelet_clearance") true_value = truth.eyelet_clearance_m;
-    const bool dimensionless = p.name == "scale_error";
-    const bool angle = p.name.rfind("registration.r", 0) == 0 || p.name.rfind("tcp.r", 0) == 0;
-    const double unit = dimensionless ? 1.0 : angle ? kRadToDeg : 1e3;
+    const double unit = p.per_si_unit;
     nlohmann::ordered_json entry = {{"name", p.name},
-                                    {"unit", dimensionless ? ""
-                                             : angle       ? "deg"
-                                                           : "mm"},
+                                    {"unit", p.unit},
                                     {"initial", p.initial * unit},
                                     {"value", p.value * unit},
                                     {"stddev", p.stddev * unit},

@@ -681,8 +681,13 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
     }
     p.stddev = std::sqrt(std::max(0.0, cov(j, j)));
     p.free = free_weight[j] > 1e-12;
+    const bool rotation =
+        (j >= L.reg() + 3 && j < L.reg() + 6) || (j >= L.tcp() + 3 && j < L.tcp() + 6);
+    p.unit = j == L.scale() ? "" : rotation ? "deg" : "mm";
+    p.per_si_unit = j == L.scale() ? 1.0 : rotation ? 180.0 / kPi : 1e3;
     result.parameters.push_back(p);
   }
+  result.covariance = cov;
   result.status = converged ? CalibrationStatus::kConverged : CalibrationStatus::kNoConvergence;
   if (result.identifiability.rank < result.identifiability.parameters) {
     result.status = CalibrationStatus::kRankDeficient;
@@ -736,6 +741,16 @@ RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
   record.scale_error = result.model.scale_error;
   record.scale_error_sd = result.parameters[L.scale()].stddev;
   if (L.contact) record.clearance_sd_mm = {sd_mm(L.bore()), sd_mm(L.eyelet())};
+  for (std::size_t j = 0; j < result.parameters.size(); ++j) {
+    const ParameterEstimate& p = result.parameters[j];
+    record.covariance_parameters.push_back(p.unit.empty() ? p.name : p.name + "[" + p.unit + "]");
+    std::vector<double> row;
+    for (std::size_t k = 0; k < result.parameters.size(); ++k) {
+      row.push_back(result.covariance(static_cast<Eigen::Index>(j), static_cast<Eigen::Index>(k)) *
+                    p.per_si_unit * result.parameters[k].per_si_unit);
+    }
+    record.covariance.push_back(row);
+  }
   RigGeometry calibrated = MakeRigGeometry(rig.name + " (calibrated)", strings);
   calibrated.channels = result.model.channels;
   calibrated.calibration = record;

@@ -154,6 +154,8 @@ RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::stri
                      "scale_error",
                      "scale_error_sd",
                      "clearance_sd_mm",
+                     "covariance_parameters",
+                     "covariance",
                      "strings"},
                     source, w);
   RigCalibrationRecord r;
@@ -192,6 +194,39 @@ RigCalibrationRecord ParseCalibrationRecord(const YAML::Node& c, const std::stri
   if (r.model == "contact") {
     r.clearance_sd_mm =
         ReadNumbers<2>(Require(c, "clearance_sd_mm", source, w), source, w + ".clearance_sd_mm");
+  }
+  const YAML::Node names = Require(c, "covariance_parameters", source, w);
+  if (!names.IsSequence()) Fail(source, w + ".covariance_parameters", "expected a list");
+  for (std::size_t i = 0; i < names.size(); ++i) {
+    r.covariance_parameters.push_back(
+        ReadString(names[i], source, w + ".covariance_parameters[" + std::to_string(i) + "]"));
+  }
+  const YAML::Node matrix = Require(c, "covariance", source, w);
+  const std::size_t size = r.covariance_parameters.size();
+  if (!matrix.IsSequence() || matrix.size() != size) {
+    Fail(source, w + ".covariance",
+         "expected " + std::to_string(size) + " rows, one per covariance_parameters entry");
+  }
+  for (std::size_t i = 0; i < size; ++i) {
+    const std::string row_field = w + ".covariance[" + std::to_string(i) + "]";
+    if (!matrix[i].IsSequence() || matrix[i].size() != size) {
+      Fail(source, row_field, "expected a list of " + std::to_string(size) + " numbers");
+    }
+    std::vector<double> row;
+    for (std::size_t k = 0; k < size; ++k) {
+      row.push_back(ReadFinite(matrix[i][k], source, row_field + "[" + std::to_string(k) + "]"));
+    }
+    if (row[i] < 0) Fail(source, row_field, "a variance must not be negative");
+    r.covariance.push_back(row);
+  }
+  for (std::size_t i = 0; i < size; ++i) {
+    for (std::size_t k = 0; k < i; ++k) {
+      const double scale = std::sqrt(r.covariance[i][i] * r.covariance[k][k]);
+      if (std::abs(r.covariance[i][k] - r.covariance[k][i]) > 1e-5 * scale) {
+        Fail(source, w + ".covariance[" + std::to_string(i) + "][" + std::to_string(k) + "]",
+             "the matrix must be symmetric");
+      }
+    }
   }
   const YAML::Node strings = Require(c, "strings", source, w);
   if (!strings.IsSequence()) Fail(source, w + ".strings", "expected a list");
@@ -360,6 +395,16 @@ std::string FormatRigGeometry(const RigGeometry& rig) {
     if (c.clearance_sd_mm) {
       out << "\n  clearance_sd_mm: [" << (*c.clearance_sd_mm)[0] << ", " << (*c.clearance_sd_mm)[1]
           << "]";
+    }
+    out << "\n  covariance_parameters: [";
+    for (std::size_t i = 0; i < c.covariance_parameters.size(); ++i) {
+      out << (i > 0 ? ", " : "") << quoted(c.covariance_parameters[i]);
+    }
+    out << "]\n  covariance:" << (c.covariance.empty() ? " []" : "");
+    for (const auto& row : c.covariance) {
+      out << "\n    - [";
+      for (std::size_t k = 0; k < row.size(); ++k) out << (k > 0 ? ", " : "") << row[k];
+      out << "]";
     }
     out << "\n  strings:\n";
     for (const auto& s : c.strings) {

@@ -90,6 +90,8 @@ TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
   record.tcp_mm = {0.1, -0.2, 0.51};
   record.tcp_deg = {0.01, 0, -0.02};
   record.clearance_sd_mm = std::array<double, 2>{0.016, 0.019};
+  record.covariance_parameters = {"B1.x[mm]", "tcp.rz[deg]", "scale_error"};
+  record.covariance = {{1e-4, 2e-6, -3e-9}, {2e-6, 4e-5, 0}, {-3e-9, 0, 1.6e-8}};
   record.scale_error = -0.0134;
   for (const auto& s : rig.strings) {
     RigCalibrationRecord::String e;
@@ -111,6 +113,8 @@ TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
   EXPECT_DOUBLE_EQ(back.calibration->registration_mm[2], -300);
   EXPECT_DOUBLE_EQ(back.calibration->tcp_mm[2], 0.51);
   EXPECT_DOUBLE_EQ(back.calibration->tcp_deg[2], -0.02);
+  EXPECT_EQ(back.calibration->covariance_parameters, record.covariance_parameters);
+  EXPECT_EQ(back.calibration->covariance, record.covariance);
   ASSERT_TRUE(back.calibration->clearance_sd_mm);
   EXPECT_DOUBLE_EQ((*back.calibration->clearance_sd_mm)[1], 0.019);
   // A plain rig file has no record.
@@ -140,6 +144,29 @@ TEST(RigGeometryFile, RejectsABadCalibrationBlock) {
               std::string::npos)
         << e.what();
   }
+  // The covariance: one square, symmetric row per parameter, no negative variance.
+  RigGeometry with_covariance = rig;
+  with_covariance.calibration->covariance_parameters = {"B1.x[mm]", "B1.y[mm]"};
+  with_covariance.calibration->covariance = {{1e-4, 1e-6}, {1e-6, 1e-4}};
+  text = FormatRigGeometry(with_covariance);
+  EXPECT_NO_THROW(ParseRigGeometry(text, "r.yaml"));
+  const auto fails = [&](const std::string& from, const std::string& to, const std::string& what) {
+    try {
+      ParseRigGeometry(replace(from, to), "r.yaml");
+      ADD_FAILURE() << what;
+    } catch (const RigGeometryError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  fails("- [1e-06, 0.0001]", "- [2e-06, 0.0001]",
+        "r.yaml: calibration.covariance[1][0]: the matrix must be symmetric");
+  fails("- [1e-06, 0.0001]", "- [1e-06, -0.0001]",
+        "r.yaml: calibration.covariance[1]: a variance must not be negative");
+  fails("- [1e-06, 0.0001]", "- [1e-06]",
+        "r.yaml: calibration.covariance[1]: expected a list of 2");
+  fails("[\"B1.x[mm]\", \"B1.y[mm]\"]", "[\"B1.x[mm]\"]",
+        "r.yaml: calibration.covariance: expected 1 rows");
+  text = FormatRigGeometry(rig);
   // The contact model's record carries the clearances' standard deviations.
   try {
     ParseRigGeometry(replace("model: fixed", "model: contact"), "r.yaml");

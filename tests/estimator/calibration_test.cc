@@ -278,6 +278,11 @@ TEST(Calibration, ContactModelRecoversTheChannelsWhereTheFixedModelCannot) {
   ASSERT_TRUE(rig.calibration);
   EXPECT_EQ(rig.calibration->model, "contact");
   ASSERT_TRUE(rig.calibration->clearance_sd_mm);
+  // The covariance of every parameter, in the units its name gives: its diagonal is the sd.
+  ASSERT_EQ(rig.calibration->covariance.size(), contact.parameters.size());
+  EXPECT_EQ(rig.calibration->covariance_parameters[0], "B1.x[mm]");
+  EXPECT_NEAR(std::sqrt(rig.calibration->covariance[0][0]),
+              rig.calibration->strings[0].base_sd_mm[0], 1e-12);
   StringVector lengths;
   StringLengths(rig, poses[40], &lengths);
   for (int i = 0; i < rig.string_count(); ++i) {

@@ -95,6 +95,9 @@ struct ParameterEstimate {
   double value = 0;
   double stddev = 0;
   bool free = true;  // false: fixed, or moved only by the gauge (docs/calibration.md)
+  // How people read it: "mm" (1e3 per SI unit), "deg" (rotations) or "" (the scale error).
+  std::string unit;
+  double per_si_unit = 1;
 };
 
 // A direction in parameter space the data does not see, described by its largest components.
@@ -121,6 +124,7 @@ struct CalibrationResult {
   std::string message;
   RigModel model;
   std::vector<ParameterEstimate> parameters;
+  Eigen::MatrixXd covariance;  // of `parameters`, in their order, SI units
   Identifiability identifiability;
   int iterations = 0;
   double residual_rms_m = 0;

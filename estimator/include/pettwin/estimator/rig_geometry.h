@@ -50,6 +50,10 @@ struct RigCalibrationRecord {
   double scale_error_sd = 0;
   // The contact model's: standard deviations of the fitted bore and eyelet clearances.
   std::optional<std::array<double, 2>> clearance_sd_mm;
+  // Every fitted parameter's covariance: names with their unit ("B1.x[mm]", "tcp.rz[deg]",
+  // "scale_error"), and the matrix in those units, in that order.
+  std::vector<std::string> covariance_parameters;
+  std::vector<std::vector<double>> covariance;
 };
 
 // The guide channels and eyelets as drawn (the optional `channels:` block, docs/rig-geometry.md),

@@ -109,34 +109,22 @@ RigModel ModelOf(const Eigen::VectorXd& theta, const RigModel& base, const Layou
 }
 
 // A string's predicted reading at a helmet pose in the ring frame, with what its derivatives
-// need: the free span's direction and the measuring end in the helmet frame (H itself for the
-// fixed model, where the reading is the centre-to-centre length).
-struct Prediction {
-  double reading = 0;
-  Eigen::Vector3d u = Eigen::Vector3d::Zero();
-  Eigen::Vector3d p_helmet_end = Eigen::Vector3d::Zero();
-  double d_bore_clearance = 0;
-  double d_eyelet_clearance = 0;
-};
-
-Prediction Predict(const RigModel& m, int i, const Eigen::Isometry3d& X_ring_helmet) {
+// need: the string's path (contact model), or the centre-to-centre length with the exit point at
+// B and the measuring end at H (fixed model).
+StringPath Predict(const RigModel& m, int i, const Eigen::Isometry3d& X_ring_helmet) {
   const StringModel& s = m.strings[i];
-  Prediction p;
   if (m.channels) {
-    const StringPath path = SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H),
-                                            s.p_helmet_H, X_ring_helmet, *m.channels);
-    p.reading = path.reading_m;
-    p.u = path.u;
-    p.p_helmet_end = path.p_helmet_end;
-    p.d_bore_clearance = path.d_bore_clearance;
-    p.d_eyelet_clearance = path.d_eyelet_clearance;
-    return p;
+    return SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H), s.p_helmet_H,
+                           X_ring_helmet, *m.channels);
   }
+  StringPath path;
   const Eigen::Vector3d d = X_ring_helmet * s.p_helmet_H - s.p_ring_B;
-  p.reading = d.norm();
-  p.u = d / p.reading;
-  p.p_helmet_end = s.p_helmet_H;
-  return p;
+  path.reading_m = d.norm();
+  path.u = d / path.reading_m;
+  path.p_ring_exit = s.p_ring_B;
+  path.p_helmet_end = s.p_helmet_H;
+  path.converged = true;
+  return path;
 }
 
 Eigen::Isometry3d ScaledTcp(const RigModel& m, const Eigen::Isometry3d& X_base_tcp) {
@@ -152,7 +140,7 @@ Eigen::Isometry3d ScaledTcp(const RigModel& m, const Eigen::Isometry3d& X_base_t
 double PredictWithGradient(const RigModel& m, const Layout& L, const Eigen::Isometry3d& X_base_tcp,
                            int i, std::vector<std::pair<int, double>>* gradient) {
   const Eigen::Isometry3d X_tool = ScaledTcp(m, X_base_tcp);
-  const Prediction p = Predict(m, i, m.X_ring_base * X_tool * m.X_tool_helmet);
+  const StringPath p = Predict(m, i, m.X_ring_base * X_tool * m.X_tool_helmet);
   if (gradient != nullptr) {
     gradient->clear();
     const Eigen::Vector3d& u = p.u;
@@ -178,7 +166,7 @@ double PredictWithGradient(const RigModel& m, const Layout& L, const Eigen::Isom
       gradient->emplace_back(L.eyelet(), p.d_eyelet_clearance);
     }
   }
-  return p.reading;
+  return p.reading_m;
 }
 
 // Rows of the identification Jacobian d(residual)/d(theta), residual = measured - predicted.
@@ -492,7 +480,7 @@ std::string_view ToString(CalibrationStatus status) {
 }
 
 double RigModel::PredictLength(int i, const Eigen::Isometry3d& X_ring_helmet) const {
-  return Predict(*this, i, X_ring_helmet).reading;
+  return Predict(*this, i, X_ring_helmet).reading_m;
 }
 
 Eigen::Isometry3d RigModel::HelmetInRing(const Eigen::Isometry3d& X_base_tcp_reported) const {

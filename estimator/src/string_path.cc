@@ -10,10 +10,8 @@ namespace {
 using Vector6d = Eigen::Matrix<double, 6, 1>;
 using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Axes = Eigen::Matrix<double, 3, 2>;
-// The reduced coordinates: at most six, on the stack (this runs at 1 kHz for every string).
-using ReducedVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 6, 1>;
+// The reduced Hessian: at most 6 x 6, on the stack (this runs at 1 kHz for every string).
 using ReducedMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
-using ReducedBasis = Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, 6>;
 
 // A point of the path that may move in a disc: centre + axes * w, |w| <= radius.
 struct Disc {
@@ -135,8 +133,8 @@ StringPath SolveStringPath(const Eigen::Vector3d& p_ring_B, const Eigen::Matrix3
   Offsets w = InitialOffsets(spool, discs);
   Evaluation e = Evaluate(spool, discs, w, true);
   for (; path.iterations < kMaxIterations; ++path.iterations) {
-    Eigen::Matrix<double, 6, 6> T = Eigen::Matrix<double, 6, 6>::Zero();  // reduced -> offsets
-    Eigen::Matrix<double, 6, 1> curvature = Eigen::Matrix<double, 6, 1>::Zero();
+    Matrix6d T = Matrix6d::Zero();  // reduced coordinates -> offsets
+    Vector6d curvature = Vector6d::Zero();
     std::array<bool, kDiscs> rim{};
     int m = 0;
     for (int k = 0; k < kDiscs; ++k) {
@@ -158,15 +156,16 @@ StringPath SolveStringPath(const Eigen::Vector3d& p_ring_B, const Eigen::Matrix3
       path.converged = true;
       break;
     }
-    const ReducedBasis Tm = T.leftCols(m);
-    const ReducedVector g = Tm.transpose() * e.gradient;
+    // The m reduced coordinates first, the rest zero.
+    const Vector6d g = T.transpose() * e.gradient;
     if (g.norm() < kGradientTolerance) {
       path.converged = true;
       break;
     }
-    ReducedMatrix H = Tm.transpose() * e.hessian * Tm;
+    ReducedMatrix H = (T.transpose() * e.hessian * T).topLeftCorner(m, m);
     H.diagonal() += curvature.head(m);
-    ReducedVector step = -H.ldlt().solve(g);
+    Vector6d step = Vector6d::Zero();
+    step.head(m) = -H.ldlt().solve(g.head(m));
     if (!step.allFinite() || step.dot(g) >= 0) {
       step = -g * 1e-3;  // not convex here: descend
     } else if (-step.dot(g) < kDecrementTolerance) {

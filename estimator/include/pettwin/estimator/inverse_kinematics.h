@@ -5,13 +5,15 @@
 
 namespace pettwin::estimator {
 
-// Centre-to-centre string lengths L_i = |X_ring_helmet * H_i - B_i| [m].
+// The string readings [m]: centre-to-centre lengths L_i = |X_ring_helmet * H_i - B_i|, or where
+// the rig describes its channels, the readings of the strings' real paths (string_path.h).
 void StringLengths(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
                    StringVector* lengths);
 
 // Lengths and the analytic inverse Jacobian dL/d(twist), twist = [dp, dtheta] in the ring frame
 // as ApplyTwist uses it. Row i = [u_i^T, ((R H_i) x u_i)^T], u_i the unit vector from B_i to the
-// helmet point. Strings of zero length get a zero row.
+// helmet point (with channels: u_i the free span's direction and H_i the measuring end where its
+// play puts it). Strings of zero length get a zero row.
 void StringLengthsAndJacobian(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
                               StringVector* lengths, InverseJacobian* jacobian);
 

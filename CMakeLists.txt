@@ -40,6 +40,7 @@ add_subdirectory(estimator)
 add_subdirectory(hw)
 add_subdirectory(control)
 add_subdirectory(sim)
+add_subdirectory(experiments)
 add_subdirectory(app)
 
 include(cmake/DependencyRule.cmake)

@@ -7,6 +7,7 @@ add_library(pettwin_estimator
   src/inverse_kinematics.cc
   src/pose.cc
   src/pose_error.cc
+  src/pose_estimator.cc
   src/registration.cc
   src/rig_geometry.cc
   src/string_path.cc

@@ -16,6 +16,7 @@ add_library(pettwin_sim
   src/rig_twin.cc
   src/string_path_solver.cc
   src/twin_encoder_bus.cc
+  src/twin_rig.cc
   src/ur3_error_model.cc
   src/ur_emulator.cc
   src/video_writer.cc

@@ -22,6 +22,7 @@ pettwin_add_test(estimator_tests unit
     estimator/homing_test.cc
     estimator/inverse_kinematics_test.cc
     estimator/pose_error_test.cc
+    estimator/pose_estimator_test.cc
     estimator/pose_test.cc
     estimator/registration_test.cc
     estimator/rig_geometry_test.cc
@@ -71,10 +72,17 @@ pettwin_add_test(sim_tests unit
     sim/string_path_solver_test.cc
     sim/string_path_twin_test.cc
     sim/twin_encoder_bus_test.cc
+    sim/twin_rig_test.cc
     sim/ur3_error_model_test.cc
     sim/ur_emulator_test.cc
   LIBS pettwin::sim pettwin::control fmt::fmt pettwin_test_support)
 target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
+
+pettwin_add_test(experiments_tests unit
+  SOURCES
+    experiments/bench_test.cc
+    experiments/twin_setup_test.cc
+  LIBS pettwin::experiments pettwin_test_support)
 
 pettwin_add_test(hw_tests unit
   SOURCES

@@ -13,12 +13,12 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/estimator/encoder_conversion.h"
 #include "pettwin/estimator/forward_kinematics.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_error.h"
 #include "pettwin/sim/rig_model.h"
 #include "src/output_files.h"
 #include "src/twin_setup.h"
-#include "src/ur3_bench.h"
 
 namespace pettwin::app {
 namespace {
@@ -106,7 +106,7 @@ CalibrationData EmptyData(const estimator::RigGeometry& rig,
 
 // Moves the bench through the helmet poses (home first, which the registration reads) and keeps
 // each delivered reading.
-Recorded Record(Ur3Bench* bench, const estimator::RigGeometry& rig,
+Recorded Record(experiments::Bench* bench, const estimator::RigGeometry& rig,
                 const std::vector<Eigen::Isometry3d>& X_ring_helmet, bool home_first) {
   Recorded r;
   r.data = EmptyData(rig, bench->conversions());
@@ -114,7 +114,7 @@ Recorded Record(Ur3Bench* bench, const estimator::RigGeometry& rig,
   if (home_first) targets.push_back(estimator::ForwardKinematics::NominalPose());
   targets.insert(targets.end(), X_ring_helmet.begin(), X_ring_helmet.end());
   for (const auto& X : targets) {
-    const Ur3Bench::Reading reading = bench->MoveTo(bench->CommandFor(X));
+    const experiments::Bench::Reading reading = bench->MoveTo(bench->CommandFor(X));
     if (!reading.delivered) {
       ++r.undelivered;
       continue;
@@ -178,14 +178,13 @@ using Estimates = std::vector<std::optional<Eigen::Isometry3d>>;
 Estimates Estimate(const estimator::RigGeometry& rig, double common_offset_m,
                    const Recorded& holdout, const estimator::ChannelConversions& conversions) {
   Estimates estimates;
-  const estimator::ProductionFk fk(rig);
-  estimator::StringVector lengths;
+  estimator::PoseEstimatorConfig config;
+  config.start = estimator::StartPolicy::kCold;
+  config.string_offset_m = common_offset_m;
+  estimator::PoseEstimator estimator(rig, conversions, config);
   for (const auto& frame : holdout.frames) {
-    ToLengths(rig, frame, conversions, common_offset_m, &lengths);
-    Eigen::Isometry3d X;
-    const bool solved =
-        fk.Solve(lengths, estimator::ForwardKinematics::NominalPose(), &X).converged();
-    estimates.push_back(solved ? std::optional(X) : std::nullopt);
+    const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+    estimates.push_back(estimate.ok() ? std::optional(estimate.X_ring_helmet) : std::nullopt);
   }
   return estimates;
 }
@@ -253,8 +252,9 @@ Eigen::Isometry3d RealizedFrame(const std::vector<Eigen::Vector3d>& drawn,
 
 GaugedTruth TruthInGauge(const Scenario& s, const estimator::RigGeometry& drawing) {
   const int n = drawing.string_count();
+  const sim::TwinConfig twin = TwinSetupFor(s, estimator::StartPolicy::kWarm).twin;
   const sim::AsBuiltDeviations dev =
-      sim::DrawAsBuilt(Tolerances(s), n, SeedFor(s.seed, Stream::kAsBuilt));
+      sim::DrawAsBuilt(twin.tolerances, n, experiments::TwinSeedsFor(s.seed).as_built);
   std::vector<Eigen::Vector3d> drawn_base;
   std::vector<Eigen::Vector3d> drawn_helmet;
   for (const auto& a : drawing.strings) {
@@ -267,7 +267,7 @@ GaugedTruth TruthInGauge(const Scenario& s, const estimator::RigGeometry& drawin
   // The UR3's TCP setting misses the helmet's body origin by its offset error along tool z.
   truth.X_tool_helmet = truth.X_helmet_realized;
   truth.X_tool_helmet.translation().z() += s.ur3_tcp_offset_error_mm * 1e-3;
-  const sim::ChannelParams channel = Channel(s);
+  const sim::ChannelParams& channel = twin.channel;
   for (int i = 0; i < n; ++i) {
     truth.bore_clearance_m +=
         0.5 * (channel.bore_diameter_m + dev.bore_m[i] - channel.string_diameter_m) / n;
@@ -308,15 +308,16 @@ int CalibrationStepCount(const Scenario& s) {
 int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                            const std::filesystem::path& dir, std::ostream& out, std::ostream& err) {
   const auto started = std::chrono::steady_clock::now();
-  Ur3Bench bench(scenario, rig);
+  experiments::TwinBench bench(BenchConfigFor(scenario, estimator::StartPolicy::kWarm),
+                               TwinDrawing(scenario, rig), rig);
   const int n = rig.string_count();
-  std::mt19937_64 rng(SeedFor(scenario.seed, Stream::kCalibration));
+  std::mt19937_64 rng(experiments::SeedFor(scenario.seed, experiments::Stream::kCalibration));
   // The estimator's drawing with the guide channels as drawn: the contact model's start.
   estimator::RigGeometry drawing = rig;
-  drawing.channels = DrawnChannels(scenario);
+  drawing.channels = sim::DrawnChannels(TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin.channel);
 
   // Pose-set design on the drawing, before any data: greedy D-optimal from random safe poses.
-  const RigModel design_model = estimator::DrawingModel(drawing, bench.X_ring_base_true());
+  const RigModel design_model = estimator::DrawingModel(drawing, bench.X_ring_base_nominal());
   const CalibrationOptions fixed_options = OptionsFor(scenario, estimator::ExitPointModel::kFixed);
   const CalibrationOptions contact_options =
       OptionsFor(scenario, estimator::ExitPointModel::kContact);

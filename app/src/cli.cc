@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <fmt/ostream.h>
 #include <CLI/CLI.hpp>
+#include <map>
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
@@ -32,8 +33,10 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       "writes one CSV row per sample to stdout, each warm-started from the one before");
   lengths->excludes(csv);
   solve_cmd->add_option("--rig", solve.rig, "Rig geometry file (default: models/rig_nominal.yaml)");
+  const std::map<std::string, estimator::FkKind> solvers = {
+      {"production", estimator::FkKind::kProduction}, {"published", estimator::FkKind::kPublished}};
   solve_cmd->add_option("--solver", solve.solver, "production (default) or published")
-      ->check(CLI::IsMember({"production", "published"}));
+      ->transform(CLI::CheckedTransformer(solvers));
   solve_cmd->add_flag("--json", solve.json, "Print the single solve as JSON");
 
   RunOptions run;
@@ -54,6 +57,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
                       "pettwin emulate ur); a replay takes it from the log");
   run_cmd->add_flag("--record", run.record,
                     "Log the raw stream (counts, robot states, commands, estimates) to raw.csv");
+  run_cmd->add_flag("--strict", run.strict,
+                    "Exit 1 when a solve did not converge (default: exit 0, said in "
+                    "summary.json's unsolved)");
   std::string video;
   std::string run_size;
   std::string run_camera;

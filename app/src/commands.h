@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "pettwin/app/scenario.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/sim/fpga_emulator.h"
 #include "pettwin/sim/renderer.h"
@@ -17,7 +18,7 @@ namespace pettwin::app {
 
 struct SolveOptions {
   std::filesystem::path rig;  // empty: the shipped nominal rig
-  std::string solver = "production";
+  estimator::FkKind solver = estimator::FkKind::kProduction;
   std::string lengths_mm;     // "L1,L2,...": one solve
   std::filesystem::path csv;  // or one solve per row, warm-started from the row before
   bool json = false;
@@ -39,6 +40,7 @@ struct RunOptions {
   std::string backend;  // run: --backend (empty: sim)
   std::string robot;    // run: --robot (empty: sim, or the log's in replay)
   bool record = false;  // run: log the raw stream to raw.csv
+  bool strict = false;  // run: a solve that did not converge exits 1
 };
 
 struct RenderOptions {

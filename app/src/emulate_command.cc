@@ -68,7 +68,7 @@ int EmulateUr(const EmulateOptions& options, std::ostream& out, std::ostream& er
   sim::UrEmulatorOptions ur = options.ur;
   ur.port = options.emulator.port;
   ur.model = hw::UrModel::kUr5;
-  ur.faults.seed = SeedFor(scenario.seed, Stream::kFaults);
+  ur.faults.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kFaults);
   ur.X_flange_ring = Eigen::Isometry3d::Identity();
   ur.X_world_base = Ur5BaseInWalkWorld();
   std::string why;
@@ -114,7 +114,7 @@ int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostrea
     throw std::runtime_error("--hardware " + options.hardware + ": not a hardware code");
   }
   board.hardware_version = code->second;
-  board.faults.seed = SeedFor(scenario.seed, Stream::kFaults);
+  board.faults.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kFaults);
   std::string why;
   if (!board.faults.Valid(&why)) {
     fmt::print(err, "pettwin emulate: faults: {}\n", why);
@@ -122,7 +122,7 @@ int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostrea
   }
 
   // The twin stays where it is built, at the nominal pose.
-  TwinRig twin(scenario, rig);
+  ScenarioTwin twin(scenario, rig);
   const InterruptGuard interrupts;
   sim::FpgaEmulator emulator(&twin.bus, board);
   emulator.Start();

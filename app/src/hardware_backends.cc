@@ -45,7 +45,7 @@ sim::FpgaFaults FpgaFaultsFor(const Scenario& scenario) {
   faults.delay_ms = scenario.fpga_delay_ms;
   faults.reorder = scenario.fpga_reorder;
   faults.stop_after = scenario.fpga_stop_after;
-  faults.seed = SeedFor(scenario.seed, Stream::kFaults);
+  faults.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kFaults);
   return faults;
 }
 

@@ -121,7 +121,7 @@ class WalkBackends {
   LockstepUrRobot* loopback_robot() { return loopback_robot_.get(); }
 
  private:
-  std::optional<TwinRig> twin_;
+  std::optional<ScenarioTwin> twin_;
   std::optional<sim::SimRingRobot> servo_;
   std::unique_ptr<hw::FpgaUdpBus> fpga_;
   std::unique_ptr<LockstepFpgaBus> loopback_;

@@ -4,14 +4,14 @@
 #include <vector>
 
 #include "pettwin/app/sweep.h"
-#include "pettwin/estimator/encoder_conversion.h"
+#include "src/twin_setup.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 
 namespace pettwin::app {
 
 SweepResult RunIdealSweep(const Scenario& scenario, const estimator::RigGeometry& rig,
                           const SweepCallbacks& callbacks) {
-  const auto fk = MakeSolver(scenario.solver, rig);
   const double counts_per_m = scenario.counts_per_mm * 1e3;
 
   // Where each channel's homed zero falls between two counts is the seeded draw; the ideal rig
@@ -25,12 +25,14 @@ SweepResult RunIdealSweep(const Scenario& scenario, const estimator::RigGeometry
     conversion.homed = true;
   }
 
+  // The counts are the exact lengths less the rig's own offsets: no constant string offset.
+  estimator::PoseEstimatorConfig config = TwinSetupFor(scenario, estimator::StartPolicy::kWarm).estimator;
+  config.string_offset_m = 0;
+  estimator::PoseEstimator estimator(rig, conversions, config);
   const std::vector<SweepPose> poses = SweepPoses(scenario);
   SweepResult result;
   std::vector<std::int32_t> counts(estimator::kMaxStrings, 0);
   estimator::StringVector true_lengths;
-  estimator::StringVector measured_lengths;
-  Eigen::Isometry3d previous = estimator::ForwardKinematics::NominalPose();
   for (std::size_t k = 0; k < poses.size(); ++k) {
     if (callbacks.stop_requested()) {
       result.interrupted = true;
@@ -39,9 +41,7 @@ SweepResult RunIdealSweep(const Scenario& scenario, const estimator::RigGeometry
     StepResult step;
     step.pose = poses[k];
     // Each axis starts again from the nominal pose.
-    if (k > 0 && poses[k].axis != poses[k - 1].axis) {
-      previous = estimator::ForwardKinematics::NominalPose();
-    }
+    if (k > 0 && poses[k].axis != poses[k - 1].axis) estimator.Reset();
     estimator::StringLengths(rig, step.pose.X_ring_helmet, &true_lengths);
     for (int i = 0; i < rig.string_count(); ++i) {
       const auto& s = rig.strings[i];
@@ -50,13 +50,10 @@ SweepResult RunIdealSweep(const Scenario& scenario, const estimator::RigGeometry
       counts[s.channel] = static_cast<std::int32_t>(
           std::lround((reading_m - conversion.homing_offset_m) * counts_per_m));
     }
-    if (estimator::CountsToLengths(rig, counts, conversions, 0.0, &measured_lengths) !=
-        estimator::ConversionStatus::kOk) {
-      throw std::logic_error("ideal sweep: every channel is homed and present");
-    }
-    step.fk = fk->Solve(measured_lengths, previous, &step.X_ring_helmet_est);
+    const estimator::PoseEstimate estimate = estimator.Update(counts);
+    step.fk = estimate.fk;
+    step.X_ring_helmet_est = estimate.X_ring_helmet_solved;
     step.error = estimator::ComputePoseError(step.X_ring_helmet_est, step.pose.X_ring_helmet);
-    if (step.fk.converged()) previous = step.X_ring_helmet_est;
     result.fk.Add(step.fk);
     result.AddStep(step);
     ++result.samples;

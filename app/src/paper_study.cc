@@ -8,9 +8,9 @@
 
 #include "pettwin/app/study.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/registration.h"
 #include "src/twin_setup.h"
-#include "src/ur3_bench.h"
 
 namespace pettwin::app {
 namespace {
@@ -27,31 +27,29 @@ struct RawReading {
   bool delivered = true;
 };
 
-// Counts to an estimate, with the estimator's offset, warm-started from *guess.
+// The study's estimator: readings seconds and up to 20 mm / 20 deg apart, so a failed warm
+// start is tried again from the nominal pose.
 class StringEstimator {
  public:
   StringEstimator(const Scenario& scenario, const estimator::RigGeometry& rig,
                   const estimator::ChannelConversions& conversions)
-      : rig_(rig), conversions_(conversions), fk_(MakeSolver(scenario.solver, rig)) {}
+      : estimator_(rig, conversions,
+                   TwinSetupFor(scenario, estimator::StartPolicy::kWarmThenCold).estimator) {}
 
+  // Counts to an estimate with `offset_mm`, warm-started from *guess, which becomes the
+  // estimate when the solve converged.
   estimator::FkSummary Solve(const hw::EncoderFrame& frame, double offset_mm,
-                             Eigen::Isometry3d* guess) const {
-    estimator::StringVector lengths;
-    ToLengths(rig_, frame, conversions_, offset_mm * 1e-3, &lengths);
-    Eigen::Isometry3d solved;
-    estimator::FkSummary fk = fk_->Solve(lengths, *guess, &solved);
-    // The poses of a study are seconds and up to 20 mm / 20 deg apart, not 1 ms: when the warm
-    // start from the last reading fails, the solve starts again from the nominal pose.
-    if (!fk.converged() && !guess->isApprox(estimator::ForwardKinematics::NominalPose())) {
-      fk = fk_->Solve(lengths, estimator::ForwardKinematics::NominalPose(), &solved);
-    }
-    if (fk.converged()) *guess = solved;
-    return fk;
+                             Eigen::Isometry3d* guess) {
+    estimator_.set_string_offset_m(offset_mm * 1e-3);
+    estimator_.Reset(*guess);
+    const estimator::PoseEstimate estimate = estimator_.Update(frame.counts);
+    *guess = estimate.X_ring_helmet;
+    return estimate.fk;
   }
 
   // The published registration from the readings at the registration pose, averaged when there
   // are several. Throws std::runtime_error if a solve fails: nothing can be compared then.
-  Eigen::Isometry3d Register(const std::vector<RawReading>& readings, double offset_mm) const {
+  Eigen::Isometry3d Register(const std::vector<RawReading>& readings, double offset_mm) {
     std::vector<Eigen::Isometry3d> X_ring_helmet;
     std::vector<Eigen::Isometry3d> X_base_tcp;
     for (const RawReading& r : readings) {
@@ -70,9 +68,7 @@ class StringEstimator {
   }
 
  private:
-  const estimator::RigGeometry& rig_;
-  const estimator::ChannelConversions& conversions_;
-  std::unique_ptr<estimator::ForwardKinematics> fk_;
+  estimator::PoseEstimator estimator_;
 };
 
 int OffsetCount(const Scenario& s) {
@@ -127,7 +123,7 @@ std::vector<SweepPose> CalibrationPoses(const Scenario& scenario) {
 std::vector<SweepPose> AccuracyPoses(const Scenario& scenario) { return SweepPoses(scenario); }
 
 std::vector<Eigen::Isometry3d> CombinedPoses(const Scenario& scenario) {
-  std::mt19937_64 rng(SeedFor(scenario.seed, Stream::kStudy));
+  std::mt19937_64 rng(experiments::SeedFor(scenario.seed, experiments::Stream::kStudy));
   std::uniform_real_distribution<double> mm(-scenario.range_mm, scenario.range_mm);
   std::uniform_real_distribution<double> deg(-scenario.range_deg, scenario.range_deg);
   std::vector<Eigen::Isometry3d> poses;
@@ -157,11 +153,12 @@ StudyResult RunStudy(const Scenario& scenario, const estimator::RigGeometry& rig
   if (!IsStudy(scenario.kind)) {
     throw std::logic_error("RunStudy: kind " + ToString(scenario.kind) + " is not a study");
   }
-  Ur3Bench bench(scenario, rig);
+  experiments::TwinBench bench(BenchConfigFor(scenario, estimator::StartPolicy::kWarm),
+                               TwinDrawing(scenario, rig), rig);
   StudyResult result;
   result.homing = bench.homing_report();
-  result.X_ring_base_true = bench.X_ring_base_true();
-  const StringEstimator strings(scenario, rig, bench.conversions());
+  result.X_ring_base_true = *bench.X_ring_base_true();
+  StringEstimator strings(scenario, rig, bench.conversions());
   const int total = StudyReadingCount(scenario);
   const auto stop = [&] { return callbacks.stop_requested && callbacks.stop_requested(); };
   const auto emit = [&](const StudyReading& reading) {
@@ -174,7 +171,7 @@ StudyResult RunStudy(const Scenario& scenario, const estimator::RigGeometry& rig
   // the estimate of the reading's frame and *tracked_fk as its solve.
   const auto read = [&](const SweepPose& pose, Eigen::Isometry3d* tracking = nullptr,
                         estimator::FkSummary* tracked_fk = nullptr) {
-    const Ur3Bench::Reading reading =
+    const experiments::Bench::Reading reading =
         bench.MoveTo(bench.CommandFor(pose.X_ring_helmet),
                      [&](double, const hw::EncoderFrame& frame, bool delivered) {
                        ++result.samples;
@@ -342,8 +339,8 @@ StudyResult RunStudy(const Scenario& scenario, const estimator::RigGeometry& rig
     }
     result.combined_done = true;
   }
-  result.dropped_samples = bench.rig().bus.health().dropped;
-  result.out_of_range_samples = bench.rig().bus.out_of_range_samples();
+  result.dropped_samples = bench.health().dropped;
+  result.out_of_range_samples = bench.out_of_range_samples();
   return result;
 }
 

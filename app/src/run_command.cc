@@ -35,11 +35,20 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& resu
   nlohmann::ordered_json summary = {
       {"scenario", scenario.name}, {"kind", ToString(scenario.kind)},
       {"seed", scenario.seed},     {"status", result.interrupted ? "interrupted" : "complete"},
+      {"unsolved", result.fk.failures},
       {"solver", scenario.solver}, {"samples", result.samples},
       {"steps", result.steps},     {"wall_time_s", wall_time_s},
       {"fk", FkJson(result.fk)},   {"per_axis", per_axis},
   };
   if (scenario.kind != ScenarioKind::kIdealRigSweep) {
+    nlohmann::ordered_json relative;
+    for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
+      relative[std::string(estimator::ToString(estimator::kAllAxes[a]))] = {
+          {"rms_mm", result.relative_translation_error_m[a].rms() * 1e3},
+          {"max_mm", result.relative_translation_error_m[a].max() * 1e3},
+          {"rotation_rms_deg", result.relative_rotation_error_rad[a].rms() * kRadToDeg}};
+    }
+    summary["motion_error"] = {{"reference", "first_sample"}, {"per_axis", relative}};
     summary["string_offset_mm"] = scenario.string_offset_mm;
     summary["homing"] = result.homing;
     summary["dropped_samples"] = result.dropped_samples;
@@ -67,13 +76,24 @@ void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult&
   if (scenario.kind != ScenarioKind::kIdealRigSweep) {
     fmt::print(out, ", string offset {} mm, homing {}", scenario.string_offset_mm, result.homing);
   }
-  fmt::print(out, "\n{:<6} {:>6} {:>14} {:>14} {:>16}\n", "axis", "steps", "RMS |dP| [mm]",
-             "max |dP| [mm]", "RMS rot [deg]");
+  const bool twin = scenario.kind != ScenarioKind::kIdealRigSweep;
+  fmt::print(out, "\n{:<6} {:>6} {:>14} {:>14} {:>16}{}\n", "axis", "steps", "RMS |dP| [mm]",
+             "max |dP| [mm]", "RMS rot [deg]",
+             twin ? fmt::format(" {:>17} {:>17}", "RMS motion [mm]", "max motion [mm]") : "");
   for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
-    fmt::print(out, "{:<6} {:>6} {:>14.4f} {:>14.4f} {:>16.4f}\n",
+    fmt::print(out, "{:<6} {:>6} {:>14.4f} {:>14.4f} {:>16.4f}{}\n",
                estimator::ToString(estimator::kAllAxes[a]), result.translation_error_m[a].count(),
                result.translation_error_m[a].rms() * 1e3, result.translation_error_m[a].max() * 1e3,
-               result.rotation_error_rad[a].rms() * kRadToDeg);
+               result.rotation_error_rad[a].rms() * kRadToDeg,
+               twin ? fmt::format(" {:>17.4f} {:>17.4f}",
+                                  result.relative_translation_error_m[a].rms() * 1e3,
+                                  result.relative_translation_error_m[a].max() * 1e3)
+                    : "");
+  }
+  if (twin) {
+    fmt::print(out,
+               "|dP|: the estimate against the true pose in the ring frame; motion: the error of "
+               "the motion since the first sample (what motion correction uses)\n");
   }
   PrintSolves(out, result.fk);
   if (!result.offset_sweep.empty()) {
@@ -201,7 +221,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (options.record) backends->Record(dir / "raw.csv");
     return RunWalkScenario(scenario, rig, *motion, *backends, spec, dir, video, out, err);
   }
-  if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, out, err);
+  if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, options.strict, out, err);
   if (scenario.kind == ScenarioKind::kCalibration) {
     try {
       return RunCalibrationScenario(scenario, rig, dir, out, err);
@@ -284,7 +304,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   }
   fmt::print(err, "pettwin run: {} steps, {} samples in {:.3f} s; results in {}\n", result.steps,
              result.samples, wall_time_s, dir.string());
-  return result.fk.failures == 0 ? kExitOk : kExitNotConverged;
+  return CompletedExit(result.fk, options.strict, err);
 }
 
 }  // namespace pettwin::app

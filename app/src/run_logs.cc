@@ -72,6 +72,14 @@ void PrintSolves(std::ostream& out, const SolveStats& fk) {
              fk.iterations_mean(), fk.iterations_max, fk.failures);
 }
 
+int CompletedExit(const SolveStats& fk, bool strict, std::ostream& err) {
+  if (fk.failures == 0) return kExitOk;
+  fmt::print(err,
+             "pettwin run: completed, with {} of {} solves unsolved (summary.json: unsolved){}\n",
+             fk.failures, fk.solves, strict ? "; --strict: exit 1" : "");
+  return strict ? kExitNotConverged : kExitOk;
+}
+
 nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video) {
   return {{"path", video.path().string()},    {"frames", video.frames()},
           {"duration_s", video.duration_s()}, {"size", scenario.video_size},

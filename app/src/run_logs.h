@@ -48,6 +48,10 @@ class CsvLog {
 nlohmann::ordered_json FkJson(const SolveStats& fk);
 void PrintSolves(std::ostream& out, const SolveStats& fk);
 
+// The exit code of a run that completed: a solve that did not converge is said on `err` (and in
+// summary.json's `unsolved`) and exits 0, or kExitNotConverged with --strict.
+int CompletedExit(const SolveStats& fk, bool strict, std::ostream& err);
+
 // summary.json's `video` entry, and the line that reports the MP4 on stderr.
 nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video);
 void ReportVideo(std::ostream& err, const Scenario& scenario, const VideoRecorder& video,

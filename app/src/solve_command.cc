@@ -96,7 +96,8 @@ nlohmann::ordered_json ToJson(const Eigen::Isometry3d& X, const estimator::FkSum
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err) {
   const estimator::RigGeometry rig =
       estimator::LoadRigGeometry(options.rig.empty() ? ShippedRigPath() : options.rig);
-  const std::unique_ptr<estimator::ForwardKinematics> fk = MakeSolver(options.solver, rig);
+  const std::unique_ptr<estimator::ForwardKinematics> fk =
+      estimator::MakeForwardKinematics(options.solver, rig);
 
   std::vector<Row> rows;
   try {
@@ -127,7 +128,7 @@ int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& e
       fmt::print(out,
                  "{} solver: {} after {} iterations, residual {:.3e} mm, condition number "
                  "{:.3f}\n",
-                 options.solver, estimator::ToString(summary.status), summary.iterations,
+                 estimator::ToString(options.solver), estimator::ToString(summary.status), summary.iterations,
                  summary.residual_m * 1e3, summary.condition_number);
     }
   } else {

@@ -153,6 +153,7 @@ nlohmann::ordered_json Summary(const Scenario& s, const StudyResult& r, double w
       {"kind", ToString(s.kind)},
       {"seed", s.seed},
       {"status", r.interrupted ? "interrupted" : "complete"},
+      {"unsolved", r.fk.failures},
       {"solver", s.solver},
       {"readings", r.readings},
       {"samples", r.samples},
@@ -330,7 +331,8 @@ void PrintTables(std::ostream& out, const Scenario& s, const StudyResult& r,
 }  // namespace
 
 int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                     const std::filesystem::path& dir, std::ostream& out, std::ostream& err) {
+                     const std::filesystem::path& dir, bool strict, std::ostream& out,
+                     std::ostream& err) {
   CsvLog steps(dir / "study_steps.csv",
                "part,index,axis,displacement," + PoseHeader("robot") + "," + PoseHeader("true") +
                    "," + PoseHeader("strings") +
@@ -399,7 +401,7 @@ int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig
   }
   fmt::print(err, "pettwin run: {} readings, {} samples in {:.3f} s; results in {}\n",
              result.readings, result.samples, progress.elapsed_s(), dir.string());
-  return result.fk.failures == 0 ? kExitOk : kExitNotConverged;
+  return CompletedExit(result.fk, strict, err);
 }
 
 }  // namespace pettwin::app

@@ -13,6 +13,6 @@ namespace pettwin::app {
 // (gnuplot), summary.json, the Monte Carlo and the error budget when monte_carlo_draws > 0, and
 // the summary table on `out` (docs/paper-study.md). Returns the exit code.
 int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                     const std::filesystem::path& dir, std::ostream& out, std::ostream& err);
+                     const std::filesystem::path& dir, bool strict, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

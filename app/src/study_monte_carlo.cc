@@ -75,8 +75,8 @@ Scenario AllOff(const Scenario& s) {
 
 Scenario MonteCarloDraw(const Scenario& scenario, int k) {
   Scenario draw = scenario;
-  draw.seed = SeedFor(scenario.seed, Stream::kMonteCarlo) + static_cast<std::uint64_t>(k);
-  std::mt19937_64 rng(SeedFor(draw.seed, Stream::kUr3));
+  draw.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kMonteCarlo) + static_cast<std::uint64_t>(k);
+  std::mt19937_64 rng(experiments::SeedFor(draw.seed, experiments::Stream::kUr3));
   std::uniform_real_distribution<double> tcp(-1.0, 1.0);
   draw.ur3_tcp_offset_error_mm = scenario.ur3_tcp_offset_error_mm * tcp(rng);
   draw.monte_carlo_draws = 0;

@@ -1,10 +1,13 @@
 #include <fmt/format.h>
 
 #include <cmath>
+#include <optional>
+#include <utility>
 #include <stdexcept>
 
 #include "pettwin/app/sweep.h"
-#include "pettwin/estimator/encoder_conversion.h"
+#include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/sim/rig_twin.h"
 #include "pettwin/sim/twin_encoder_bus.h"
 #include "src/twin_setup.h"
@@ -14,16 +17,17 @@ namespace pettwin::app {
 std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig, bool as_built) {
   const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
   const int n = drawing.string_count();
-  return sim::RigMjcf(
-      drawing, Channel(scenario),
-      as_built ? sim::DrawAsBuilt(Tolerances(scenario), n, SeedFor(scenario.seed, Stream::kAsBuilt))
-               : sim::AsBuiltDeviations::None(n));
+  const sim::TwinConfig twin = TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin;
+  return sim::RigMjcf(drawing, twin.channel,
+                      as_built ? sim::DrawAsBuilt(twin.tolerances, n,
+                                                  experiments::TwinSeedsFor(scenario.seed).as_built)
+                               : sim::AsBuiltDeviations::None(n));
 }
 
 SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry& rig,
                          const SweepCallbacks& callbacks) {
   const int n = rig.string_count();
-  TwinRig built(scenario, rig);
+  ScenarioTwin built(scenario, rig);
   sim::RigTwin& twin = built.twin;
   sim::TwinEncoderBus& bus = built.bus;
   bus.Open();
@@ -32,10 +36,10 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   SweepResult result;
   double time_s = 0;
   const estimator::ChannelConversions conversions =
-      Home(scenario, rig, &built.bus, &built, &time_s, &result.homing);
+      HomeScenario(scenario, rig, &built.bus, &built, &time_s, &result.homing);
 
-  const auto fk = MakeSolver(scenario.solver, rig);
-  const double offset_m = scenario.string_offset_mm * 1e-3;
+  estimator::PoseEstimator estimator(rig, conversions,
+                                     TwinSetupFor(scenario, estimator::StartPolicy::kWarm).estimator);
   const double dt = 1.0 / scenario.sample_rate_hz;
   const int per_step = std::max(
       2, static_cast<int>(std::lround(scenario.step_duration_s * scenario.sample_rate_hz)));
@@ -44,11 +48,11 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
   std::vector<hw::EncoderFrame> step_frames;  // the frame each step is scored on
 
   Eigen::Isometry3d X_now = estimator::ForwardKinematics::NominalPose();
-  Eigen::Isometry3d estimate = estimator::ForwardKinematics::NominalPose();
+  // The first sample's true and estimated poses: the reference of the relative motion.
+  std::optional<std::pair<Eigen::Isometry3d, Eigen::Isometry3d>> first;
   estimator::FkSummary last_fk;
   hw::EncoderFrame frame;
   hw::EncoderFrame last_frame;
-  estimator::StringVector lengths;
   for (std::size_t k = 0; k < poses.size(); ++k) {
     if (callbacks.stop_requested()) {
       result.interrupted = true;
@@ -66,7 +70,7 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
     for (int j = 0; j < per_step; ++j) {
       // Move in the first half of the step, hold in the second.
       const double alpha = std::min(1.0, (j + 1.0) / (0.5 * per_step));
-      X_now = Interpolate(start, poses[k].X_ring_helmet, alpha);
+      X_now = estimator::Interpolate(start, poses[k].X_ring_helmet, alpha);
       twin.SetPoses(Eigen::Isometry3d::Identity(), X_now);
       TwinSample sample;
       sample.time_s = time_s;
@@ -75,21 +79,21 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
       sample.delivered = bus.Read(time_s, &frame) == hw::BusStatus::kOk;
       if (sample.delivered) {
         last_frame = frame;
-        ToLengths(rig, frame, conversions, offset_m, &lengths);
-        Eigen::Isometry3d solved;
-        last_fk = fk->Solve(lengths, estimate, &solved);
+        last_fk = estimator.Update(frame.counts).fk;
         result.fk.Add(last_fk);
-        if (last_fk.converged()) estimate = solved;
         sample.fk = last_fk;
+        if (!first && last_fk.converged()) {
+          first.emplace(sample.X_ring_helmet_true, estimator.estimate());
+        }
       }
       sample.counts_by_string.resize(n);
       for (int i = 0; i < n; ++i)
         sample.counts_by_string[i] = last_frame.counts[rig.strings[i].channel];
-      sample.X_ring_helmet_est = estimate;
+      sample.X_ring_helmet_est = estimator.estimate();
       ++result.samples;
       callbacks.on_sample(sample);
       if (callbacks.on_twin_state) {
-        overlay.X_ring_helmet_est = estimate;
+        overlay.X_ring_helmet_est = estimator.estimate();
         callbacks.on_twin_state(time_s, twin, overlay);
       }
       time_s += dt;
@@ -97,9 +101,14 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
     StepResult step;
     step.pose = poses[k];
     truth.HelmetPose(time_s, &step.pose.X_ring_helmet);
-    step.X_ring_helmet_est = estimate;
+    step.X_ring_helmet_est = estimator.estimate();
     step.fk = last_fk;
-    step.error = estimator::ComputePoseError(estimate, step.pose.X_ring_helmet);
+    step.error = estimator::ComputePoseError(step.X_ring_helmet_est, step.pose.X_ring_helmet);
+    if (first) {
+      step.relative_error =
+          estimator::ComputePoseError(step.X_ring_helmet_est * first->second.inverse(),
+                                      step.pose.X_ring_helmet * first->first.inverse());
+    }
     result.AddStep(step);
     if (offset_sweep) step_frames.push_back(last_frame);
     callbacks.on_step(step);
@@ -117,16 +126,15 @@ SweepResult RunTwinSweep(const Scenario& scenario, const estimator::RigGeometry&
     const double offset_mm = scenario.offset_min_mm + o * scenario.offset_step_mm;
     estimator::ErrorStats stats;
     int failures = 0;
-    Eigen::Isometry3d previous = estimator::ForwardKinematics::NominalPose();
+    estimator.set_string_offset_m(offset_mm * 1e-3);
+    estimator.Reset();
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      ToLengths(rig, step_frames[k], conversions, offset_mm * 1e-3, &lengths);
-      Eigen::Isometry3d solved;
-      if (!fk->Solve(lengths, previous, &solved).converged()) {
+      const estimator::PoseEstimate estimate = estimator.Update(step_frames[k].counts);
+      if (!estimate.ok()) {
         ++failures;
         continue;
       }
-      previous = solved;
-      stats.Add(estimator::ComputePoseError(solved, poses[k].X_ring_helmet).dP_norm_m);
+      stats.Add(estimator::ComputePoseError(estimate.X_ring_helmet, poses[k].X_ring_helmet).dP_norm_m);
     }
     result.offset_sweep.push_back({offset_mm, stats.rms() * 1e3, stats.max() * 1e3, failures});
     if (failures == 0 && stats.rms() < best_rms) {

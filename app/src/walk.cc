@@ -10,6 +10,7 @@
 #include <thread>
 
 #include "pettwin/estimator/pose_error.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -65,7 +66,7 @@ control::SafetyParams SafetyFor(const Scenario& scenario) {
 
 WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
                    const HeadMotion& motion, const WalkCallbacks& callbacks) {
-  TwinRig built(scenario, rig);
+  ScenarioTwin built(scenario, rig);
   sim::SimRingRobot robot(ServoFor(scenario), Eigen::Isometry3d::Identity());
   WalkHardware hardware;
   hardware.bus = &built.bus;
@@ -80,7 +81,7 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
                    const WalkCallbacks& callbacks) {
   hw::EncoderBus& bus = *hardware.bus;
   hw::RingRobot& robot = *hardware.robot;
-  TwinRig* const twin = hardware.twin;
+  sim::TwinRig* const twin = hardware.twin;
   if (bus.Open() != hw::BusStatus::kOk) throw std::runtime_error("the encoder bus did not open");
   if (robot.Open() != hw::RobotStatus::kOk) throw std::runtime_error("the ring robot did not open");
   using Clock = std::chrono::steady_clock;
@@ -93,10 +94,10 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
   result.scored = twin != nullptr;
   double now_s = 0;
   const estimator::ChannelConversions conversions =
-      Home(scenario, rig, &bus, twin, &now_s, &result.homing);
+      HomeScenario(scenario, rig, &bus, twin, &now_s, &result.homing);
 
-  const auto fk = MakeSolver(scenario.solver, rig);
-  const double offset_m = scenario.string_offset_mm * 1e-3;
+  estimator::PoseEstimator estimator(rig, conversions,
+                                     TwinSetupFor(scenario, estimator::StartPolicy::kWarm).estimator);
   const double dt = 1.0 / scenario.sample_rate_hz;
   const control::SafetyParams safety = SafetyFor(scenario);
   control::CompensationLoop loop(rig, PredictorFor(scenario), safety);
@@ -110,7 +111,6 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
                                  : motion.duration_s;
   const long cycles = static_cast<long>(std::floor(result.motion_duration_s / dt + 1e-9)) + 1;
 
-  Eigen::Isometry3d estimate = estimator::ForwardKinematics::NominalPose();
   estimator::StringVector lengths;
   hw::EncoderFrame frame;
   hw::EncoderFrame last_frame;
@@ -150,13 +150,13 @@ WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
     bool fresh = false;  // a converged estimate from this cycle's counts
     if (sample.delivered) {
       last_frame = frame;
-      ToLengths(rig, frame, conversions, offset_m, &lengths);
-      Eigen::Isometry3d solved;
-      sample.fk = fk->Solve(lengths, estimate, &solved);
+      const estimator::PoseEstimate solved = estimator.Update(frame.counts);
+      lengths = solved.lengths_m;
+      sample.fk = solved.fk;
       result.fk.Add(sample.fk);
-      fresh = sample.fk.converged();
-      if (fresh) estimate = solved;
+      fresh = solved.ok();
     }
+    const Eigen::Isometry3d& estimate = estimator.estimate();
     sample.X_ring_helmet_est = estimate;
 
     events.clear();

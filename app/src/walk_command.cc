@@ -130,7 +130,7 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
     if (IsSyntheticMotion(scenario)) {
       sim::GaitParams gait;
       gait.cadence_steps_per_min = scenario.gait_cadence_steps_per_min;
-      gait.seed = SeedFor(scenario.seed, Stream::kGait);
+      gait.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kGait);
       gait.duration_s = scenario.duration_s > 0 ? scenario.duration_s : kSyntheticDurationS;
       gait.rate_hz = scenario.sample_rate_hz;
       return sim::GenerateGait(gait);

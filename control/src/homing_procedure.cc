@@ -2,10 +2,35 @@
 
 #include <fmt/format.h>
 
+#include <cmath>
+
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 
 namespace pettwin::control {
+
+std::string_view ToString(HomingMethod method) {
+  return method == HomingMethod::kFixture ? "fixture" : "index";
+}
+
+std::optional<HomingMethod> ParseHomingMethod(std::string_view name) {
+  for (HomingMethod method : {HomingMethod::kIndex, HomingMethod::kFixture}) {
+    if (name == ToString(method)) return method;
+  }
+  return std::nullopt;
+}
+
+bool HomingConfig::Valid(std::string* why) const {
+  const auto fail = [why](const char* what) {
+    if (why != nullptr) *why = what;
+    return false;
+  };
+  if (!(std::isfinite(counts_per_m) && counts_per_m > 0)) {
+    return fail("counts_per_m: must be finite and positive");
+  }
+  if (!std::isfinite(string_offset_m)) return fail("string_offset_m: must be finite");
+  return true;
+}
 
 IndexHoming::IndexHoming(const estimator::RigGeometry& rig,
                          std::vector<estimator::EncoderIndexRecord> records, double counts_per_m)

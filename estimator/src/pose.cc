@@ -56,4 +56,12 @@ Eigen::Isometry3d ApplyTwist(const Eigen::Isometry3d& X, const Vector6d& twist) 
   return result;
 }
 
+Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t) {
+  Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  X.translation() = (1 - t) * a.translation() + t * b.translation();
+  X.linear() =
+      Eigen::Quaterniond(a.linear()).slerp(t, Eigen::Quaterniond(b.linear())).toRotationMatrix();
+  return X;
+}
+
 }  // namespace pettwin::estimator

@@ -196,7 +196,7 @@ TEST(CalibrateCommand, RankDeficientDataIsReportedNotFitted) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
-TEST(TwinRig, EstimatorRigDoesNotChangeTheTwin) {
+TEST(ScenarioTwin, EstimatorRigDoesNotChangeTheTwin) {
   TempDir dir;
   estimator::RigGeometry shifted =
       estimator::LoadRigGeometry(PETTWIN_MODELS_DIR "/rig_nominal.yaml");

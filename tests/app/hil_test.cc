@@ -95,7 +95,7 @@ TEST(HilLoopback, ABoardThatStopsAnsweringStopsTheRobotWhenSoConfigured) {
 TEST(Backends, AWalkRunsAgainstAnFpgaBoardOverLoopback) {
   Scenario scenario = DefaultScenario();
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
-  TwinRig twin(scenario, rig);  // the board's twin, still at the nominal pose
+  ScenarioTwin twin(scenario, rig);  // the board's twin, still at the nominal pose
   sim::FpgaEmulator board(&twin.bus, sim::FpgaEmulatorOptions{});
   board.Start();
   const TempDir dir;
@@ -222,7 +222,7 @@ namespace {
 TEST(Backends, AWalkRunsAgainstAnFpgaBoardAndAUr5OverLoopback) {
   Scenario scenario = DefaultScenario();
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
-  TwinRig twin(scenario, rig);
+  ScenarioTwin twin(scenario, rig);
   sim::FpgaEmulator board(&twin.bus, sim::FpgaEmulatorOptions{});
   sim::SimRingRobot servo(ServoFor(scenario), Eigen::Isometry3d::Identity());
   sim::UrEmulatorOptions arm;

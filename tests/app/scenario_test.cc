@@ -76,6 +76,9 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
             "offset_max_mm: must not be below offset_min_mm");
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
+  EXPECT_THROW(DefaultScenario({{"ur3_scale_error", "0.7"}}), ScenarioError);
+  EXPECT_THROW(DefaultScenario({{"ur3_repeatability_mm", "-1"}}), ScenarioError);
+  EXPECT_THROW(DefaultScenario({{"ur3_tcp_offset_error_mm", "80"}}), ScenarioError);
 }
 
 TEST(LoadScenario, ShippedScenariosAreValid) {

@@ -3,9 +3,11 @@
 #include <array>
 #include <functional>
 #include <memory>
+#include <optional>
 #include <vector>
 
 #include "pettwin/app/scenario.h"
+#include "pettwin/experiments/pose_sets.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose_error.h"
 #include "pettwin/estimator/rig_geometry.h"
@@ -14,12 +16,9 @@
 
 namespace pettwin::app {
 
-// One pose of the one-axis-at-a-time sweep.
-struct SweepPose {
-  estimator::Axis axis = estimator::Axis::kX;
-  double displacement = 0;  // mm for translation axes, deg for rotation axes
-  Eigen::Isometry3d X_ring_helmet;
-};
+using experiments::OffsetResult;
+using experiments::SolveStats;
+using experiments::SweepPose;
 
 // The scenario's pose set, in sweep order: x, y, z, roll, pitch, yaw.
 std::vector<SweepPose> SweepPoses(const Scenario& scenario);
@@ -30,6 +29,10 @@ struct StepResult {
   Eigen::Isometry3d X_ring_helmet_est;
   estimator::FkSummary fk;
   estimator::PoseError error;
+  // Twin runs: the error of the motion since the run's first sample (the helmet at the nominal
+  // pose, where homing left it), X_ring_helmet * X_ring_helmet_first^-1 estimated against true.
+  // What motion correction uses: an error common to both poses cancels.
+  std::optional<estimator::PoseError> relative_error;
 };
 
 // One 1 kHz sample of a twin run, as the log records it.
@@ -44,30 +47,14 @@ struct TwinSample {
   estimator::FkSummary fk;
 };
 
-struct OffsetResult {
-  double offset_mm = 0;
-  double rms_mm = 0;  // over the steps whose solve converged
-  double max_mm = 0;
-  int failures = 0;  // steps the estimator could not solve with this offset
-};
-
-// How the estimator's solves went over a run.
-struct SolveStats {
-  int solves = 0;
-  long iterations_total = 0;
-  int iterations_max = 0;
-  int failures = 0;  // solves that did not converge
-
-  void Add(const estimator::FkSummary& fk);
-  double iterations_mean() const;
-};
-
 struct SweepResult {
   int steps = 0;
   int samples = 0;
   bool interrupted = false;
   std::array<estimator::ErrorStats, 6> translation_error_m;  // |dP| per axis, kAllAxes order
   std::array<estimator::ErrorStats, 6> rotation_error_rad;
+  std::array<estimator::ErrorStats, 6> relative_translation_error_m;  // twin runs
+  std::array<estimator::ErrorStats, 6> relative_rotation_error_rad;
   SolveStats fk;                           // every sample the estimator solved
   std::vector<OffsetResult> offset_sweep;  // offset_sweep runs only
   double best_offset_mm = 0;               // least RMS among the offsets that solved every step
@@ -90,9 +77,6 @@ struct SweepCallbacks {
 
 // Steps of the sweep (and the 1 kHz samples a twin run logs).
 int StepCount(const Scenario& scenario);
-
-std::unique_ptr<estimator::ForwardKinematics> MakeSolver(const std::string& name,
-                                                         const estimator::RigGeometry& rig);
 
 // kind ideal_rig_sweep: exact lengths of the nominal rig, quantized to whole counts with a
 // seeded counter phase per channel, converted back by the estimator's homed channel conversions.

@@ -14,10 +14,9 @@
 #include "pettwin/hw/ring_robot.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/ring_robot_model.h"
+#include "pettwin/sim/twin_rig.h"
 
 namespace pettwin::app {
-
-struct TwinRig;
 
 // Head motion to replay: the helmet's pose in the walking frame (x forward, y left, z up) at a
 // time from 0 to duration_s.
@@ -73,7 +72,7 @@ struct WalkHardware {
   // The twin and the robot model that carries its ring: each cycle the twin's ring goes where
   // that model has it and its helmet replays the motion, and the truth scores the estimate. Both
   // null on hardware and in replay: the loop then moves nothing and scores nothing.
-  TwinRig* twin = nullptr;
+  sim::TwinRig* twin = nullptr;
   sim::SimRingRobot* ring = nullptr;
   // Real hardware: the loop's clock is the steady clock and cycles are paced at the sample
   // rate. Otherwise time is simulated and a cycle takes as long as it takes.

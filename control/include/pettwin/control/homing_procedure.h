@@ -1,6 +1,8 @@
 #pragma once
 
 #include <string>
+#include <string_view>
+#include <optional>
 #include <vector>
 
 #include "pettwin/estimator/encoder_conversion.h"
@@ -9,6 +11,27 @@
 #include "pettwin/hw/encoder_bus.h"
 
 namespace pettwin::control {
+
+// How the encoders are homed (scenario key `homing`).
+enum class HomingMethod {
+  kIndex,    // each measuring end drawn in past its first index pulse and back (the published way)
+  kFixture,  // the helmet held at the nominal pose, where every reading is known
+};
+
+std::string_view ToString(HomingMethod method);
+// "index" or "fixture"; nothing for any other name.
+std::optional<HomingMethod> ParseHomingMethod(std::string_view name);
+
+struct HomingConfig {
+  HomingMethod method = HomingMethod::kIndex;
+  double counts_per_m = estimator::kMpsCountsPerMetre;
+  // Fixture homing: the constant string offset the estimator adds, which the known readings
+  // leave out.
+  double string_offset_m = 0;
+
+  // False, with "field: what" in *why, for a homing that cannot be done.
+  bool Valid(std::string* why) const;
+};
 
 // The published index homing, backend-agnostic: while the operator brings each measuring end
 // close to its encoder body, feed every frame; the first index latch of each string's channel

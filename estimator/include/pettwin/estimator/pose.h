@@ -26,4 +26,7 @@ Eigen::Matrix3d RotationFromVector(const Eigen::Vector3d& theta);
 // The pose increment of the production solver: free of Euler singularities.
 Eigen::Isometry3d ApplyTwist(const Eigen::Isometry3d& X, const Vector6d& twist);
 
+// From `a` (t = 0) to `b` (t = 1): translation linear, rotation by slerp.
+Eigen::Isometry3d Interpolate(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b, double t);
+
 }  // namespace pettwin::estimator

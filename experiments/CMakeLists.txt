@@ -1,0 +1,14 @@
+# Every scenario kind as a function: a typed config in, a result struct out, with progress and
+# cancellation callbacks (docs/architecture.md). No CLI and no file formats: app/ maps scenario
+# files to these configs and writes the reports. Never depends on app/ (DependencyRule.cmake).
+add_library(pettwin_experiments
+  src/bench.cc
+  src/pose_sets.cc
+  src/seeds.cc
+  src/twin_setup.cc
+)
+add_library(pettwin::experiments ALIAS pettwin_experiments)
+target_include_directories(pettwin_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pettwin_experiments
+  PUBLIC pettwin::estimator pettwin::calibration pettwin::control pettwin::hw pettwin::sim
+  PRIVATE fmt::fmt pettwin::warnings)

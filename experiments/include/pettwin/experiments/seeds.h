@@ -1,0 +1,28 @@
+#pragma once
+
+#include <cstdint>
+
+#include "pettwin/sim/twin_rig.h"
+
+namespace pettwin::experiments {
+
+// Independent random streams from the one scenario seed, so adding a draw to one part of a run
+// does not change the others.
+enum class Stream : std::uint64_t {
+  kAsBuilt = 1,
+  kEncoders = 2,
+  kSampling = 3,
+  kGait = 4,
+  kFaults = 5,       // the FPGA and UR emulators' fault injection
+  kUr3 = 6,          // the UR3's repeatability
+  kStudy = 7,        // the paper study's combined poses
+  kMonteCarlo = 8,   // the seeds of the paper study's Monte Carlo draws
+  kCalibration = 9,  // the calibration procedure's candidate and held-out poses
+};
+
+std::uint64_t SeedFor(std::uint64_t seed, Stream stream);
+
+// The twin's draws (as built, encoders, sampling) from the scenario seed.
+sim::TwinSeeds TwinSeedsFor(std::uint64_t seed);
+
+}  // namespace pettwin::experiments

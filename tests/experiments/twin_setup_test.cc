@@ -1,0 +1,99 @@
+#include "pettwin/experiments/twin_setup.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <stdexcept>
+#include <string>
+
+#include "pettwin/estimator/pose_error.h"
+#include "pettwin/experiments/seeds.h"
+#include "test_rig.h"
+
+namespace pettwin::experiments {
+namespace {
+
+class HomeTest : public ::testing::TestWithParam<control::HomingMethod> {};
+
+// Whichever way it homes, the twin's counts then give the nominal pose back.
+TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  TwinSetup setup;
+  setup.homing.method = GetParam();
+  setup.estimator.string_offset_m = 0;
+  setup.twin.tolerances = sim::AsBuiltTolerances{0, 0, 0, 0};
+  setup.twin.channel.bore_diameter_m = setup.twin.channel.string_diameter_m + 1e-6;
+  setup.twin.channel.helmet_clearance_m = 0;
+  sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
+  ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
+  double time_s = 0;
+  std::string report;
+  const estimator::ChannelConversions conversions =
+      Home(setup.homing, rig, IndexRecords(twin.encoders), setup.sample_rate_hz, &twin.bus, &twin,
+           &time_s, &report);
+  EXPECT_FALSE(report.empty());
+  EXPECT_GT(time_s, 0);
+  hw::EncoderFrame frame;
+  ASSERT_EQ(twin.bus.Read(time_s, &frame), hw::BusStatus::kOk);
+  estimator::PoseEstimator estimator(rig, conversions, setup.estimator);
+  const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+  ASSERT_TRUE(estimate.ok());
+  // A string through a channel runs a little longer than centre to centre; with the clearances
+  // closed the twin is the drawing, within the path's bend at the channel faces.
+  EXPECT_LT(estimator::ComputePoseError(estimate.X_ring_helmet,
+                                        estimator::ForwardKinematics::NominalPose())
+                .dP_norm_m,
+            3e-3);
+}
+
+INSTANTIATE_TEST_SUITE_P(BothMethods, HomeTest,
+                         ::testing::Values(control::HomingMethod::kIndex,
+                                           control::HomingMethod::kFixture),
+                         [](const auto& info) { return std::string(control::ToString(info.param)); });
+
+TEST(Home, IndexHomingOnABusThatNeverLatchesSaysWhichStrings) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  TwinSetup setup;
+  sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
+  ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
+  // Records far from where the pulses really are: nothing is retracted past them without the
+  // twin, so no string homes.
+  double time_s = 0;
+  std::string report;
+  try {
+    Home(setup.homing, rig, IndexRecords(twin.encoders), setup.sample_rate_hz, &twin.bus, nullptr,
+         &time_s, &report);
+    FAIL() << "homed without retracting any string";
+  } catch (const std::runtime_error& e) {
+    EXPECT_NE(std::string(e.what()).find("string(s) 1, 2, 3, 4, 5, 6"), std::string::npos)
+        << e.what();
+  }
+}
+
+TEST(TwinSetup, NamesThePartThatIsInvalid) {
+  TwinSetup setup;
+  std::string why;
+  ASSERT_TRUE(setup.Valid(&why)) << why;
+  setup.twin.channel.friction = -1;
+  EXPECT_FALSE(setup.Valid(&why));
+  EXPECT_EQ(why.rfind("twin.channel.friction", 0), 0u) << why;
+  setup = {};
+  setup.sample_rate_hz = 10;
+  EXPECT_FALSE(setup.Valid(&why));
+  EXPECT_EQ(why.rfind("sample_rate_hz", 0), 0u) << why;
+  setup = {};
+  setup.estimator.string_offset_m = std::nan("");
+  EXPECT_FALSE(setup.Valid(&why));
+  EXPECT_EQ(why.rfind("estimator.", 0), 0u) << why;
+}
+
+TEST(Seeds, StreamsAreIndependentAndRepeatable) {
+  EXPECT_EQ(SeedFor(1, Stream::kAsBuilt), SeedFor(1, Stream::kAsBuilt));
+  EXPECT_NE(SeedFor(1, Stream::kAsBuilt), SeedFor(1, Stream::kEncoders));
+  EXPECT_NE(SeedFor(1, Stream::kAsBuilt), SeedFor(2, Stream::kAsBuilt));
+  const sim::TwinSeeds seeds = TwinSeedsFor(5);
+  EXPECT_EQ(seeds.encoders, SeedFor(5, Stream::kEncoders));
+}
+
+}  // namespace
+}  // namespace pettwin::experiments

@@ -36,6 +36,7 @@ target_compile_options(pettwin_warnings INTERFACE
 # Where the CLI finds the shipped models and scenarios when a run names none.
 set(PETTWIN_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
+add_subdirectory(common)
 add_subdirectory(estimator)
 add_subdirectory(hw)
 add_subdirectory(control)

@@ -9,5 +9,5 @@ add_library(pettwin_control
 add_library(pettwin::control ALIAS pettwin_control)
 target_include_directories(pettwin_control PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_control
-  PUBLIC pettwin::estimator pettwin::hw
+  PUBLIC pettwin::common pettwin::estimator pettwin::hw
   PRIVATE fmt::fmt pettwin::warnings)

@@ -15,7 +15,7 @@ add_library(pettwin::estimator ALIAS pettwin_estimator)
 target_include_directories(pettwin_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_estimator
   PUBLIC Eigen3::Eigen
-  PRIVATE yaml-cpp pettwin::warnings)
+  PRIVATE pettwin::common yaml-cpp pettwin::warnings)
 
 # Kinematic calibration (docs/calibration.md): its own target because it needs Ceres, which the
 # real-time estimator must not (docs/design-notes.md). Still no MuJoCo.
@@ -28,4 +28,4 @@ add_library(pettwin::calibration ALIAS pettwin_calibration)
 target_include_directories(pettwin_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_calibration
   PUBLIC pettwin::estimator Eigen3::Eigen
-  PRIVATE Ceres::ceres pettwin::warnings)
+  PRIVATE pettwin::common Ceres::ceres pettwin::warnings)

@@ -2,7 +2,6 @@
 # FPGA board's UDP protocol codec and its UDP client, the UR kinematics and real-time client, and
 # the raw stream log that records and replays what crosses the seam.
 add_library(pettwin_hw
-  src/atomic_file.cc
   src/encoder_bus.cc
   src/fpga_protocol.cc
   src/fpga_udp_bus.cc
@@ -13,4 +12,4 @@ add_library(pettwin_hw
 )
 add_library(pettwin::hw ALIAS pettwin_hw)
 target_include_directories(pettwin_hw PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pettwin_hw PUBLIC Eigen3::Eigen PRIVATE pettwin::warnings)
+target_link_libraries(pettwin_hw PUBLIC Eigen3::Eigen pettwin::common PRIVATE pettwin::warnings)

@@ -2,11 +2,11 @@
 
 #include <string>
 
-#include "pettwin/hw/atomic_file.h"
+#include "pettwin/common/atomic_file.h"
 
 namespace pettwin::app {
 
-using hw::WriteFileAtomically;
+using common::WriteFileAtomically;
 
 // SIGINT and SIGTERM set the flag instead of killing the process while this object lives, so a
 // run can close its logs and say it was interrupted.

@@ -1,25 +1,19 @@
 #include "pettwin/hw/fpga_udp_bus.h"
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cerrno>
-#include <chrono>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
-#include <ctime>
+
+#include "pettwin/common/units.h"
 
 namespace pettwin::hw {
 namespace {
 
-double SteadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using common::SteadyNow;
 
 std::string Hex(std::uint32_t value) {
   std::array<char, 16> text{};
@@ -105,8 +99,7 @@ FpgaUdpBus::FpgaUdpBus(FpgaUdpOptions options) : options_(std::move(options)) {}
 FpgaUdpBus::~FpgaUdpBus() { Close(); }
 
 void FpgaUdpBus::Close() {
-  if (socket_ >= 0) ::close(socket_);
-  socket_ = -1;
+  socket_.Reset();
   read_pending_ = false;
 }
 
@@ -143,22 +136,13 @@ BusStatus FpgaUdpBus::Open() {
     return BusStatus::kLinkError;
   }
   sockaddr_in board{};
-  board.sin_family = AF_INET;
-  board.sin_port = htons(options_.port);
-  if (::inet_pton(AF_INET, options_.board_ip.c_str(), &board.sin_addr) != 1) {
-    last_error_ = "board address '" + options_.board_ip + "' is not an IPv4 address";
+  if (!common::UnicastAddress(options_.board_ip, options_.port, "board", &board, &last_error_)) {
     return BusStatus::kLinkError;
   }
-  const std::uint32_t host = ntohl(board.sin_addr.s_addr);
-  if (host == INADDR_ANY || host == INADDR_BROADCAST || IN_MULTICAST(host)) {
-    last_error_ = "board address '" + options_.board_ip +
-                  "' is not a unicast address; this client never broadcasts or multicasts";
-    return BusStatus::kLinkError;
-  }
-  socket_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  socket_.Reset(::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
   // Connected, so the kernel delivers only the board's datagrams.
-  if (socket_ < 0 ||
-      ::connect(socket_, reinterpret_cast<const sockaddr*>(&board), sizeof(board)) != 0) {
+  if (!socket_.valid() ||
+      ::connect(socket_.get(), reinterpret_cast<const sockaddr*>(&board), sizeof(board)) != 0) {
     last_error_ = where + ": " + std::strerror(errno);
     Close();
     return BusStatus::kLinkError;
@@ -188,7 +172,8 @@ BusStatus FpgaUdpBus::ReadRegister(std::uint32_t address, std::uint32_t* value) 
     if (status == BusStatus::kOk) return status;
   }
   std::array<char, 32> timeout_ms{};
-  std::snprintf(timeout_ms.data(), timeout_ms.size(), "%g", options_.identify_timeout_s * 1e3);
+  std::snprintf(timeout_ms.data(), timeout_ms.size(), "%g",
+                common::SToMs(options_.identify_timeout_s));
   last_error_ = "no valid reply to a read of register " + Hex(address) + " in " +
                 std::to_string(options_.identify_attempts) + " tries of " + timeout_ms.data() +
                 " ms (last: " + last_error_ + ")";
@@ -261,7 +246,7 @@ BusStatus FpgaUdpBus::Identify() {
 void FpgaUdpBus::Drain() {
   const ResponseExpectation expect = Expect(0);  // only the node and the CRC policy matter
   while (true) {
-    const ssize_t n = ::recv(socket_, reply_.data(), reply_.size(), 0);
+    const ssize_t n = ::recv(socket_.get(), reply_.data(), reply_.size(), 0);
     if (n < 0) {
       if (errno == EINTR) continue;
       return;  // EAGAIN, or a refusal the next wait sees again
@@ -279,7 +264,7 @@ void FpgaUdpBus::Drain() {
 BusStatus FpgaUdpBus::Send(std::size_t size) {
   // A refusal from an earlier request surfaces on the next call; one retry clears it.
   for (int attempt = 0; attempt < 2; ++attempt) {
-    if (::send(socket_, request_.data(), size, 0) == static_cast<ssize_t>(size)) {
+    if (::send(socket_.get(), request_.data(), size, 0) == static_cast<ssize_t>(size)) {
       return BusStatus::kOk;
     }
     if (errno != ECONNREFUSED && errno != EINTR) break;
@@ -293,14 +278,11 @@ BusStatus FpgaUdpBus::Await(double sent_s, double timeout_s, Classify classify) 
   const double deadline_s = sent_s + timeout_s;
   while (true) {
     const double remaining_s = std::max(0.0, deadline_s - SteadyNow());
-    pollfd fd{.fd = socket_, .events = POLLIN, .revents = 0};
-    const double whole_s = std::floor(remaining_s);
-    const timespec wait{.tv_sec = static_cast<time_t>(whole_s),
-                        .tv_nsec = static_cast<long>((remaining_s - whole_s) * 1e9)};
-    ::ppoll(&fd, 1, &wait, nullptr);
+    pollfd readable{.fd = socket_.get(), .events = POLLIN, .revents = 0};
+    common::PollFor(std::span(&readable, 1), remaining_s);
     // What has arrived counts even at the deadline: the wait, not the reply, is what expires.
     while (true) {
-      const ssize_t n = ::recv(socket_, reply_.data(), reply_.size(), 0);
+      const ssize_t n = ::recv(socket_.get(), reply_.data(), reply_.size(), 0);
       if (n < 0) {
         if (errno == EINTR) continue;
         if (errno != ECONNREFUSED) break;  // EAGAIN: wait on
@@ -336,7 +318,7 @@ BusStatus FpgaUdpBus::Read(double now_s, EncoderFrame* frame) {
 }
 
 BusStatus FpgaUdpBus::BeginRead(double now_s) {
-  if (socket_ < 0) return BusStatus::kNotOpen;
+  if (!socket_.valid()) return BusStatus::kNotOpen;
   if (read_pending_) ++health_.dropped;  // the earlier request is given up
   std::size_t size = 0;
   read_label_ = NextLabel();
@@ -354,7 +336,7 @@ BusStatus FpgaUdpBus::BeginRead(double now_s) {
 }
 
 BusStatus FpgaUdpBus::FinishRead(EncoderFrame* frame) {
-  if (socket_ < 0) return BusStatus::kNotOpen;
+  if (!socket_.valid()) return BusStatus::kNotOpen;
   if (!read_pending_) {
     last_error_ = "FinishRead without BeginRead";
     return BusStatus::kLinkError;
@@ -399,7 +381,7 @@ BusStatus FpgaUdpBus::FinishRead(EncoderFrame* frame) {
 }
 
 BusStatus FpgaUdpBus::Preload(int channel, std::int32_t counts) {
-  if (socket_ < 0) return BusStatus::kNotOpen;
+  if (!socket_.valid()) return BusStatus::kNotOpen;
   if (channel < 0 || channel >= layout_.encoder_count) return BusStatus::kBadChannel;
   const std::int32_t wrapped = SignedPosition(static_cast<std::uint32_t>(counts) +
                                               static_cast<std::uint32_t>(kEncoderMidrange));

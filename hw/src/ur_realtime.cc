@@ -1,36 +1,24 @@
 #include "pettwin/hw/ur_realtime.h"
 
-#include <arpa/inet.h>
-#include <netinet/in.h>
 #include <netinet/tcp.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <bit>
 #include <cerrno>
 #include <charconv>
-#include <chrono>
 #include <cmath>
 #include <cstring>
-#include <ctime>
 
 namespace pettwin::hw {
 namespace {
 
-double SteadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using common::SteadyNow;
 
 // Waits up to `timeout_s` for `events` on `fd`; the poll result.
 int Wait(int fd, short events, double timeout_s) {
   pollfd p{.fd = fd, .events = events, .revents = 0};
-  const double seconds = std::max(0.0, timeout_s);
-  const double whole = std::floor(seconds);
-  const timespec wait{.tv_sec = static_cast<time_t>(whole),
-                      .tv_nsec = static_cast<long>((seconds - whole) * 1e9)};
-  return ::ppoll(&p, 1, &wait, nullptr);
+  return common::PollFor(std::span(&p, 1), timeout_s);
 }
 
 void PutDouble(std::span<std::uint8_t> out, std::size_t at, double value) {
@@ -205,15 +193,13 @@ UrRealtimeClient::UrRealtimeClient(UrClientOptions options) : options_(std::move
 UrRealtimeClient::~UrRealtimeClient() { Close(); }
 
 void UrRealtimeClient::Close() {
-  if (socket_ >= 0) ::close(socket_);
-  socket_ = -1;
+  socket_.Reset();
   opened_ = false;
 }
 
 void UrRealtimeClient::Broken(const std::string& why) {
-  if (socket_ >= 0) {
-    ::close(socket_);
-    socket_ = -1;
+  if (socket_.valid()) {
+    socket_.Reset();
     ++health_.disconnects;
   }
   last_error_ = why;
@@ -237,39 +223,31 @@ RobotStatus UrRealtimeClient::Open() {
     return RobotStatus::kLinkError;
   }
   sockaddr_in robot{};
-  robot.sin_family = AF_INET;
-  robot.sin_port = htons(options_.port);
-  if (::inet_pton(AF_INET, options_.robot_ip.c_str(), &robot.sin_addr) != 1) {
-    last_error_ = "robot address '" + options_.robot_ip + "' is not an IPv4 address";
+  if (!common::UnicastAddress(options_.robot_ip, options_.port, "robot", &robot, &last_error_)) {
     return RobotStatus::kLinkError;
   }
-  const std::uint32_t host = ntohl(robot.sin_addr.s_addr);
-  if (host == INADDR_ANY || host == INADDR_BROADCAST || IN_MULTICAST(host)) {
-    last_error_ = "robot address '" + options_.robot_ip +
-                  "' is not a unicast address; this client never broadcasts or multicasts";
-    return RobotStatus::kLinkError;
-  }
-  socket_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
+  socket_.Reset(::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0));
   const int one = 1;
-  if (socket_ < 0 || ::setsockopt(socket_, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one)) != 0) {
+  if (!socket_.valid() ||
+      ::setsockopt(socket_.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one)) != 0) {
     last_error_ = where + ": " + std::strerror(errno);
     Close();
     return RobotStatus::kLinkError;
   }
-  if (::connect(socket_, reinterpret_cast<const sockaddr*>(&robot), sizeof(robot)) != 0) {
+  if (::connect(socket_.get(), reinterpret_cast<const sockaddr*>(&robot), sizeof(robot)) != 0) {
     if (errno != EINPROGRESS) {
       last_error_ = where + ": connect: " + std::strerror(errno);
       Close();
       return RobotStatus::kLinkError;
     }
-    if (Wait(socket_, POLLOUT, options_.timeout_s) <= 0) {
+    if (Wait(socket_.get(), POLLOUT, options_.timeout_s) <= 0) {
       last_error_ = where + ": no connection within the timeout";
       Close();
       return RobotStatus::kTimeout;
     }
     int error = 0;
     socklen_t length = sizeof(error);
-    ::getsockopt(socket_, SOL_SOCKET, SO_ERROR, &error, &length);
+    ::getsockopt(socket_.get(), SOL_SOCKET, SO_ERROR, &error, &length);
     if (error != 0) {
       last_error_ = where + ": connect: " + std::strerror(error);
       Close();
@@ -278,7 +256,7 @@ RobotStatus UrRealtimeClient::Open() {
   }
   opened_ = true;
   if (options_.wait_for_first_state && !WaitForState(options_.timeout_s)) {
-    const bool down = socket_ < 0;
+    const bool down = !socket_.valid();
     last_error_ = where + ": " + (down ? last_error_ : "no real-time message within the timeout");
     Close();
     return down ? RobotStatus::kLinkError : RobotStatus::kTimeout;
@@ -288,11 +266,11 @@ RobotStatus UrRealtimeClient::Open() {
 
 RobotStatus UrRealtimeClient::Poll() {
   if (!opened_) return RobotStatus::kNotOpen;
-  if (socket_ < 0) return RobotStatus::kLinkError;
+  if (!socket_.valid()) return RobotStatus::kLinkError;
   bool closed = false;
   while (true) {
     const std::span<std::uint8_t> space = framer_.Space(16384);
-    const ssize_t n = ::recv(socket_, space.data(), space.size(), 0);
+    const ssize_t n = ::recv(socket_.get(), space.data(), space.size(), 0);
     if (n > 0) {
       framer_.Commit(static_cast<std::size_t>(n));
       continue;
@@ -338,7 +316,7 @@ bool UrRealtimeClient::WaitForState(double timeout_s) {
       ++health_.timeouts;
       return false;
     }
-    Wait(socket_, POLLIN, remaining_s);
+    Wait(socket_.get(), POLLIN, remaining_s);
   }
 }
 
@@ -360,24 +338,13 @@ bool UrRealtimeClient::FreshAt(double now_s) {
 
 RobotStatus UrRealtimeClient::SendScript(std::string_view line) {
   if (!opened_) return RobotStatus::kNotOpen;
-  if (socket_ < 0) return RobotStatus::kLinkError;
+  if (!socket_.valid()) return RobotStatus::kLinkError;
   line_.assign(line);
   if (line_.empty() || line_.back() != '\n') line_ += '\n';
-  const double deadline_s = SteadyNow() + options_.timeout_s;
-  std::size_t sent = 0;
-  while (sent < line_.size()) {
-    const ssize_t n = ::send(socket_, line_.data() + sent, line_.size() - sent, MSG_NOSIGNAL);
-    if (n > 0) {
-      sent += static_cast<std::size_t>(n);
-      continue;
-    }
-    if (n < 0 && errno == EINTR) continue;
-    const double remaining_s = deadline_s - SteadyNow();
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && remaining_s > 0) {
-      Wait(socket_, POLLOUT, remaining_s);
-      continue;
-    }
-    Broken(n < 0 && errno != EAGAIN && errno != EWOULDBLOCK
+  const common::SendStatus sent = common::SendAll(socket_.get(), std::as_bytes(std::span(line_)),
+                                                  SteadyNow() + options_.timeout_s);
+  if (sent != common::SendStatus::kSent) {
+    Broken(sent == common::SendStatus::kFailed
                ? std::string("send: ") + std::strerror(errno)
                : std::string("a script line could not be written within the timeout"));
     return RobotStatus::kLinkError;

@@ -1,15 +1,10 @@
 #include "pettwin/sim/fpga_emulator.h"
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
-#include <cerrno>
 #include <cmath>
-#include <cstring>
+#include <limits>
 #include <stdexcept>
 
 namespace pettwin::sim {
@@ -74,37 +69,19 @@ FpgaEmulator::FpgaEmulator(hw::EncoderBus* bus, FpgaEmulatorOptions options,
   }
   preload_.fill(hw::kEncoderMidrange);
 
-  socket_ = ::socket(AF_INET, SOCK_DGRAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(options_.port);
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);  // loopback only, whatever the port
-  socklen_t length = sizeof(address);
-  if (socket_ < 0 ||
-      ::bind(socket_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 ||
-      ::getsockname(socket_, reinterpret_cast<sockaddr*>(&address), &length) != 0 ||
-      ::pipe2(wake_.data(), O_NONBLOCK | O_CLOEXEC) != 0) {
-    const std::string error = std::strerror(errno);
-    if (socket_ >= 0) ::close(socket_);
+  std::string error;
+  socket_ = common::BindLoopback(SOCK_DGRAM, options_.port, &port_, &error);
+  if (!socket_.valid()) {
     throw std::runtime_error(
         "FPGA emulator: cannot bind 127.0.0.1:" + std::to_string(options_.port) + ": " + error);
   }
-  port_ = ntohs(address.sin_port);
   // Power-up: the counters start at midrange.
   if (bus_->Open() != hw::BusStatus::kOk) {
-    ::close(socket_);
-    ::close(wake_[0]);
-    ::close(wake_[1]);
     throw std::runtime_error("FPGA emulator: the encoder bus did not open");
   }
 }
 
-FpgaEmulator::~FpgaEmulator() {
-  Stop();
-  ::close(socket_);
-  ::close(wake_[0]);
-  ::close(wake_[1]);
-}
+FpgaEmulator::~FpgaEmulator() { Stop(); }
 
 void FpgaEmulator::Start() {
   if (running_) return;
@@ -117,13 +94,9 @@ void FpgaEmulator::Start() {
 
 void FpgaEmulator::Stop() {
   if (!running_) return;
-  const char byte = 1;
-  while (::write(wake_[1], &byte, 1) < 0 && errno == EINTR) {
-  }
+  wake_.Wake();
   thread_.join();
-  char drained = 0;
-  while (::read(wake_[0], &drained, 1) > 0) {
-  }
+  wake_.Drain();
   running_ = false;
 }
 
@@ -156,25 +129,17 @@ bool FpgaEmulator::WaitAndServe(Clock::time_point deadline) {
     SendDue();
     Clock::time_point until = deadline;
     if (!delayed_.empty()) until = std::min(until, delayed_.front().due);
-    const Clock::time_point now = Clock::now();
-    timespec wait{};
-    const timespec* timeout = nullptr;
-    if (until != Clock::time_point::max()) {
-      const auto left = std::max(Clock::duration::zero(), until - now);
-      const auto seconds = std::chrono::duration_cast<std::chrono::seconds>(left);
-      wait.tv_sec = static_cast<time_t>(seconds.count());
-      wait.tv_nsec = static_cast<long>(
-          std::chrono::duration_cast<std::chrono::nanoseconds>(left - seconds).count());
-      timeout = &wait;
-    }
-    std::array<pollfd, 2> fds{pollfd{.fd = socket_, .events = POLLIN, .revents = 0},
-                              pollfd{.fd = wake_[0], .events = POLLIN, .revents = 0}};
-    const int ready = ::ppoll(fds.data(), fds.size(), timeout, nullptr);
+    const double timeout_s = until == Clock::time_point::max()
+                                 ? std::numeric_limits<double>::infinity()
+                                 : std::chrono::duration<double>(until - Clock::now()).count();
+    std::array<pollfd, 2> fds{pollfd{.fd = socket_.get(), .events = POLLIN, .revents = 0},
+                              pollfd{.fd = wake_.read_fd(), .events = POLLIN, .revents = 0}};
+    const int ready = common::PollFor(fds, timeout_s);
     if (ready > 0 && (fds[1].revents & POLLIN) != 0) return false;
     if (ready > 0 && (fds[0].revents & POLLIN) != 0) {
       sockaddr_in from{};
       socklen_t length = sizeof(from);
-      const ssize_t n = ::recvfrom(socket_, request_.data(), request_.size(), 0,
+      const ssize_t n = ::recvfrom(socket_.get(), request_.data(), request_.size(), 0,
                                    reinterpret_cast<sockaddr*>(&from), &length);
       if (n >= 0) {
         Handle(std::span<const std::uint8_t>(request_.data(), static_cast<std::size_t>(n)), from);
@@ -411,7 +376,7 @@ void FpgaEmulator::Reply(std::span<const std::uint8_t> bytes, const sockaddr_in&
 }
 
 void FpgaEmulator::SendNow(std::span<const std::uint8_t> bytes, const sockaddr_in& to) {
-  ::sendto(socket_, bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to),
+  ::sendto(socket_.get(), bytes.data(), bytes.size(), 0, reinterpret_cast<const sockaddr*>(&to),
            sizeof(to));
   ++stats_.replies;
 }

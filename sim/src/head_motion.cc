@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "pettwin/hw/atomic_file.h"
+#include "pettwin/common/atomic_file.h"
 #include "src/head_motion_text.h"
 
 namespace pettwin::sim {
@@ -151,7 +151,7 @@ std::string FormatHeadCsv(const HeadTrajectory& trajectory,
 void WriteHeadCsv(const std::filesystem::path& path, const HeadTrajectory& trajectory,
                   const std::vector<std::string>& comments) {
   try {
-    hw::WriteFileAtomically(path, FormatHeadCsv(trajectory, comments));
+    common::WriteFileAtomically(path, FormatHeadCsv(trajectory, comments));
   } catch (const std::runtime_error& e) {
     throw HeadMotionError(e.what());
   }

@@ -1,12 +1,7 @@
 #include "pettwin/sim/ur_emulator.h"
 
-#include <arpa/inet.h>
-#include <fcntl.h>
-#include <netinet/in.h>
 #include <netinet/tcp.h>
-#include <poll.h>
 #include <sys/socket.h>
-#include <unistd.h>
 
 #include <algorithm>
 #include <cctype>
@@ -33,17 +28,8 @@ constexpr std::size_t kMaxLineBytes = 4096;
 // How long a message may take to go out before the client counts as gone.
 constexpr double kSendTimeoutS = 0.5;
 
-int PollFor(std::span<pollfd> fds, double timeout_s) {
-  const double seconds = std::max(0.0, timeout_s);
-  const double whole = std::floor(seconds);
-  const timespec wait{.tv_sec = static_cast<time_t>(whole),
-                      .tv_nsec = static_cast<long>((seconds - whole) * 1e9)};
-  return ::ppoll(fds.data(), fds.size(), std::isfinite(timeout_s) ? &wait : nullptr, nullptr);
-}
-
-double SteadyNow() {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now().time_since_epoch()).count();
-}
+using common::PollFor;
+using common::SteadyNow;
 
 // A minimal reader of one URScript call: name(args) with numbers and at most one [list].
 class CallParser {
@@ -234,39 +220,18 @@ UrEmulator::UrEmulator(hw::RingRobot* servo, PoseSource source, UrEmulatorOption
     };
   }
   message_.resize(options_.message_bytes);
-  listen_ = ::socket(AF_INET, SOCK_STREAM | SOCK_NONBLOCK | SOCK_CLOEXEC, 0);
-  sockaddr_in address{};
-  address.sin_family = AF_INET;
-  address.sin_port = htons(options_.port);
-  address.sin_addr.s_addr = htonl(INADDR_LOOPBACK);  // loopback only, whatever the port
-  socklen_t length = sizeof(address);
-  const int one = 1;
-  if (listen_ < 0 || ::setsockopt(listen_, SOL_SOCKET, SO_REUSEADDR, &one, sizeof(one)) != 0 ||
-      ::bind(listen_, reinterpret_cast<const sockaddr*>(&address), sizeof(address)) != 0 ||
-      ::listen(listen_, 4) != 0 ||
-      ::getsockname(listen_, reinterpret_cast<sockaddr*>(&address), &length) != 0 ||
-      ::pipe2(wake_.data(), O_NONBLOCK | O_CLOEXEC) != 0) {
-    const std::string error = std::strerror(errno);
-    if (listen_ >= 0) ::close(listen_);
+  std::string error;
+  listen_ = common::BindLoopback(SOCK_STREAM, options_.port, &port_, &error);
+  if (!listen_.valid()) {
     throw std::runtime_error(
         "UR emulator: cannot listen on 127.0.0.1:" + std::to_string(options_.port) + ": " + error);
   }
-  port_ = ntohs(address.sin_port);
   if (servo_ != nullptr && servo_->Open() != hw::RobotStatus::kOk) {
-    ::close(listen_);
-    ::close(wake_[0]);
-    ::close(wake_[1]);
     throw std::runtime_error("UR emulator: the servo did not open");
   }
 }
 
-UrEmulator::~UrEmulator() {
-  Stop();
-  CloseClient();
-  ::close(listen_);
-  ::close(wake_[0]);
-  ::close(wake_[1]);
-}
+UrEmulator::~UrEmulator() { Stop(); }
 
 void UrEmulator::Start() {
   if (running_) return;
@@ -276,13 +241,9 @@ void UrEmulator::Start() {
 
 void UrEmulator::Stop() {
   if (!running_) return;
-  const char byte = 1;
-  while (::write(wake_[1], &byte, 1) < 0 && errno == EINTR) {
-  }
+  wake_.Wake();
   thread_.join();
-  char drained = 0;
-  while (::read(wake_[0], &drained, 1) > 0) {
-  }
+  wake_.Drain();
   running_ = false;
 }
 
@@ -290,18 +251,19 @@ void UrEmulator::Serve() {
   const double period_s = 1 / options_.rate_hz;
   double next_s = SteadyNow();
   while (true) {
-    std::array<pollfd, 3> fds{pollfd{.fd = wake_[0], .events = POLLIN, .revents = 0},
-                              pollfd{.fd = listen_, .events = POLLIN, .revents = 0},
+    std::array<pollfd, 3> fds{pollfd{.fd = wake_.read_fd(), .events = POLLIN, .revents = 0},
+                              pollfd{.fd = listen_.get(), .events = POLLIN, .revents = 0},
                               pollfd{.fd = -1, .events = POLLIN, .revents = 0}};
     {
       const std::lock_guard lock(mutex_);
-      fds[2].fd = client_;
+      fds[2].fd = client_.get();
     }
     PollFor(fds, next_s - SteadyNow());
     if ((fds[0].revents & POLLIN) != 0) return;
     const std::lock_guard lock(mutex_);
     if ((fds[1].revents & POLLIN) != 0) AcceptOne();
-    if (client_ >= 0 && fds[2].fd == client_ && fds[2].revents != 0) ReadCommands(clock_());
+    if (client_.valid() && fds[2].fd == client_.get() && fds[2].revents != 0)
+      ReadCommands(clock_());
     const double now = SteadyNow();
     if (now >= next_s) {
       PublishLocked(clock_());
@@ -314,7 +276,7 @@ void UrEmulator::Serve() {
 
 bool UrEmulator::Accept(double timeout_s) {
   if (running_) throw std::logic_error("UrEmulator::Accept while its thread serves");
-  std::array<pollfd, 1> fd{pollfd{.fd = listen_, .events = POLLIN, .revents = 0}};
+  std::array<pollfd, 1> fd{pollfd{.fd = listen_.get(), .events = POLLIN, .revents = 0}};
   if (PollFor(fd, timeout_s) <= 0) return false;
   const std::lock_guard lock(mutex_);
   const std::uint64_t before = stats_.connections;
@@ -323,25 +285,18 @@ bool UrEmulator::Accept(double timeout_s) {
 }
 
 void UrEmulator::AcceptOne() {
-  const int accepted = ::accept4(listen_, nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC);
-  if (accepted < 0) return;
-  if (client_ >= 0) {
-    ++stats_.replaced;
-    CloseClient();
-  }
+  common::OwnedFd accepted(
+      ::accept4(listen_.get(), nullptr, nullptr, SOCK_NONBLOCK | SOCK_CLOEXEC));
+  if (!accepted.valid()) return;
+  if (client_.valid()) ++stats_.replaced;
   const int one = 1;
-  ::setsockopt(accepted, IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
-  client_ = accepted;
+  ::setsockopt(accepted.get(), IPPROTO_TCP, TCP_NODELAY, &one, sizeof(one));
+  client_ = std::move(accepted);
   ++stats_.connections;
   sent_on_connection_ = 0;
   lines_.clear();
   // A new connection after stopj starts a new program: the arm takes commands again.
   if (stopped_ && servo_ != nullptr && servo_->Open() == hw::RobotStatus::kOk) stopped_ = false;
-}
-
-void UrEmulator::CloseClient() {
-  if (client_ >= 0) ::close(client_);
-  client_ = -1;
 }
 
 bool UrEmulator::Publish(double now_s) {
@@ -393,7 +348,7 @@ bool UrEmulator::PublishLocked(double now_s) {
   state_.program_state = commanded_ && !stopped_ ? kProgramPlaying : kProgramStopped;
   X_base_flange_ = X_base_flange;
   have_state_ = true;
-  if (client_ < 0) return false;
+  if (!client_.valid()) return false;
   hw::EncodeUrRealtime(state_, options_.message_bytes, message_);
   return SendMessage(message_);
 }
@@ -403,7 +358,7 @@ bool UrEmulator::SendMessage(std::span<std::uint8_t> message) {
   if (faults.close_after >= 0 &&
       sent_on_connection_ >= static_cast<std::uint64_t>(faults.close_after)) {
     ++stats_.closed_by_fault;
-    CloseClient();
+    client_.Reset();
     return false;
   }
   if (faults.stall_after >= 0 &&
@@ -418,6 +373,10 @@ bool UrEmulator::SendMessage(std::span<std::uint8_t> message) {
     for (std::size_t i = 0; i < 4; ++i)
       message[i] = static_cast<std::uint8_t>(size >> (24 - 8 * i));
   }
+  const auto send = [this](std::span<const std::uint8_t> bytes) {
+    return common::SendAll(client_.get(), std::as_bytes(bytes), SteadyNow() + kSendTimeoutS) ==
+           common::SendStatus::kSent;
+  };
   bool sent = true;
   if (uniform(rng_) < faults.split) {
     ++stats_.split;
@@ -432,38 +391,18 @@ bool UrEmulator::SendMessage(std::span<std::uint8_t> message) {
     std::sort(at.begin(), at.end());
     at.erase(std::unique(at.begin(), at.end()), at.end());
     for (std::size_t i = 0; i + 1 < at.size() && sent; ++i) {
-      sent = SendAll(std::span<const std::uint8_t>(message).subspan(at[i], at[i + 1] - at[i]));
+      sent = send(std::span<const std::uint8_t>(message).subspan(at[i], at[i + 1] - at[i]));
     }
   } else {
-    sent = SendAll(message);
+    sent = send(message);
   }
   if (!sent) {
     ++stats_.send_failures;
-    CloseClient();
+    client_.Reset();
     return false;
   }
   ++sent_on_connection_;
   ++stats_.messages;
-  return true;
-}
-
-bool UrEmulator::SendAll(std::span<const std::uint8_t> bytes) {
-  const double deadline_s = SteadyNow() + kSendTimeoutS;
-  std::size_t sent = 0;
-  while (sent < bytes.size()) {
-    const ssize_t n = ::send(client_, bytes.data() + sent, bytes.size() - sent, MSG_NOSIGNAL);
-    if (n > 0) {
-      sent += static_cast<std::size_t>(n);
-      continue;
-    }
-    if (n < 0 && errno == EINTR) continue;
-    if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK) && SteadyNow() < deadline_s) {
-      std::array<pollfd, 1> fd{pollfd{.fd = client_, .events = POLLOUT, .revents = 0}};
-      PollFor(fd, deadline_s - SteadyNow());
-      continue;
-    }
-    return false;
-  }
   return true;
 }
 
@@ -474,9 +413,9 @@ bool UrEmulator::ServeCommands(double timeout_s, std::uint64_t until_received) {
     int client = -1;
     {
       const std::lock_guard lock(mutex_);
-      if (client_ >= 0 && !ReadCommands(now_s_)) return stats_.script_lines >= until_received;
+      if (client_.valid() && !ReadCommands(now_s_)) return stats_.script_lines >= until_received;
       if (stats_.script_lines >= until_received) return true;
-      client = client_;
+      client = client_.get();
     }
     const double remaining_s = deadline_s - SteadyNow();
     if (client < 0 || remaining_s <= 0) return false;
@@ -488,12 +427,12 @@ bool UrEmulator::ServeCommands(double timeout_s, std::uint64_t until_received) {
 bool UrEmulator::ReadCommands(double now_s) {
   std::array<char, 4096> buffer{};
   while (true) {
-    const ssize_t n = ::recv(client_, buffer.data(), buffer.size(), 0);
+    const ssize_t n = ::recv(client_.get(), buffer.data(), buffer.size(), 0);
     if (n < 0 && errno == EINTR) continue;
     if (n < 0 && (errno == EAGAIN || errno == EWOULDBLOCK)) return true;
     if (n <= 0) {
       ++stats_.client_closed;
-      CloseClient();
+      client_.Reset();
       return false;
     }
     lines_.append(buffer.data(), static_cast<std::size_t>(n));
@@ -581,7 +520,7 @@ std::uint64_t UrEmulator::commands_received() const {
 
 bool UrEmulator::has_client() const {
   const std::lock_guard lock(mutex_);
-  return client_ >= 0;
+  return client_.valid();
 }
 
 UrEmulatorStats UrEmulator::stats() const {

@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "pettwin/common/net.h"
 #include "pettwin/hw/encoder_bus.h"
 #include "pettwin/hw/fpga_protocol.h"
 
@@ -103,7 +104,7 @@ class FpgaUdpBus final : public EncoderBus {
   void RecordRoundTrip(double seconds);
 
   FpgaUdpOptions options_;
-  int socket_ = -1;
+  common::OwnedFd socket_;
   BoardIdentity identity_;
   RtBlockLayout layout_;
   std::size_t rt_bytes_ = 0;

@@ -13,6 +13,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pettwin/common/net.h"
 #include "pettwin/hw/ground_truth.h"
 #include "pettwin/hw/ring_robot.h"
 #include "pettwin/hw/ur_kinematics.h"
@@ -156,7 +157,7 @@ class UrRealtimeClient {
   // and the FreshAt call that first saw the latest message; a stale call counts a timeout.
   bool FreshAt(double now_s);
   const UrClientOptions& options() const { return options_; }
-  bool connected() const { return socket_ >= 0; }
+  bool connected() const { return socket_.valid(); }
   bool opened() const { return opened_; }  // Open succeeded and Close has not been called
   void Close();
 
@@ -164,7 +165,7 @@ class UrRealtimeClient {
   void Broken(const std::string& why);
 
   UrClientOptions options_;
-  int socket_ = -1;
+  common::OwnedFd socket_;
   UrStreamFramer framer_;
   UrState latest_;
   UrLinkHealth health_;

@@ -19,6 +19,7 @@
 #include <thread>
 #include <vector>
 
+#include "pettwin/common/net.h"
 #include "pettwin/hw/encoder_bus.h"
 #include "pettwin/hw/fpga_protocol.h"
 
@@ -130,8 +131,8 @@ class FpgaEmulator {
   std::function<double()> clock_;
   Clock::time_point start_;
   hw::RtBlockLayout layout_;
-  int socket_ = -1;
-  std::array<int, 2> wake_{-1, -1};  // a pipe: Stop writes, the serving thread wakes
+  common::OwnedFd socket_;
+  common::WakePipe wake_;  // Stop wakes the serving thread
   std::uint16_t port_ = 0;
   std::thread thread_;
   bool running_ = false;

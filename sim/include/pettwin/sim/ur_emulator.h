@@ -20,6 +20,7 @@
 #include <thread>
 #include <vector>
 
+#include "pettwin/common/net.h"
 #include "pettwin/hw/ring_robot.h"
 #include "pettwin/hw/ur_kinematics.h"
 #include "pettwin/hw/ur_realtime.h"
@@ -164,14 +165,12 @@ class UrEmulator {
              std::function<double()> clock);
 
   void AcceptOne();
-  void CloseClient();
   bool PublishLocked(double now_s);
   // Reads what the client sent and applies every whole line; false when the client went.
   bool ReadCommands(double now_s);
   void HandleLine(std::string_view line, double now_s);
   void ScriptError(std::string_view line, const std::string& why);
   bool SendMessage(std::span<std::uint8_t> message);
-  bool SendAll(std::span<const std::uint8_t> bytes);
   void Serve();
 
   hw::RingRobot* servo_;
@@ -180,9 +179,9 @@ class UrEmulator {
   hw::UrParams params_;
   std::function<double()> clock_;
   Clock::time_point start_;
-  int listen_ = -1;
-  int client_ = -1;
-  std::array<int, 2> wake_{-1, -1};
+  common::OwnedFd listen_;
+  common::OwnedFd client_;  // the one connection served; a new one replaces it
+  common::WakePipe wake_;   // Stop wakes the serving thread
   std::uint16_t port_ = 0;
   std::thread thread_;
   bool running_ = false;

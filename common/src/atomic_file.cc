@@ -1,4 +1,4 @@
-#include "pettwin/hw/atomic_file.h"
+#include "pettwin/common/atomic_file.h"
 
 #include <unistd.h>
 
@@ -6,7 +6,7 @@
 #include <stdexcept>
 #include <system_error>
 
-namespace pettwin::hw {
+namespace pettwin::common {
 
 void WriteFileAtomically(const std::filesystem::path& path, const std::string& content) {
   const std::filesystem::path temporary =
@@ -29,4 +29,4 @@ void WriteFileAtomically(const std::filesystem::path& path, const std::string& c
   }
 }
 
-}  // namespace pettwin::hw
+}  // namespace pettwin::common

@@ -1,0 +1,9 @@
+# What every layer may use: unit conversions, the atomic file writer and the POSIX socket
+# plumbing the hardware clients and the emulators share. The standard library and POSIX only.
+add_library(pettwin_common
+  src/atomic_file.cc
+  src/net.cc
+)
+add_library(pettwin::common ALIAS pettwin_common)
+target_include_directories(pettwin_common PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
+target_link_libraries(pettwin_common PRIVATE pettwin::warnings)

@@ -44,7 +44,14 @@ add_subdirectory(sim)
 add_subdirectory(app)
 
 include(cmake/DependencyRule.cmake)
-pettwin_check_dependency_rule(pettwin_estimator pettwin_calibration pettwin_control)
+# MuJoCo, OSMesa and FFmpeg as they appear in a link closure.
+set(PETTWIN_MUJOCO_AND_PICTURES "mujoco" "OSMESA|OSMesa" "FFMPEG|avcodec|avformat|swscale|avutil")
+pettwin_forbid_links(TARGETS pettwin_estimator pettwin_calibration pettwin_control
+  FORBIDDEN ${PETTWIN_MUJOCO_AND_PICTURES} "pettwin_sim|pettwin::sim"
+  REASON "the estimator and controller must not depend on MuJoCo or sim/")
+pettwin_forbid_links(TARGETS pettwin_sim_motion pettwin_sim_emulators
+  FORBIDDEN ${PETTWIN_MUJOCO_AND_PICTURES}
+  REASON "head motion and the emulators must not depend on MuJoCo, OSMesa or FFmpeg")
 
 if(PETTWIN_BUILD_TESTS)
   enable_testing()

@@ -23,7 +23,6 @@ add_library(pettwin_app
   src/sweep.cc
   src/twin_sweep.cc
   src/ur3_bench.cc
-  src/video_recorder.cc
   src/walk.cc
   src/walk_command.cc
 )
@@ -33,8 +32,9 @@ target_include_directories(pettwin_app
   PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_definitions(pettwin_app PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 target_link_libraries(pettwin_app
-  PUBLIC pettwin::estimator pettwin::calibration pettwin::control pettwin::sim
-  PRIVATE CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
+  PUBLIC pettwin::estimator pettwin::calibration pettwin::control pettwin::sim_twin
+         pettwin::sim_emulators pettwin::sim_render pettwin::sim_motion
+  PRIVATE pettwin::common CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
 
 add_executable(pettwin main.cc)
 target_link_libraries(pettwin PRIVATE pettwin::app pettwin::warnings)

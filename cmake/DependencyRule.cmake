@@ -1,5 +1,10 @@
-# The one-way dependency rule of ARCHITECTURE.md: the estimator and the controller never link
-# MuJoCo or the simulator. Checked when the build is configured, over the whole link closure.
+# The one-way dependency rule of ARCHITECTURE.md, checked when the build is configured, over each
+# target's whole link closure:
+#
+#   pettwin_forbid_links(TARGETS <target>... FORBIDDEN <regex>... REASON <text>)
+#
+# fails the configuration when anything a target links, directly or through others, matches
+# one of the patterns. Call it after every target is defined.
 function(_pettwin_link_closure target out_var)
   set(seen "")
   set(queue ${target})
@@ -23,14 +28,22 @@ function(_pettwin_link_closure target out_var)
   set(${out_var} ${seen} PARENT_SCOPE)
 endfunction()
 
-function(pettwin_check_dependency_rule)
-  foreach(target IN LISTS ARGN)
+function(pettwin_forbid_links)
+  cmake_parse_arguments(ARG "" "REASON" "TARGETS;FORBIDDEN" ${ARGN})
+  if(NOT ARG_TARGETS OR NOT ARG_FORBIDDEN OR NOT ARG_REASON)
+    message(FATAL_ERROR "pettwin_forbid_links needs TARGETS, FORBIDDEN and REASON")
+  endif()
+  foreach(target IN LISTS ARG_TARGETS)
+    if(NOT TARGET ${target})
+      message(FATAL_ERROR "pettwin_forbid_links: no target ${target}")
+    endif()
     _pettwin_link_closure(${target} closure)
     foreach(dep IN LISTS closure)
-      if(dep MATCHES "mujoco|pettwin_sim|pettwin::sim|OSMesa")
-        message(FATAL_ERROR "${target} links ${dep}: the estimator and controller must not "
-                            "depend on MuJoCo or sim/ (ARCHITECTURE.md)")
-      endif()
+      foreach(pattern IN LISTS ARG_FORBIDDEN)
+        if(dep MATCHES "${pattern}")
+          message(FATAL_ERROR "${target} links ${dep}: ${ARG_REASON} (ARCHITECTURE.md)")
+        endif()
+      endforeach()
     endforeach()
   endforeach()
 endfunction()

@@ -14,6 +14,7 @@ endfunction()
 
 add_library(pettwin_test_support INTERFACE)
 target_include_directories(pettwin_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pettwin_test_support INTERFACE pettwin::common)
 
 pettwin_add_test(estimator_tests unit
   SOURCES
@@ -41,6 +42,7 @@ get_filename_component(PETTWIN_SHARED_DATA_DIR "${PROJECT_SOURCE_DIR}/../shared/
                        ABSOLUTE)
 
 add_subdirectory(app)
+add_subdirectory(sim)
 
 # The CI accuracy regression: the paper study against tests/data/accuracy_baseline.json; ctest
 # --preset ci runs it (no label filter). scripts/update_accuracy_baseline.sh rewrites the file.
@@ -51,30 +53,12 @@ target_compile_definitions(accuracy_tests PRIVATE
   PETTWIN_ACCURACY_BASELINE="${CMAKE_CURRENT_SOURCE_DIR}/data/accuracy_baseline.json")
 add_subdirectory(benchmarks)
 
-# The seam of ARCHITECTURE.md at source level: no MuJoCo or sim/ header in estimator/ or control/.
-add_test(NAME DependencyRule.EstimatorAndControlIncludeNoMujoco
+# The layers of ARCHITECTURE.md at source level: no MuJoCo, OSMesa, FFmpeg or sim/ header in
+# estimator/ or control/, and none of the first three in sim/motion or sim/emulators.
+add_test(NAME DependencyRule.NoForbiddenInclude
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependency_rule.cmake)
-set_tests_properties(DependencyRule.EstimatorAndControlIncludeNoMujoco PROPERTIES LABELS unit)
-
-pettwin_add_test(sim_tests unit
-  SOURCES
-    sim/encoder_model_test.cc
-    sim/fpga_emulator_test.cc
-    sim/gait_generator_test.cc
-    sim/head_motion_import_test.cc
-    sim/head_motion_processing_test.cc
-    sim/head_motion_test.cc
-    sim/rig_twin_test.cc
-    sim/ring_robot_model_test.cc
-    sim/robot_models_test.cc
-    sim/string_path_solver_test.cc
-    sim/string_path_twin_test.cc
-    sim/twin_encoder_bus_test.cc
-    sim/ur3_error_model_test.cc
-    sim/ur_emulator_test.cc
-  LIBS pettwin::sim pettwin::control fmt::fmt pettwin_test_support)
-target_compile_definitions(sim_tests PRIVATE PETTWIN_SHARED_DATA_DIR="${PETTWIN_SHARED_DATA_DIR}")
+set_tests_properties(DependencyRule.NoForbiddenInclude PROPERTIES LABELS unit)
 
 pettwin_add_test(hw_tests unit
   SOURCES
@@ -91,15 +75,6 @@ pettwin_add_test(control_tests unit
     control/motion_predictor_test.cc
     control/safety_monitor_test.cc
   LIBS pettwin::control pettwin_test_support)
-
-# The renderer, the PNG codec and the video writer; the MP4s are checked with FFmpeg's demuxer.
-pettwin_add_test(render_tests unit
-  SOURCES
-    sim/renderer_test.cc
-    sim/video_writer_test.cc
-  LIBS pettwin::sim PkgConfig::FFMPEG pettwin_test_support)
-target_compile_definitions(render_tests PRIVATE
-  PETTWIN_TEST_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data")
 
 # libFuzzer targets, on request and with clang only (scripts/fuzz.sh).
 if(PETTWIN_FUZZ)

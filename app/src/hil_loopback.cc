@@ -108,7 +108,7 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
           {"unanswered", board.unanswered}}},
     };
   };
-  std::optional<VideoRecorder> no_video;
+  std::optional<sim::VideoRecorder> no_video;
   const int code =
       RunWalkScenario(scenario, rig, motion, loopback, spec, dir, no_video, out, err, extras);
   if (code != kExitOk) return code;

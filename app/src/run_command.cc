@@ -8,9 +8,9 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
-#include "pettwin/app/video_recorder.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/sim/encoder_model.h"
+#include "pettwin/sim/video_recorder.h"
 #include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/hil_loopback.h"
@@ -25,7 +25,7 @@ namespace {
 constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& result,
-                               double wall_time_s, const VideoRecorder* video) {
+                               double wall_time_s, const sim::VideoRecorder* video) {
   nlohmann::ordered_json per_axis;
   for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
     per_axis[std::string(estimator::ToString(estimator::kAllAxes[a]))] = {
@@ -167,7 +167,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
       options.out ? *options.out : std::filesystem::path("results") / scenario.name;
   // The video's file opens (as a temporary beside it) before the results folder: a bad path
   // stops the run with nothing written.
-  std::optional<VideoRecorder> video;
+  std::optional<sim::VideoRecorder> video;
   if (options.video) {
     if (scenario.kind == ScenarioKind::kIdealRigSweep) {
       throw ScenarioError("--video: kind ideal_rig_sweep has no twin to film");
@@ -183,7 +183,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
       throw ScenarioError("--video: kind calibration is not filmed");
     }
     video.emplace(
-        VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
+        sim::VideoOptions{*options.video, scenario.video_fps, RenderSettingsFor(scenario, rig)});
   }
 
   std::error_code error;

@@ -72,13 +72,13 @@ void PrintSolves(std::ostream& out, const SolveStats& fk) {
              fk.iterations_mean(), fk.iterations_max, fk.failures);
 }
 
-nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video) {
+nlohmann::ordered_json VideoJson(const Scenario& scenario, const sim::VideoRecorder& video) {
   return {{"path", video.path().string()},    {"frames", video.frames()},
           {"duration_s", video.duration_s()}, {"size", scenario.video_size},
           {"fps", scenario.video_fps},        {"camera", scenario.video_camera}};
 }
 
-void ReportVideo(std::ostream& err, const Scenario& scenario, const VideoRecorder& video,
+void ReportVideo(std::ostream& err, const Scenario& scenario, const sim::VideoRecorder& video,
                  bool interrupted) {
   fmt::print(err, "pettwin run: video {}: {} frames, {:.2f} s at {} fps, {}, camera {}{}\n",
              video.path().string(), video.frames(), video.duration_s(), scenario.video_fps,

@@ -10,7 +10,7 @@
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/app/sweep.h"
-#include "pettwin/app/video_recorder.h"
+#include "pettwin/sim/video_recorder.h"
 
 namespace pettwin::app {
 
@@ -49,8 +49,8 @@ nlohmann::ordered_json FkJson(const SolveStats& fk);
 void PrintSolves(std::ostream& out, const SolveStats& fk);
 
 // summary.json's `video` entry, and the line that reports the MP4 on stderr.
-nlohmann::ordered_json VideoJson(const Scenario& scenario, const VideoRecorder& video);
-void ReportVideo(std::ostream& err, const Scenario& scenario, const VideoRecorder& video,
+nlohmann::ordered_json VideoJson(const Scenario& scenario, const sim::VideoRecorder& video);
+void ReportVideo(std::ostream& err, const Scenario& scenario, const sim::VideoRecorder& video,
                  bool interrupted);
 
 // A run that threw: the logs so far stay, and the summary says it failed and why.

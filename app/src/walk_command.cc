@@ -29,7 +29,7 @@ struct ReplayCheck {
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
                                const WalkResult& r, double wall_time_s,
-                               const VideoRecorder* video) {
+                               const sim::VideoRecorder* video) {
   nlohmann::ordered_json events;
   int total = 0;
   for (int c = 0; c < control::kSafetyConditionCount; ++c) {
@@ -158,7 +158,7 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
 
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                     const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
-                    const std::filesystem::path& dir, std::optional<VideoRecorder>& video,
+                    const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
                     std::ostream& out, std::ostream& err, const WalkExtras& extras) {
   std::string counts_header;
   for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);

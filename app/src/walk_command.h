@@ -8,9 +8,9 @@
 #include <nlohmann/json.hpp>
 
 #include "pettwin/app/scenario.h"
-#include "pettwin/app/video_recorder.h"
 #include "pettwin/app/walk.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/sim/video_recorder.h"
 #include "src/hardware_backends.h"
 
 namespace pettwin::app {
@@ -30,7 +30,7 @@ struct WalkExtras {
 // on `out`. A replay also compares each estimate with the logged one. Returns the exit code.
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                     const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
-                    const std::filesystem::path& dir, std::optional<VideoRecorder>& video,
+                    const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
                     std::ostream& out, std::ostream& err, const WalkExtras& extras = {});
 
 }  // namespace pettwin::app

@@ -11,7 +11,6 @@ pettwin_add_test(app_tests scenario
     scenario_test.cc
     solve_command_test.cc
     ur3_bench_test.cc
-    video_recorder_test.cc
     walk_test.cc
   LIBS pettwin::app fmt::fmt nlohmann_json::nlohmann_json PkgConfig::FFMPEG pettwin_test_support)
 target_compile_definitions(app_tests PRIVATE

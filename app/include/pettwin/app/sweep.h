@@ -84,7 +84,7 @@ struct SweepCallbacks {
   std::function<void(int done, int total)> on_progress;
   std::function<bool()> stop_requested;  // polled before each step
   // Twin runs, optional: the twin after each sample and what the run knows beyond it, for
-  // pictures (VideoRecorder::Offer).
+  // pictures (sim::VideoRecorder::Offer).
   std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
 };
 

@@ -1,6 +1,6 @@
-#include "pettwin/app/video_recorder.h"
+#include "pettwin/sim/video_recorder.h"
 
-namespace pettwin::app {
+namespace pettwin::sim {
 namespace {
 
 // Sample times add up 1/rate steps: a frame due within this of a sample belongs to it.
@@ -8,8 +8,8 @@ constexpr double kTimeToleranceS = 1e-9;
 
 // Settings the renderer would refuse only at the first frame are refused before the file opens.
 const VideoOptions& Checked(const VideoOptions& options) {
-  sim::CheckFrameSize(options.render.size);
-  sim::ParseCameraPreset(options.render.camera);
+  CheckFrameSize(options.render.size);
+  ParseCameraPreset(options.render.camera);
   return options;
 }
 
@@ -21,13 +21,13 @@ VideoRecorder::VideoRecorder(const VideoOptions& options)
 
 VideoRecorder::~VideoRecorder() = default;
 
-void VideoRecorder::Offer(double t_s, const sim::RigTwin& twin, const sim::RenderOverlay& overlay) {
+void VideoRecorder::Offer(double t_s, const RigTwin& twin, const RenderOverlay& overlay) {
   if (!renderer_) {
-    renderer_ = std::make_unique<sim::RigRenderer>(twin, options_.render);
+    renderer_ = std::make_unique<RigRenderer>(twin, options_.render);
     start_s_ = t_s;
   }
   // Frame k shows the run at start + k / fps.
-  const sim::Image* image = nullptr;
+  const Image* image = nullptr;
   while (start_s_ + writer_.frames() / options_.fps <= t_s + kTimeToleranceS) {
     if (image == nullptr) image = &renderer_->Render(twin, t_s, overlay);
     writer_.Write(*image);
@@ -40,4 +40,4 @@ bool VideoRecorder::Finish() {
   return true;
 }
 
-}  // namespace pettwin::app
+}  // namespace pettwin::sim

@@ -7,12 +7,12 @@
 #include <stdexcept>
 #include <string>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::sim {
 namespace {
 
-constexpr double kTwoPi = 2 * std::numbers::pi;
 constexpr int kAxes = 6;  // ap, ml, v, roll, pitch, yaw
 
 // The standard distributions' algorithms differ between standard libraries; these do not, so a
@@ -22,7 +22,7 @@ double Uniform(std::mt19937_64& rng) { return static_cast<double>(rng() >> 11) *
 double Normal(std::mt19937_64& rng) {
   const double u1 = 1.0 - Uniform(rng);  // in (0, 1]
   const double u2 = Uniform(rng);
-  return std::sqrt(-2.0 * std::log(u1)) * std::cos(kTwoPi * u2);
+  return std::sqrt(-2.0 * std::log(u1)) * std::cos(2 * common::kPi * u2);
 }
 
 double Waveform(const GaitAxis& axis, double cycle_phase) {
@@ -39,7 +39,7 @@ double CycleScale(const GaitAxis& axis) {
   double lo = 0;
   double hi = 0;
   for (int i = 0; i < kPoints; ++i) {
-    const double v = Waveform(axis, kTwoPi * i / kPoints);
+    const double v = Waveform(axis, 2 * common::kPi * i / kPoints);
     lo = i == 0 ? v : std::min(lo, v);
     hi = i == 0 ? v : std::max(hi, v);
   }
@@ -109,7 +109,7 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
     for (int k = 0; k < params.wander_components; ++k) {
       const double f =
           params.wander_min_hz + (params.wander_max_hz - params.wander_min_hz) * Uniform(rng);
-      axis.push_back({f, kTwoPi * Uniform(rng)});
+      axis.push_back({f, 2 * common::kPi * Uniform(rng)});
     }
   }
   const double stride_s = 120.0 / params.cadence_steps_per_min;
@@ -130,7 +130,7 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
     while (stride + 1 < strides.size() && strides[stride + 1].start_s <= t) ++stride;
     const Stride& s = strides[stride];
     const double in_stride = (t - s.start_s) / s.duration_s;  // in [0, 1)
-    const double phase = kTwoPi * (static_cast<double>(stride) + in_stride);
+    const double phase = 2 * common::kPi * (static_cast<double>(stride) + in_stride);
 
     // Gains blend from this stride's centre to the neighbour's with a smoothstep.
     const bool forward = in_stride >= 0.5;
@@ -147,7 +147,8 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
     }
     for (int a = 0; a < 3; ++a) {
       double w = 0;
-      for (const Component& c : wander[a]) w += std::sin(kTwoPi * c.f_hz * t + c.phase_rad);
+      for (const Component& c : wander[a])
+        w += std::sin(2 * common::kPi * c.f_hz * t + c.phase_rad);
       wander_m(a, static_cast<Eigen::Index>(i)) = w;
     }
     HeadSample& out = samples[i];
@@ -155,9 +156,9 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
     out.p_m = Eigen::Vector3d(v[0], v[1], v[2]) * 1e-3;
     if (!params.treadmill) out.p_m.x() += params.speed_m_s * t;
     estimator::PoseXyzZyx pose;
-    pose.roll = v[3] * std::numbers::pi / 180;
-    pose.pitch = v[4] * std::numbers::pi / 180;
-    pose.yaw = v[5] * std::numbers::pi / 180;
+    pose.roll = v[3] * common::kPi / 180;
+    pose.pitch = v[4] * common::kPi / 180;
+    pose.yaw = v[5] * common::kPi / 180;
     out.q = Eigen::Quaterniond(estimator::ToIsometry(pose).linear());
   }
   const Eigen::Vector3d wander_pp = wander_m.rowwise().maxCoeff() - wander_m.rowwise().minCoeff();

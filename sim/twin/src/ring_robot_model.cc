@@ -2,12 +2,12 @@
 
 #include <cmath>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // The velocity loop's gain over the position loop's: 4 makes the pair critically damped.
 constexpr double kVelocityLoopRatio = 4;
 
@@ -46,8 +46,8 @@ RingServoParams HeavyRingServo() {
   p.bandwidth_hz = 4;
   p.max_speed_m_s = 0.5;
   p.max_accel_m_s2 = 3.0;
-  p.max_angular_speed_rad_s = kPi / 2;
-  p.max_angular_accel_rad_s2 = 2 * kPi;
+  p.max_angular_speed_rad_s = common::kPi / 2;
+  p.max_angular_accel_rad_s2 = 2 * common::kPi;
   return p;
 }
 
@@ -120,7 +120,7 @@ void SimRingRobot::Step() {
     // fed forward) within the speed limits, and a velocity loop four times faster reaches it
     // within the acceleration limits; critically damped where nothing saturates, and it does
     // not overshoot when something does.
-    const double position_gain = 2 * kPi * params_.bandwidth_hz;
+    const double position_gain = 2 * common::kPi * params_.bandwidth_hz;
     Vector6d wanted = target_velocity_ + position_gain * (target_ - x_);
     wanted.head<3>() = Clamp(wanted.head<3>(), params_.max_speed_m_s);
     wanted.tail<3>() = Clamp(wanted.tail<3>(), params_.max_angular_speed_rad_s);

@@ -7,12 +7,12 @@
 #include "pettwin/sim/rig_twin.h"
 #include "pettwin/sim/video_writer.h"
 
-namespace pettwin::app {
+namespace pettwin::sim {
 
 struct VideoOptions {
   std::filesystem::path path;
   double fps = 30;
-  sim::RenderSettings render;  // size, camera preset, ghost and string colouring
+  RenderSettings render;  // size, camera preset, ghost and string colouring
 };
 
 // Turns any run loop that drives a RigTwin into a video: offer it the twin after every sample
@@ -20,7 +20,7 @@ struct VideoOptions {
 // streams it to the encoder. The first offer starts the video.
 //
 //   VideoRecorder video(options);  // opens the file: a bad path throws here
-//   sim::RenderOverlay overlay;
+//   RenderOverlay overlay;
 //   for (...) {  // the run loop
 //     twin.SetPoses(X_world_ring, X_ring_helmet_true);
 //     overlay.X_ring_helmet_est = estimate;
@@ -32,15 +32,15 @@ struct VideoOptions {
 // Without Finish() (a run that fails) the destructor leaves no file.
 class VideoRecorder {
  public:
-  // Throws sim::VideoError (path, size, frame rate) or sim::RenderError (camera name).
+  // Throws VideoError (path, size, frame rate) or RenderError (camera name).
   explicit VideoRecorder(const VideoOptions& options);
   ~VideoRecorder();
   VideoRecorder(const VideoRecorder&) = delete;
   VideoRecorder& operator=(const VideoRecorder&) = delete;
 
   // Renders and writes the frames due by `t_s`; a loop slower than the frame rate repeats the
-  // frame, so the video keeps the run's time. Throws sim::RenderError, sim::VideoError.
-  void Offer(double t_s, const sim::RigTwin& twin, const sim::RenderOverlay& overlay);
+  // frame, so the video keeps the run's time. Throws RenderError, VideoError.
+  void Offer(double t_s, const RigTwin& twin, const RenderOverlay& overlay);
 
   // Finishes the MP4 and moves it to its path. Returns false, and leaves no file, when no frame
   // was ever offered.
@@ -52,9 +52,9 @@ class VideoRecorder {
 
  private:
   VideoOptions options_;
-  sim::VideoWriter writer_;
-  std::unique_ptr<sim::RigRenderer> renderer_;  // made for the first twin offered
+  VideoWriter writer_;
+  std::unique_ptr<RigRenderer> renderer_;  // made for the first twin offered
   double start_s_ = 0;
 };
 
-}  // namespace pettwin::app
+}  // namespace pettwin::sim

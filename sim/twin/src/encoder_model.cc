@@ -2,8 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
+
+#include "pettwin/common/units.h"
 
 namespace pettwin::sim {
 namespace {
@@ -104,7 +105,7 @@ bool EncoderModel::CountState(double extension_m, double tension_n, std::int64_t
   if (!std::isfinite(extension_m) || !std::isfinite(tension_n)) return false;
   const double e = std::clamp(extension_m, 0.0, params_.range_m);
   const double eccentricity_m = params_.eccentricity_amplitude_m *
-                                std::sin(2 * std::numbers::pi * e / params_.spool_circumference_m +
+                                std::sin(2 * common::kPi * e / params_.spool_circumference_m +
                                          params_.eccentricity_phase_rad);
   const double stretch_m = params_.stretch_m_per_n * std::max(tension_n, 0.0);
   const double measured_m = e + eccentricity_m + stretch_m;

@@ -9,12 +9,11 @@
 #include <stdexcept>
 #include <vector>
 
+#include "pettwin/common/units.h"
 #include "pettwin/sim/head_motion_processing.h"
 
 namespace pettwin::sim {
 namespace {
-
-constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 
 // The published treadmill walk (head-motion.md, section 4): per-stride peak-to-peak AP, ML, V
 // in mm, then (published names) roll about up, pitch, yaw about forward in deg.
@@ -28,7 +27,7 @@ std::vector<double> Series(const HeadTrajectory& head, int a) {
   std::vector<double> x;
   for (std::size_t i = 0; i < head.samples().size(); ++i) {
     x.push_back(a < 3 ? head.samples()[i].p_m[a] * 1e3
-                      : angles(a - 3, static_cast<Eigen::Index>(i)) * kRadToDeg);
+                      : angles(a - 3, static_cast<Eigen::Index>(i)) * common::kDegPerRad);
   }
   return x;
 }

@@ -7,12 +7,12 @@
 #include <cmath>
 #include <regex>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose_error.h"
 
 namespace pettwin::sim {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kMinFrameSide = 16;
 // Room for the model's geoms plus a ghost and the channel markers.
 constexpr int kMaxSceneGeoms = 2000;
@@ -268,8 +268,8 @@ const Image& RigRenderer::Render(const RigTwin& twin, double time_s, const Rende
     const Eigen::Isometry3d X_world_encoder = BodyPose(gl.data.get(), gl.channel_body);
     const double r = gl.channel_clearance_m;
     for (int k = 0; k < kClearanceSegments && scene.ngeom < scene.maxgeom; ++k) {
-      const double a0 = 2 * kPi * k / kClearanceSegments;
-      const double a1 = 2 * kPi * (k + 1) / kClearanceSegments;
+      const double a0 = 2 * common::kPi * k / kClearanceSegments;
+      const double a1 = 2 * common::kPi * (k + 1) / kClearanceSegments;
       const Eigen::Vector3d p0 =
           X_world_encoder * Eigen::Vector3d(r * std::cos(a0), r * std::sin(a0), 0);
       const Eigen::Vector3d p1 =
@@ -291,7 +291,7 @@ const Image& RigRenderer::Render(const RigTwin& twin, double time_s, const Rende
         estimator::ComputePoseError(*overlay.X_ring_helmet_est, twin.X_ring_helmet());
     labels += "\nestimate error";
     values += fmt::format("\n{:.3f} mm, {:.3f} deg", error.dP_norm_m * 1e3,
-                          error.rotation_rad * 180 / kPi);
+                          error.rotation_rad * 180 / common::kPi);
     if (settings_.ghost_error_scale != 1) {
       labels += "\nghost";
       values += fmt::format("\nestimate, error x{:g}", settings_.ghost_error_scale);

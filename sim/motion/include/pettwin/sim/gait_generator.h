@@ -2,10 +2,11 @@
 
 #include <Eigen/Core>
 #include <cstdint>
-#include <numbers>
 #include <vector>
 
 #include "pettwin/sim/head_motion.h"
+
+#include "pettwin/common/units.h"
 
 // Synthetic head motion of treadmill (or overground) walking: cyclic motion at the step and
 // stride frequencies with harmonics, slow treadmill wander and seeded stride-to-stride
@@ -46,12 +47,12 @@ struct GaitParams {
   // toward the stance foot), not fitted to the recording.
   GaitAxis ap_mm{15, GaitFrequency::kStep, {{1, 1, 0}, {2, 0.25, 0.5}}};
   GaitAxis ml_mm{89, GaitFrequency::kStride, {{1, 1, 0}, {3, 0.1, 0}}};
-  GaitAxis v_mm{43, GaitFrequency::kStep, {{1, 1, -std::numbers::pi / 2}, {2, 0.15, 0}}};
+  GaitAxis v_mm{43, GaitFrequency::kStep, {{1, 1, -common::kPi / 2}, {2, 0.15, 0}}};
   // Angles by the published names (intrinsic ZYX, rotation about z = roll). The reference's
   // anatomical names differ: its yaw (about up, 5.1 deg) is roll here, its roll (about forward,
   // 3.4 deg) is yaw here; pitch (about left, nose down positive) is the same.
-  GaitAxis roll_deg{5.1, GaitFrequency::kStride, {{1, 1, std::numbers::pi / 2}, {3, 0.1, 0}}};
-  GaitAxis pitch_deg{3.5, GaitFrequency::kStep, {{1, 1, -std::numbers::pi / 2}, {2, 0.2, 0}}};
+  GaitAxis roll_deg{5.1, GaitFrequency::kStride, {{1, 1, common::kPi / 2}, {3, 0.1, 0}}};
+  GaitAxis pitch_deg{3.5, GaitFrequency::kStep, {{1, 1, -common::kPi / 2}, {2, 0.2, 0}}};
   GaitAxis yaw_deg{3.4, GaitFrequency::kStride, {{1, 1, 0}, {3, 0.15, 0}}};
 
   // Slow treadmill wander of the mean position: per axis a sum of `wander_components` sinusoids

@@ -3,6 +3,7 @@
 #include <deque>
 #include <string>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/types.h"
 #include "pettwin/hw/ring_robot.h"
 
@@ -16,9 +17,9 @@ struct RingServoParams {
   double bandwidth_hz = 8;  // the position loop's gain / 2 pi
   double max_speed_m_s = 1.0;
   double max_accel_m_s2 = 6.0;
-  double max_angular_speed_rad_s = 3.14159265358979323846;       // 180 deg/s
-  double max_angular_accel_rad_s2 = 4 * 3.14159265358979323846;  // 720 deg/s^2
-  double step_s = 1e-3;                                          // integration step
+  double max_angular_speed_rad_s = common::kPi;       // 180 deg/s
+  double max_angular_accel_rad_s2 = 4 * common::kPi;  // 720 deg/s^2
+  double step_s = 1e-3;                               // integration step
 
   bool Valid(std::string* why) const;
 };

@@ -6,10 +6,11 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
-#include <numbers>
 #include <string_view>
 
 #include "src/head_motion_text.h"
+
+#include "pettwin/common/units.h"
 
 namespace pettwin::sim {
 namespace {
@@ -396,7 +397,7 @@ Eigen::Isometry3d LocalTransform(const Joint& joint, const std::vector<double>& 
   Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
   for (std::size_t i = 0; i < joint.channels.size(); ++i) {
     const double v = values[static_cast<std::size_t>(joint.first_channel) + i];
-    const double rad = v * std::numbers::pi / 180.0;
+    const double rad = v * common::kPi / 180.0;
     switch (joint.channels[i]) {
       case Channel::kXposition:
         t.x() += v;

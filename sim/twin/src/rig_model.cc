@@ -6,10 +6,10 @@
 #include <random>
 #include <stdexcept>
 
+#include "pettwin/common/units.h"
+
 namespace pettwin::sim {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // MJCF quaternion "w x y z" of a rotation matrix.
 std::string Quat(const Eigen::Matrix3d& R) {
@@ -35,9 +35,9 @@ Torus TorusRing(const std::string& name, double radius, double z, double thickne
   std::string vertices;
   std::string faces;
   for (int i = 0; i < kAround; ++i) {
-    const double u = 2 * kPi * i / kAround;
+    const double u = 2 * common::kPi * i / kAround;
     for (int j = 0; j < kTube; ++j) {
-      const double v = 2 * kPi * j / kTube;
+      const double v = 2 * common::kPi * j / kTube;
       const double r = radius + thickness * std::cos(v);
       vertices += fmt::format("{}{:.5g} {:.5g} {:.5g}", vertices.empty() ? "" : " ",
                               r * std::cos(u), r * std::sin(u), z + thickness * std::sin(v));

@@ -1,4 +1,4 @@
-#include "pettwin/app/video_recorder.h"
+#include "pettwin/sim/video_recorder.h"
 
 #include <gtest/gtest.h>
 
@@ -6,7 +6,7 @@
 #include "test_rig.h"
 #include "video_probe.h"
 
-namespace pettwin::app {
+namespace pettwin::sim {
 namespace {
 
 using testing::ProbeVideo;
@@ -22,7 +22,7 @@ VideoOptions Options(const std::filesystem::path& path, double fps) {
 
 TEST(VideoRecorder, RendersAFrameEachTimeTheRunPassesTheNextFrameTime) {
   TempDir dir;
-  sim::RigTwin twin(testing::NominalRig(), sim::ChannelParams{}, sim::AsBuiltDeviations::None(6));
+  RigTwin twin(testing::NominalRig(), ChannelParams{}, AsBuiltDeviations::None(6));
   VideoRecorder video(Options(dir.path() / "v.mp4", 10));
   // A 1 kHz loop from t = 2 s: frames at 2.0, 2.1, ... 2.5 s.
   for (int k = 0; k <= 500; ++k) video.Offer(2.0 + k * 1e-3, twin, {});
@@ -49,13 +49,13 @@ TEST(VideoRecorder, SettingsAreCheckedBeforeTheFileOpens) {
   TempDir dir;
   VideoOptions odd = Options(dir.path() / "v.mp4", 30);
   odd.render.size = {64, 47};
-  EXPECT_THROW(VideoRecorder{odd}, sim::RenderError);
+  EXPECT_THROW(VideoRecorder{odd}, RenderError);
   VideoOptions camera = Options(dir.path() / "v.mp4", 30);
   camera.render.camera = "ceiling";
-  EXPECT_THROW(VideoRecorder{camera}, sim::RenderError);
-  EXPECT_THROW(VideoRecorder(Options(dir.path() / "v.mp4", 0)), sim::VideoError);
+  EXPECT_THROW(VideoRecorder{camera}, RenderError);
+  EXPECT_THROW(VideoRecorder(Options(dir.path() / "v.mp4", 0)), VideoError);
   EXPECT_TRUE(std::filesystem::is_empty(dir.path()));
 }
 
 }  // namespace
-}  // namespace pettwin::app
+}  // namespace pettwin::sim

@@ -2,9 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
-#include <numbers>
 #include <stdexcept>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::sim {
@@ -17,11 +17,11 @@ struct Biquad {
 
 // Butterworth low-pass as cascaded sections by the bilinear transform with a prewarped cutoff.
 std::vector<Biquad> Butterworth(double rate_hz, double cutoff_hz, int order) {
-  const double k = std::tan(std::numbers::pi * cutoff_hz / rate_hz);
+  const double k = std::tan(common::kPi * cutoff_hz / rate_hz);
   std::vector<Biquad> sections;
   for (int i = 0; i < order / 2; ++i) {
     // The analog poles of section i sit at angle pi (2i + 1) / (2 order) from the negative axis.
-    const double q = 1.0 / (2.0 * std::cos(std::numbers::pi * (2 * i + 1) / (2.0 * order)));
+    const double q = 1.0 / (2.0 * std::cos(common::kPi * (2 * i + 1) / (2.0 * order)));
     const double norm = 1.0 / (1.0 + k / q + k * k);
     const double b0 = k * k * norm;
     sections.push_back({b0, 2 * b0, b0, 2 * (k * k - 1) * norm, (1 - k / q + k * k) * norm});
@@ -107,7 +107,7 @@ Eigen::Matrix3Xd UnwrappedAngles(const HeadTrajectory& trajectory) {
     if (c > 0) {
       for (int r = 0; r < 3; ++r) {
         const double jump = angles(r, c) - angles(r, c - 1);
-        angles(r, c) -= 2 * std::numbers::pi * std::round(jump / (2 * std::numbers::pi));
+        angles(r, c) -= 2 * common::kPi * std::round(jump / (2 * common::kPi));
       }
     }
   }

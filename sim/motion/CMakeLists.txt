@@ -1,0 +1,16 @@
+# Head motion: the readers (CSV, TRC, BVH, C3D), processing and the gait generator. Eigen and the
+# estimator's pose types only, never MuJoCo.
+add_library(pettwin_sim_motion
+  src/gait_generator.cc
+  src/head_motion.cc
+  src/head_motion_import.cc
+  src/head_motion_processing.cc
+  src/head_motion_text.cc
+)
+add_library(pettwin::sim_motion ALIAS pettwin_sim_motion)
+target_include_directories(pettwin_sim_motion
+  PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include
+  PRIVATE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(pettwin_sim_motion
+  PUBLIC Eigen3::Eigen pettwin::common
+  PRIVATE pettwin::estimator fmt::fmt pettwin::warnings)

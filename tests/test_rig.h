@@ -5,6 +5,7 @@
 #include <sstream>
 #include <string>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/rig_geometry.h"
 
@@ -41,6 +42,6 @@ inline Eigen::Isometry3d RandomPose(std::mt19937_64& rng, double range_m, double
   return estimator::ToIsometry(pose);
 }
 
-inline double Degrees(double deg) { return deg * 3.14159265358979323846 / 180.0; }
+inline double Degrees(double deg) { return deg * common::kPi / 180.0; }
 
 }  // namespace pettwin::testing

@@ -4,11 +4,11 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pettwin/common/units.h"
+
 namespace pettwin::control {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kRadToDeg = 180 / kPi;
 // Points on the helmet's outline: 1 degree apart, within 0.01 mm of the exact farthest point.
 constexpr int kOutlinePoints = 360;
 
@@ -93,7 +93,7 @@ bool SafetyParams::Valid(std::string* why) const {
                             : g.helmet_sphere_m;
   if (helmet >= g.ring_bore_m) return fail("the helmet does not fit in the ring bore");
   if (!(clearance_margin_m >= 0 && string_separation_m >= 0)) return fail("margins must be >= 0");
-  if (!(string_body_angle_rad > 0 && string_body_angle_rad <= kPi)) {
+  if (!(string_body_angle_rad > 0 && string_body_angle_rad <= common::kPi)) {
     return fail("string-on-body angle must be in (0, 180] deg");
   }
   if (!(string_range_m > 0)) return fail("string range must be > 0");
@@ -114,7 +114,7 @@ double HelmetClearance(const ClearanceGeometry& geometry, const Eigen::Isometry3
   static const std::array<Eigen::Vector2d, kOutlinePoints> kCircle = [] {
     std::array<Eigen::Vector2d, kOutlinePoints> circle;
     for (int k = 0; k < kOutlinePoints; ++k) {
-      const double theta = 2 * kPi * k / kOutlinePoints;
+      const double theta = 2 * common::kPi * k / kOutlinePoints;
       circle[static_cast<std::size_t>(k)] = {std::cos(theta), std::sin(theta)};
     }
     return circle;
@@ -228,7 +228,7 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
       worst_angle = std::max(worst_angle, std::acos(std::clamp(outward.dot(along), -1.0, 1.0)));
     }
     Raise(SafetyCondition::kStringOnBody, worst_angle > params_.string_body_angle_rad,
-          worst_angle * kRadToDeg, time_s, events);
+          common::RadToDeg(worst_angle), time_s, events);
 
     double closest = std::numeric_limits<double>::infinity();
     for (std::size_t i = 0; i < static_cast<std::size_t>(n); ++i) {

@@ -9,14 +9,13 @@
 #include <map>
 #include <memory>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/string_path.h"
 
 namespace pettwin::estimator {
 namespace {
-
-constexpr double kPi = 3.14159265358979323846;
 
 // Where each parameter sits in the full parameter vector theta.
 struct Layout {
@@ -672,7 +671,7 @@ CalibrationResult Calibrate(const RigGeometry& rig, const CalibrationData& data,
     const bool rotation =
         (j >= L.reg() + 3 && j < L.reg() + 6) || (j >= L.tcp() + 3 && j < L.tcp() + 6);
     p.unit = j == L.scale() ? "" : rotation ? "deg" : "mm";
-    p.per_si_unit = j == L.scale() ? 1.0 : rotation ? 180.0 / kPi : 1e3;
+    p.per_si_unit = j == L.scale() ? 1.0 : rotation ? 180.0 / common::kPi : 1e3;
     result.parameters.push_back(p);
   }
   result.covariance = cov;
@@ -718,13 +717,13 @@ RigGeometry CalibratedRig(const RigGeometry& rig, const CalibrationData& data,
   const Eigen::AngleAxisd rotation(result.model.X_ring_base.linear());
   for (int k = 0; k < 3; ++k) {
     record.registration_mm[k] = result.model.X_ring_base.translation()[k] * 1e3;
-    record.registration_deg[k] = rotation.angle() * rotation.axis()[k] * 180.0 / kPi;
+    record.registration_deg[k] = rotation.angle() * rotation.axis()[k] * 180.0 / common::kPi;
   }
   const Eigen::AngleAxisd tcp_rotation(result.model.X_tool_helmet.linear());
   for (int k = 0; k < 3; ++k) {
     record.tcp_mm[k] = result.model.X_tool_helmet.translation()[k] * 1e3;
     record.tcp_sd_mm[k] = sd_mm(L.tcp() + k);
-    record.tcp_deg[k] = tcp_rotation.angle() * tcp_rotation.axis()[k] * 180.0 / kPi;
+    record.tcp_deg[k] = tcp_rotation.angle() * tcp_rotation.axis()[k] * 180.0 / common::kPi;
   }
   record.scale_error = result.model.scale_error;
   record.scale_error_sd = result.parameters[L.scale()].stddev;

@@ -9,12 +9,12 @@
 #include <set>
 #include <sstream>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::estimator {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 constexpr int kPoseColumns = 6;  // x_mm, y_mm, z_mm, rx_rad, ry_rad, rz_rad (UR rotation vector)
 const char* const kPoseHeader[kPoseColumns] = {"x_mm",   "y_mm",   "z_mm",
                                                "rx_rad", "ry_rad", "rz_rad"};
@@ -178,7 +178,7 @@ CalibrationData ParseCalibrationData(const std::string& text, const std::string&
       p[k] = ParseDouble(fields[k], source, line, kPoseHeader[k]) * 1e-3;
       rotation_vector[k] = ParseDouble(fields[3 + k], source, line, kPoseHeader[3 + k]);
     }
-    if (rotation_vector.norm() > 2 * kPi) {
+    if (rotation_vector.norm() > 2 * common::kPi) {
       Fail(source, line, "rx_rad,ry_rad,rz_rad: rotation vector longer than 2 pi");
     }
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();

@@ -5,14 +5,14 @@
 #include <cmath>
 #include <fstream>
 #include <iomanip>
-#include <numbers>
 #include <set>
 #include <sstream>
+
+#include "pettwin/common/units.h"
 
 namespace pettwin::estimator {
 namespace {
 
-constexpr double kMetresPerMm = 1e-3;
 // Points closer than this are the same point (a copy-paste slip in the file, not a design).
 constexpr double kCoincidentM = 1e-6;
 
@@ -65,7 +65,7 @@ Eigen::Vector3d ReadPointMm(const YAML::Node& node, const std::string& source,
   }
   Eigen::Vector3d p;
   for (int k = 0; k < 3; ++k) {
-    p[k] = ReadFinite(node[k], source, field + "[" + std::to_string(k) + "]") * kMetresPerMm;
+    p[k] = ReadFinite(node[k], source, field + "[" + std::to_string(k) + "]") * common::kMPerMm;
   }
   return p;
 }
@@ -267,11 +267,11 @@ GuideChannels ParseChannels(const YAML::Node& c, const std::string& source) {
     return v;
   };
   GuideChannels g;
-  g.bore_clearance_m = read("bore_clearance_mm", 0, 10) * kMetresPerMm;
-  g.plate_thickness_m = read("plate_thickness_mm", 0.1, 100) * kMetresPerMm;
-  g.spool_distance_m = read("spool_distance_mm", 0.1, 1000) * kMetresPerMm;
-  g.spool_tilt_rad = read("spool_tilt_deg", 0, 89) * std::numbers::pi / 180;
-  g.eyelet_clearance_m = read("eyelet_clearance_mm", 0, 10) * kMetresPerMm;
+  g.bore_clearance_m = read("bore_clearance_mm", 0, 10) * common::kMPerMm;
+  g.plate_thickness_m = read("plate_thickness_mm", 0.1, 100) * common::kMPerMm;
+  g.spool_distance_m = read("spool_distance_mm", 0.1, 1000) * common::kMPerMm;
+  g.spool_tilt_rad = read("spool_tilt_deg", 0, 89) * common::kPi / 180;
+  g.eyelet_clearance_m = read("eyelet_clearance_mm", 0, 10) * common::kMPerMm;
   return g;
 }
 
@@ -317,7 +317,7 @@ RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& so
         ReadPointMm(Require(s, "helmet_mm", source, where), source, where + ".helmet_mm");
     a.length_offset_m = ReadFinite(Require(s, "length_offset_mm", source, where), source,
                                    where + ".length_offset_mm") *
-                        kMetresPerMm;
+                        common::kMPerMm;
     rig.strings.push_back(a);
   }
   Validate(rig.strings, source);
@@ -373,7 +373,7 @@ std::string FormatRigGeometry(const RigGeometry& rig) {
         << "channels:\n  bore_clearance_mm: " << g.bore_clearance_m * 1e3
         << "\n  plate_thickness_mm: " << g.plate_thickness_m * 1e3
         << "\n  spool_distance_mm: " << g.spool_distance_m * 1e3
-        << "\n  spool_tilt_deg: " << g.spool_tilt_rad * 180 / std::numbers::pi
+        << "\n  spool_tilt_deg: " << g.spool_tilt_rad * 180 / common::kPi
         << "\n  eyelet_clearance_mm: " << g.eyelet_clearance_m * 1e3 << "\n";
   }
   if (rig.calibration) {

@@ -2,11 +2,11 @@
 
 #include <cmath>
 
+#include "pettwin/common/units.h"
+
 namespace pettwin::hw {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDeg = kPi / 180;
 // Below these the solution branches merge (the pose is singular): the wrist's |sin q5|, the
 // elbow's |sin q3|, and the shoulder's distance (m) of the wrist point from the plane where the
 // two base solutions meet. The elbow's is larger because sin q3 comes from a square root.
@@ -29,8 +29,8 @@ Eigen::Isometry3d Link(const UrParams& p, int i, double q) {
 
 // In (-pi, pi].
 double Wrap(double angle) {
-  double wrapped = std::remainder(angle, 2 * kPi);
-  if (wrapped <= -kPi) wrapped += 2 * kPi;
+  double wrapped = std::remainder(angle, 2 * common::kPi);
+  if (wrapped <= -common::kPi) wrapped += 2 * common::kPi;
   return wrapped;
 }
 
@@ -55,9 +55,9 @@ std::optional<UrModel> ParseUrModel(std::string_view name) {
 UrParams Ur(UrModel model) {
   UrParams p;
   p.model = model;
-  p.alpha = {kPi / 2, 0, 0, kPi / 2, -kPi / 2, 0};
-  p.q_min = UrJoints::Constant(-2 * kPi);
-  p.q_max = UrJoints::Constant(2 * kPi);
+  p.alpha = {common::kPi / 2, 0, 0, common::kPi / 2, -common::kPi / 2, 0};
+  p.q_min = UrJoints::Constant(-2 * common::kPi);
+  p.q_max = UrJoints::Constant(2 * common::kPi);
   if (model == UrModel::kUr3) {
     p.d = {0.1519, 0, 0, 0.11235, 0.08535, 0.0819};
     p.a = {0, -0.24365, -0.21325, 0, 0, 0};
@@ -67,7 +67,7 @@ UrParams Ur(UrModel model) {
     p.a = {0, -0.425, -0.39225, 0, 0, 0};
     p.qd_max = UrJoints::Constant(180);
   }
-  p.qd_max *= kDeg;
+  p.qd_max *= common::kRadPerDeg;
   return p;
 }
 
@@ -141,9 +141,10 @@ bool UrInverseNearest(const UrParams& params, const Eigen::Isometry3d& X_base_fl
     UrJoints candidate = solutions[static_cast<std::size_t>(k)];
     bool fits = true;
     for (int i = 0; i < 6 && fits; ++i) {
-      double angle = candidate[i] + 2 * kPi * std::round((q_near[i] - candidate[i]) / (2 * kPi));
-      if (angle > params.q_max[i]) angle -= 2 * kPi;
-      if (angle < params.q_min[i]) angle += 2 * kPi;
+      double angle = candidate[i] +
+                     2 * common::kPi * std::round((q_near[i] - candidate[i]) / (2 * common::kPi));
+      if (angle > params.q_max[i]) angle -= 2 * common::kPi;
+      if (angle < params.q_min[i]) angle += 2 * common::kPi;
       fits = angle >= params.q_min[i] && angle <= params.q_max[i];
       candidate[i] = angle;
     }

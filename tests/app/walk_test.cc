@@ -8,6 +8,7 @@
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
+#include "pettwin/common/units.h"
 
 namespace pettwin::app {
 namespace {
@@ -16,8 +17,6 @@ using testing::ReadText;
 using testing::RunPettwin;
 using testing::TempDir;
 using testing::WriteText;
-
-constexpr double kPi = 3.14159265358979323846;
 
 int CountLines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
@@ -31,7 +30,7 @@ HeadMotion Sway(double duration_s) {
   motion.duration_s = duration_s;
   motion.source = "sway";
   motion.X_walk_helmet = [](double t) {
-    const double w = 2 * kPi * 0.82;
+    const double w = 2 * common::kPi * 0.82;
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     X.translation() << 0.020 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
         0.021 * std::sin(2 * w * t + 1);
@@ -93,7 +92,7 @@ TEST(Walk, TheEstimateTracksTheTruthThroughTheLoop) {
   // millimetre, and not zero (the estimator sees only counts).
   EXPECT_GT(r.translation_error_m.rms(), 1e-6);
   EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
-  EXPECT_LT(r.rotation_error_rad.rms(), 0.2 * kPi / 180);
+  EXPECT_LT(r.rotation_error_rad.rms(), 0.2 * common::kPi / 180);
 }
 
 nlohmann::json RunSynthetic(const TempDir& dir, std::vector<std::string> extra = {}) {

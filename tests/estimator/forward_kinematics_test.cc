@@ -8,6 +8,7 @@
 #include <limits>
 #include <random>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_error.h"
@@ -242,10 +243,11 @@ TEST(ProductionFk, WarmStartFromThePreviousSampleNeedsFewerIterations) {
   for (int k = 0; k < samples; ++k) {
     const double t = k * 1e-3;
     PoseXyzZyx pose;
-    pose.p = Eigen::Vector3d(0.010 * std::sin(2 * M_PI * t), 0.005 * std::sin(4 * M_PI * t),
-                             0.004 * std::cos(4 * M_PI * t));
-    pose.roll = Degrees(5) * std::sin(2 * M_PI * t);
-    pose.yaw = Degrees(3) * std::cos(2 * M_PI * t);
+    pose.p = Eigen::Vector3d(0.010 * std::sin(2 * common::kPi * t),
+                             0.005 * std::sin(4 * common::kPi * t),
+                             0.004 * std::cos(4 * common::kPi * t));
+    pose.roll = Degrees(5) * std::sin(2 * common::kPi * t);
+    pose.yaw = Degrees(3) * std::cos(2 * common::kPi * t);
     const Eigen::Isometry3d X_true = ToIsometry(pose);
     const StringVector lengths = LengthsAt(fk.rig(), X_true);
     Eigen::Isometry3d warm;

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <random>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 #include "test_rig.h"
 
@@ -26,7 +27,7 @@ TEST(StringLengths, MatchesAHandComputedPose) {
   // Helmet 10 mm up and turned 90 deg about z: H_1 = (96.99, 66.70, 42.06) mm goes to
   // (-66.70, 96.99, 52.06) mm.
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-  X.linear() = Eigen::AngleAxisd(M_PI / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  X.linear() = Eigen::AngleAxisd(common::kPi / 2, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   X.translation() = Eigen::Vector3d(0, 0, 0.010);
   StringVector lengths;
   StringLengths(NominalRig(), X, &lengths);

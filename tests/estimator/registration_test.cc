@@ -6,16 +6,16 @@
 #include <stdexcept>
 #include <vector>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::estimator {
 namespace {
 
-constexpr double kDeg = 3.14159265358979323846 / 180.0;
-
 Eigen::Isometry3d Pose(double x, double y, double z, double roll_deg, double pitch_deg,
                        double yaw_deg) {
-  return ToIsometry({Eigen::Vector3d(x, y, z), roll_deg * kDeg, pitch_deg * kDeg, yaw_deg * kDeg});
+  return ToIsometry({Eigen::Vector3d(x, y, z), roll_deg * common::kRadPerDeg,
+                     pitch_deg * common::kRadPerDeg, yaw_deg * common::kRadPerDeg});
 }
 
 // A UR3 base about 0.3 m from the ring centre, turned and tilted a little.

@@ -5,6 +5,7 @@
 #include <string_view>
 #include <vector>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/estimator/types.h"
 
@@ -58,10 +59,10 @@ struct SafetyParams {
   ClearanceGeometry geometry;
   double clearance_margin_m = 0.003;
   double string_separation_m = 0.002;
-  double string_body_angle_rad = 3.14159265358979323846 / 2;  // from the outward normal
+  double string_body_angle_rad = common::kPi / 2;  // from the outward normal
   double string_range_m = 0.200;
   double accurate_translation_m = 0.010;
-  double accurate_rotation_rad = 10 * 3.14159265358979323846 / 180;
+  double accurate_rotation_rad = 10 * common::kPi / 180;
   double jump_translation_m = 0.002;  // per cycle: 2 m/s at 1 kHz
   double jump_rotation_rad = 0.01;    // per cycle: 573 deg/s at 1 kHz
   SafetyAction action = SafetyAction::kWarn;

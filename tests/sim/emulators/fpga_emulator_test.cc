@@ -14,6 +14,7 @@
 #include <memory>
 #include <thread>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/hw/fpga_udp_bus.h"
 #include "pettwin/sim/twin_encoder_bus.h"
@@ -25,7 +26,9 @@ namespace {
 using testing::Degrees;
 using testing::NominalRig;
 
-constexpr double kPi = 3.14159265358979323846;
+// A wait for a reply the emulator's thread will send: a loaded machine may schedule that thread
+// late, and the wait ends as soon as the reply is in, so it costs only when a test is failing.
+constexpr double kThreadedReplyTimeoutS = 1.0;
 
 // Identification reads the client makes in Open: hardware, firmware, ETH_STATUS, STATUS,
 // GIT_DESC and the project's extension register.
@@ -79,6 +82,7 @@ class FpgaEmulatorTest : public ::testing::Test {
     hw::FpgaUdpOptions options;
     options.board_ip = "127.0.0.1";
     options.port = emulator.port();
+    options.identify_timeout_s = kThreadedReplyTimeoutS;  // Open is served from another thread
     return options;
   }
 
@@ -86,9 +90,10 @@ class FpgaEmulatorTest : public ::testing::Test {
   void MoveTo(int k) {
     const double t = k * 1e-3;
     estimator::PoseXyzZyx pose;
-    pose.p = Eigen::Vector3d(0.002 * std::sin(2 * kPi * t), 0.0015 * std::sin(3 * kPi * t),
-                             0.002 * std::cos(2 * kPi * t) - 0.002);
-    pose.roll = Degrees(2) * std::sin(2 * kPi * t);
+    pose.p = Eigen::Vector3d(0.002 * std::sin(2 * common::kPi * t),
+                             0.0015 * std::sin(3 * common::kPi * t),
+                             0.002 * std::cos(2 * common::kPi * t) - 0.002);
+    pose.roll = Degrees(2) * std::sin(2 * common::kPi * t);
     twin_.SetPoses(Eigen::Isometry3d::Identity(), estimator::ToIsometry(pose));
   }
 
@@ -170,6 +175,7 @@ TEST_F(FpgaEmulatorTest, ClientRefusesAnotherBoardAndSaysWhy) {
     emulator.Start();
     c.client.board_ip = "127.0.0.1";
     c.client.port = emulator.port();
+    c.client.identify_timeout_s = kThreadedReplyTimeoutS;
     hw::FpgaUdpBus client(c.client);
     EXPECT_EQ(client.Open(), hw::BusStatus::kLinkError);
     EXPECT_NE(client.last_error().find(c.message), std::string::npos) << client.last_error();
@@ -185,13 +191,12 @@ TEST_F(FpgaEmulatorTest, BoardWithoutTheExtensionIsReadWithoutLatch) {
   FpgaEmulatorOptions options;
   options.index_latch = false;
   FpgaEmulator emulator(bus.get(), options);
-  emulator.Start();
   hw::FpgaUdpBus client(Client(emulator));
-  ASSERT_EQ(client.Open(), hw::BusStatus::kOk) << client.last_error();
+  ASSERT_EQ(OpenStepped(&client, &emulator), hw::BusStatus::kOk) << client.last_error();
   EXPECT_FALSE(client.index_latch());
   EXPECT_EQ(hw::RtBlockBytes(client.layout()), 240u);
   hw::EncoderFrame frame;
-  ASSERT_EQ(client.Read(0, &frame), hw::BusStatus::kOk);
+  ASSERT_EQ(ReadStepped(&client, &emulator, 0, &frame), hw::BusStatus::kOk);
   for (bool latched : frame.index_latched) EXPECT_FALSE(latched);
 }
 
@@ -241,7 +246,7 @@ TEST_F(FpgaEmulatorTest, ThreadedReadsEqualWhatTheBusProduced) {
   ASSERT_EQ(reference->Open(), hw::BusStatus::kOk);
   emulator.Start();
   hw::FpgaUdpOptions options = Client(emulator);
-  options.reply_timeout_s = 0.5;  // a loaded test machine is no reason to fail
+  options.reply_timeout_s = kThreadedReplyTimeoutS;
   hw::FpgaUdpBus client(options);
   ASSERT_EQ(client.Open(), hw::BusStatus::kOk) << client.last_error();
   hw::EncoderFrame wire;
@@ -269,26 +274,26 @@ struct FaultRun {
 
 class FpgaFaultTest : public FpgaEmulatorTest {
  protected:
-  // `reads` stepped reads against a board with `faults` (after a clean identification, whose
-  // timing a loaded machine may spoil), paced at 1 kHz so that a delayed reply comes due a few
-  // requests later (more than 63 later its label would be taken again); each delivered frame's
-  // timestamp is checked against the time it was read at.
+  // `reads` stepped reads against a board with `faults` (after a clean identification), at least
+  // 1 ms apart so that a delayed reply comes due a few requests later, however late the machine
+  // runs (more than 63 later its label would be taken again); each delivered frame's timestamp
+  // is checked against the time it was read at. In lock step every reply is sent, or withheld,
+  // before the client waits for it, so the short reply timeout decides nothing.
   FaultRun Run(FpgaFaults faults, int reads) {
     auto bus = Bus();
     double t = 0;
     FpgaEmulator emulator(bus.get(), FpgaEmulatorOptions{}, [&t] { return t; });
     hw::FpgaUdpOptions client_options = Client(emulator);
-    client_options.reply_timeout_s = 2e-3;  // shorter than every delay
+    client_options.reply_timeout_s = 2e-3;  // what is withheld costs 2 ms
     hw::FpgaUdpBus client(client_options);
     FaultRun run;
     EXPECT_EQ(OpenStepped(&client, &emulator), hw::BusStatus::kOk) << client.last_error();
     EXPECT_EQ(client.health().timeouts + client.health().late, 0u);
     emulator.SetFaults(faults);
-    const auto start = std::chrono::steady_clock::now();
     // Board time counts from the real-time read before the first frame.
     double origin_s = -1;
     for (int k = 1; k <= reads; ++k) {
-      std::this_thread::sleep_until(start + std::chrono::milliseconds(k));
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
       t = k * 1e-3;
       hw::EncoderFrame frame;
       const hw::BusStatus status = ReadStepped(&client, &emulator, t, &frame);
@@ -384,15 +389,15 @@ TEST_F(FpgaFaultTest, BoardThatStopsAnsweringTimesOut) {
   FpgaEmulatorOptions options;
   options.faults.stop_after = kIdentifyReads + 10;
   FpgaEmulator emulator(bus.get(), options);
-  emulator.Start();
-  hw::FpgaUdpOptions client_options = Client(emulator);
-  client_options.reply_timeout_s = 0.1;  // generous for the answers, short enough for the rest
-  hw::FpgaUdpBus client(client_options);
-  ASSERT_EQ(client.Open(), hw::BusStatus::kOk) << client.last_error();
+  hw::FpgaUdpBus client(Client(emulator));
+  ASSERT_EQ(OpenStepped(&client, &emulator), hw::BusStatus::kOk) << client.last_error();
   hw::EncoderFrame frame;
-  for (int k = 0; k < 10; ++k) ASSERT_EQ(client.Read(k * 1e-3, &frame), hw::BusStatus::kOk);
-  for (int k = 10; k < 15; ++k) EXPECT_EQ(client.Read(k * 1e-3, &frame), hw::BusStatus::kTimeout);
-  emulator.Stop();
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_EQ(ReadStepped(&client, &emulator, k * 1e-3, &frame), hw::BusStatus::kOk);
+  }
+  for (int k = 10; k < 15; ++k) {
+    EXPECT_EQ(ReadStepped(&client, &emulator, k * 1e-3, &frame), hw::BusStatus::kTimeout);
+  }
   EXPECT_EQ(client.health().frames, 10u);
   EXPECT_EQ(client.health().timeouts, 5u);
   EXPECT_EQ(client.health().dropped, 5u);

@@ -18,6 +18,5 @@ constexpr double DegToRad(double deg) { return deg * kRadPerDeg; }
 constexpr double RadToDeg(double rad) { return rad * kDegPerRad; }
 constexpr double MsToS(double ms) { return ms * 1e-3; }
 constexpr double SToMs(double s) { return s * 1e3; }
-constexpr double UsToS(double us) { return us * 1e-6; }
 
 }  // namespace pettwin::common

@@ -2,48 +2,43 @@
 
 #include <fmt/format.h>
 
+#include "pettwin/common/units.h"
+
 namespace pettwin::app {
-namespace {
-
-constexpr double kPi = 3.14159265358979323846;
-constexpr double kDegToRad = kPi / 180.0;
-
-}  // namespace
-
 experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy start) {
   experiments::TwinSetup setup;
   sim::ChannelParams& channel = setup.twin.channel;
-  channel.bore_diameter_m = s.bore_diameter_mm * 1e-3;
-  channel.string_diameter_m = s.string_diameter_mm * 1e-3;
-  channel.plate_thickness_m = s.plate_thickness_mm * 1e-3;
-  channel.spool_distance_m = s.spool_distance_mm * 1e-3;
-  channel.encoder_tilt_rad = s.encoder_tilt_deg * kDegToRad;
-  channel.helmet_clearance_m = s.helmet_clearance_mm * 1e-3;
+  channel.bore_diameter_m = common::MmToM(s.bore_diameter_mm);
+  channel.string_diameter_m = common::MmToM(s.string_diameter_mm);
+  channel.plate_thickness_m = common::MmToM(s.plate_thickness_mm);
+  channel.spool_distance_m = common::MmToM(s.spool_distance_mm);
+  channel.encoder_tilt_rad = common::DegToRad(s.encoder_tilt_deg);
+  channel.helmet_clearance_m = common::MmToM(s.helmet_clearance_mm);
   channel.friction = s.channel_friction;
 
   sim::AsBuiltTolerances& tolerances = setup.twin.tolerances;
-  tolerances.base_point_m = s.base_tolerance_mm * 1e-3;
-  tolerances.helmet_point_m = s.helmet_tolerance_mm * 1e-3;
-  tolerances.mount_angle_rad = s.mount_tolerance_deg * kDegToRad;
-  tolerances.bore_diameter_m = s.bore_tolerance_mm * 1e-3;
+  tolerances.base_point_m = common::MmToM(s.base_tolerance_mm);
+  tolerances.helmet_point_m = common::MmToM(s.helmet_tolerance_mm);
+  tolerances.mount_angle_rad = common::DegToRad(s.mount_tolerance_deg);
+  tolerances.bore_diameter_m = common::MmToM(s.bore_tolerance_mm);
 
   sim::EncoderDraw& encoders = setup.twin.encoders;
-  encoders.counts_per_m = s.counts_per_mm * 1e3;
-  encoders.first_index_min_m = s.first_index_min_mm * 1e-3;
-  encoders.first_index_max_m = s.first_index_max_mm * 1e-3;
-  encoders.eccentricity_m = s.eccentricity_mm * 1e-3;
-  encoders.stretch_m_per_n = s.stretch_mm_per_n * 1e-3;
+  encoders.counts_per_m = s.counts_per_mm * common::kMmPerM;
+  encoders.first_index_min_m = common::MmToM(s.first_index_min_mm);
+  encoders.first_index_max_m = common::MmToM(s.first_index_max_mm);
+  encoders.eccentricity_m = common::MmToM(s.eccentricity_mm);
+  encoders.stretch_m_per_n = common::MmToM(s.stretch_mm_per_n);
   encoders.reversal_hysteresis_counts = s.reversal_hysteresis_counts;
   setup.twin.string_tension_n = s.string_tension_n;
-  setup.twin.sampling = {s.timestamp_jitter_us * 1e-6, s.drop_probability};
+  setup.twin.sampling = {common::UsToS(s.timestamp_jitter_us), s.drop_probability};
 
   setup.homing.method = *control::ParseHomingMethod(s.homing);  // the scenario loader checked it
-  setup.homing.counts_per_m = s.counts_per_mm * 1e3;
-  setup.homing.string_offset_m = s.string_offset_mm * 1e-3;
+  setup.homing.counts_per_m = s.counts_per_mm * common::kMmPerM;
+  setup.homing.string_offset_m = common::MmToM(s.string_offset_mm);
 
   setup.estimator.solver = *estimator::ParseFkKind(s.solver);  // the scenario loader checked it
   setup.estimator.start = start;
-  setup.estimator.string_offset_m = s.string_offset_mm * 1e-3;
+  setup.estimator.string_offset_m = common::MmToM(s.string_offset_mm);
 
   setup.sample_rate_hz = s.sample_rate_hz;
   setup.seed = s.seed;
@@ -54,8 +49,8 @@ experiments::BenchConfig BenchConfigFor(const Scenario& s, estimator::StartPolic
   experiments::BenchConfig config;
   config.setup = TwinSetupFor(s, start);
   config.ur3.scale_error = s.ur3_scale_error;
-  config.ur3.tcp_offset_error_m = s.ur3_tcp_offset_error_mm * 1e-3;
-  config.ur3.repeatability_m = s.ur3_repeatability_mm * 1e-3;
+  config.ur3.tcp_offset_error_m = common::MmToM(s.ur3_tcp_offset_error_mm);
+  config.ur3.repeatability_m = common::MmToM(s.ur3_repeatability_mm);
   config.ur3.seed = experiments::SeedFor(s.seed, experiments::Stream::kUr3);
   config.step_duration_s = s.step_duration_s;
   return config;

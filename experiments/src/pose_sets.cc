@@ -3,12 +3,12 @@
 #include <algorithm>
 #include <cmath>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::experiments {
 namespace {
 
-constexpr double kPi = 3.14159265358979323846;
 // More steps than this per axis is a typo, not a sweep.
 constexpr double kMaxStepsPerAxis = 10'000;
 
@@ -20,16 +20,16 @@ int StepsEachSide(double range, double step) {
 Eigen::Isometry3d PoseAlong(estimator::Axis axis, double displacement) {
   using estimator::Axis;
   estimator::PoseXyzZyx pose;
-  const double rad = displacement * kPi / 180.0;
+  const double rad = displacement * common::kPi / 180.0;
   switch (axis) {
     case Axis::kX:
-      pose.p.x() = displacement * 1e-3;
+      pose.p.x() = common::MmToM(displacement);
       break;
     case Axis::kY:
-      pose.p.y() = displacement * 1e-3;
+      pose.p.y() = common::MmToM(displacement);
       break;
     case Axis::kZ:
-      pose.p.z() = displacement * 1e-3;
+      pose.p.z() = common::MmToM(displacement);
       break;
     case Axis::kRoll:
       pose.roll = rad;

@@ -5,6 +5,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pettwin/common/units.h"
+
 namespace pettwin::experiments {
 namespace {
 
@@ -96,7 +98,7 @@ estimator::ChannelConversions Home(const control::HomingConfig& config,
   const std::string implausible = homing.CheckPlausible(frame);
   if (!implausible.empty()) throw std::runtime_error("index homing failed: " + implausible);
   *report =
-      fmt::format("index: every string retracted to {:.0f} mm and back", kHomingRetractM * 1e3);
+      fmt::format("index: every string retracted to {:.0f} mm and back", common::MToMm(kHomingRetractM));
   return homing.conversions();
 }
 

@@ -11,16 +11,16 @@
 #include <vector>
 
 #include "pettwin/control/motion_predictor.h"
+#include "pettwin/experiments/pose_sets.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
 #include "src/parse_number.h"
+#include "src/twin_setup.h"
 
 namespace pettwin::app {
 namespace {
 
 constexpr const char* kFormat = "pettwin-scenario";
-// More steps than this per axis is a typo, not a sweep.
-constexpr double kMaxStepsPerAxis = 10'000;
 
 // Where a value came from, for error messages: the file and key, or the --set override.
 struct Origin {
@@ -47,6 +47,9 @@ struct Field {
   std::string key;
   std::function<void(Scenario&, const std::string&, const Origin&)> set;
   std::function<std::string(const Scenario&)> get;
+  // The config fields the key sets ("setup.twin.channel.friction"), as the components' Valid()
+  // name them: their limits are the key's.
+  std::vector<std::string> config_fields = {};
 };
 
 Field Number(std::string key, double Scenario::*member, Check check) {
@@ -64,6 +67,13 @@ Field Number(std::string key, double Scenario::*member, Check check) {
             s.*member = v;
           },
           [member](const Scenario& s) { return fmt::format("{}", s.*member); }};
+}
+
+// A number whose limits the components hold (CheckComponents): only its form is checked here.
+Field Number(std::string key, double Scenario::*member, std::vector<std::string> config_fields) {
+  Field field = Number(std::move(key), member, Check::kAny);
+  field.config_fields = std::move(config_fields);
+  return field;
 }
 
 Field Integer(std::string key, int Scenario::*member, int min, int max) {
@@ -169,24 +179,33 @@ const std::vector<Field>& Fields() {
          return std::filesystem::absolute(TwinRigPath(s)).lexically_normal().string();
        }},
       Choice("solver", &Scenario::solver, {"production", "published"}),
-      Number("range_mm", &Scenario::range_mm, Check::kNonNegative),
-      Number("step_mm", &Scenario::step_mm, Check::kPositive),
-      Number("range_deg", &Scenario::range_deg, Check::kNonNegative),
-      Number("step_deg", &Scenario::step_deg, Check::kPositive),
-      Number("string_offset_mm", &Scenario::string_offset_mm, Check::kAny),
+      Number("range_mm", &Scenario::range_mm, {"grid.range_mm"}),
+      Number("step_mm", &Scenario::step_mm, {"grid.step_mm"}),
+      Number("range_deg", &Scenario::range_deg, {"grid.range_deg"}),
+      Number("step_deg", &Scenario::step_deg, {"grid.step_deg"}),
+      Number("string_offset_mm", &Scenario::string_offset_mm,
+             {"setup.estimator.string_offset_m", "setup.homing.string_offset_m"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
-      Number("offset_min_mm", &Scenario::offset_min_mm, Check::kAny),
-      Number("offset_max_mm", &Scenario::offset_max_mm, Check::kAny),
-      Number("offset_step_mm", &Scenario::offset_step_mm, Check::kPositive),
-      Number("sample_rate_hz", &Scenario::sample_rate_hz, Check::kPositive),
-      Number("step_duration_s", &Scenario::step_duration_s, Check::kPositive),
-      Number("timestamp_jitter_us", &Scenario::timestamp_jitter_us, Check::kNonNegative),
-      Number("drop_probability", &Scenario::drop_probability, Check::kFraction),
-      Number("counts_per_mm", &Scenario::counts_per_mm, Check::kPositive),
-      Number("first_index_min_mm", &Scenario::first_index_min_mm, Check::kNonNegative),
-      Number("first_index_max_mm", &Scenario::first_index_max_mm, Check::kNonNegative),
-      Number("eccentricity_mm", &Scenario::eccentricity_mm, Check::kNonNegative),
-      Number("stretch_mm_per_n", &Scenario::stretch_mm_per_n, Check::kNonNegative),
+      Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
+      Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),
+      Number("offset_step_mm", &Scenario::offset_step_mm, {"offsets.step_mm"}),
+      Number("sample_rate_hz", &Scenario::sample_rate_hz, {"setup.sample_rate_hz"}),
+      Number("step_duration_s", &Scenario::step_duration_s, {"bench.step_duration_s"}),
+      Number("timestamp_jitter_us", &Scenario::timestamp_jitter_us,
+             {"setup.twin.sampling.timestamp_jitter_s"}),
+      Number("drop_probability", &Scenario::drop_probability,
+             {"setup.twin.sampling.drop_probability"}),
+      Number("counts_per_mm", &Scenario::counts_per_mm,
+             {"setup.twin.encoders.counts_per_m", "setup.homing.counts_per_m"}),
+      Number("first_index_min_mm", &Scenario::first_index_min_mm,
+             {"setup.twin.encoders.first_index_min_m"}),
+      Number("first_index_max_mm", &Scenario::first_index_max_mm,
+             {"setup.twin.encoders.first_index_max_m", "setup.twin.encoders.first_index_m"}),
+      Number(
+          "eccentricity_mm", &Scenario::eccentricity_mm,
+          {"setup.twin.encoders.eccentricity_m", "setup.twin.encoders.eccentricity_amplitude_m"}),
+      Number("stretch_mm_per_n", &Scenario::stretch_mm_per_n,
+             {"setup.twin.encoders.stretch_m_per_n"}),
       {"reversal_hysteresis_counts",
        [](Scenario& s, const std::string& v, const Origin& o) {
          if (!std::regex_match(v, std::regex("[0-9]{1,3}"))) {
@@ -195,21 +214,33 @@ const std::vector<Field>& Fields() {
          s.reversal_hysteresis_counts = std::stoi(v);
        },
        [](const Scenario& s) { return std::to_string(s.reversal_hysteresis_counts); }},
-      Number("string_tension_n", &Scenario::string_tension_n, Check::kPositive),
-      Number("bore_diameter_mm", &Scenario::bore_diameter_mm, Check::kPositive),
-      Number("string_diameter_mm", &Scenario::string_diameter_mm, Check::kPositive),
-      Number("plate_thickness_mm", &Scenario::plate_thickness_mm, Check::kPositive),
-      Number("spool_distance_mm", &Scenario::spool_distance_mm, Check::kPositive),
-      Number("encoder_tilt_deg", &Scenario::encoder_tilt_deg, Check::kAny),
-      Number("helmet_clearance_mm", &Scenario::helmet_clearance_mm, Check::kNonNegative),
-      Number("channel_friction", &Scenario::channel_friction, Check::kFraction),
-      Number("base_tolerance_mm", &Scenario::base_tolerance_mm, Check::kNonNegative),
-      Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm, Check::kNonNegative),
-      Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg, Check::kNonNegative),
-      Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm, Check::kNonNegative),
-      Number("ur3_scale_error", &Scenario::ur3_scale_error, Check::kAny),
-      Number("ur3_tcp_offset_error_mm", &Scenario::ur3_tcp_offset_error_mm, Check::kAny),
-      Number("ur3_repeatability_mm", &Scenario::ur3_repeatability_mm, Check::kNonNegative),
+      Number("string_tension_n", &Scenario::string_tension_n, {"setup.twin.string_tension_n"}),
+      Number("bore_diameter_mm", &Scenario::bore_diameter_mm,
+             {"setup.twin.channel.bore_diameter_m"}),
+      Number("string_diameter_mm", &Scenario::string_diameter_mm,
+             {"setup.twin.channel.string_diameter_m"}),
+      Number("plate_thickness_mm", &Scenario::plate_thickness_mm,
+             {"setup.twin.channel.plate_thickness_m"}),
+      Number("spool_distance_mm", &Scenario::spool_distance_mm,
+             {"setup.twin.channel.spool_distance_m"}),
+      Number("encoder_tilt_deg", &Scenario::encoder_tilt_deg,
+             {"setup.twin.channel.encoder_tilt_rad"}),
+      Number("helmet_clearance_mm", &Scenario::helmet_clearance_mm,
+             {"setup.twin.channel.helmet_clearance_m"}),
+      Number("channel_friction", &Scenario::channel_friction, {"setup.twin.channel.friction"}),
+      Number("base_tolerance_mm", &Scenario::base_tolerance_mm,
+             {"setup.twin.tolerances.base_point_m"}),
+      Number("helmet_tolerance_mm", &Scenario::helmet_tolerance_mm,
+             {"setup.twin.tolerances.helmet_point_m"}),
+      Number("mount_tolerance_deg", &Scenario::mount_tolerance_deg,
+             {"setup.twin.tolerances.mount_angle_rad"}),
+      Number("bore_tolerance_mm", &Scenario::bore_tolerance_mm,
+             {"setup.twin.tolerances.bore_diameter_m"}),
+      Number("ur3_scale_error", &Scenario::ur3_scale_error, {"bench.ur3.scale_error"}),
+      Number("ur3_tcp_offset_error_mm", &Scenario::ur3_tcp_offset_error_mm,
+             {"bench.ur3.tcp_offset_error_m"}),
+      Number("ur3_repeatability_mm", &Scenario::ur3_repeatability_mm,
+             {"bench.ur3.repeatability_m"}),
       Count("calibration_poses", &Scenario::calibration_poses, 8, 2000),
       Count("calibration_candidates", &Scenario::calibration_candidates, 8, 20000),
       Count("holdout_poses", &Scenario::holdout_poses, 1, 2000),
@@ -282,10 +313,13 @@ const std::vector<Field>& Fields() {
        },
        [](const Scenario& s) { return s.video_camera; }},
       Number("video_ghost_scale", &Scenario::video_ghost_scale, Check::kPositive),
-      Number("calibration_range_mm", &Scenario::calibration_range_mm, Check::kNonNegative),
-      Number("calibration_step_mm", &Scenario::calibration_step_mm, Check::kPositive),
-      Number("calibration_range_deg", &Scenario::calibration_range_deg, Check::kNonNegative),
-      Number("calibration_step_deg", &Scenario::calibration_step_deg, Check::kPositive),
+      Number("calibration_range_mm", &Scenario::calibration_range_mm,
+             {"calibration_grid.range_mm"}),
+      Number("calibration_step_mm", &Scenario::calibration_step_mm, {"calibration_grid.step_mm"}),
+      Number("calibration_range_deg", &Scenario::calibration_range_deg,
+             {"calibration_grid.range_deg"}),
+      Number("calibration_step_deg", &Scenario::calibration_step_deg,
+             {"calibration_grid.step_deg"}),
       Boolean("use_calibrated_offset", &Scenario::use_calibrated_offset),
       Integer("registration_readings", &Scenario::registration_readings, 1, 1000),
       Boolean("study_tracking", &Scenario::study_tracking),
@@ -303,33 +337,72 @@ const Field* FindField(const std::string& key) {
   return nullptr;
 }
 
-// Rules across keys, checked once every value is in.
+// What the scenario maps to, checked by the components themselves: each names the config field
+// ("part.field: what") that the key table leads back to its key.
+struct ComponentCheck {
+  const char* part;
+  std::function<bool(const Scenario&, std::string*)> valid;
+};
+
+const std::vector<ComponentCheck>& ComponentChecks() {
+  using estimator::StartPolicy;
+  static const std::vector<ComponentCheck> checks = {
+      {"setup", [](const Scenario& s,
+                   std::string* why) { return TwinSetupFor(s, StartPolicy::kWarm).Valid(why); }},
+      {"bench", [](const Scenario& s,
+                   std::string* why) { return BenchConfigFor(s, StartPolicy::kWarm).Valid(why); }},
+      {"grid",
+       [](const Scenario& s, std::string* why) {
+         return experiments::AxisGrid{s.range_mm, s.step_mm, s.range_deg, s.step_deg}.Valid(why);
+       }},
+      {"calibration_grid",
+       [](const Scenario& s, std::string* why) {
+         return experiments::AxisGrid{s.calibration_range_mm, s.calibration_step_mm,
+                                      s.calibration_range_deg, s.calibration_step_deg}
+             .Valid(why);
+       }},
+      {"offsets",
+       [](const Scenario& s, std::string* why) {
+         return experiments::OffsetRange{s.offset_min_mm, s.offset_max_mm, s.offset_step_mm}.Valid(
+             why);
+       }},
+  };
+  return checks;
+}
+
+// The key whose config fields hold `config_field` (the longest match), or null.
+const Field* KeyOf(const std::string& config_field) {
+  const Field* best = nullptr;
+  std::size_t best_length = 0;
+  for (const Field& field : Fields()) {
+    for (const std::string& f : field.config_fields) {
+      if (f.size() > best_length && config_field.rfind(f, 0) == 0) {
+        best = &field;
+        best_length = f.size();
+      }
+    }
+  }
+  return best;
+}
+
+void CheckComponents(const Scenario& s, const std::string& source) {
+  for (const ComponentCheck& check : ComponentChecks()) {
+    std::string why;
+    if (check.valid(s, &why)) continue;
+    // "field: what" or "field what": the field is the leading name.
+    const std::size_t end =
+        why.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.");
+    const std::string config_field = std::string(check.part) + "." + why.substr(0, end);
+    std::string what = end == std::string::npos ? "" : why.substr(end);
+    what.erase(0, what.find_first_not_of(": "));
+    const Field* field = KeyOf(config_field);
+    if (field == nullptr) Fail({source, check.part}, why);
+    Fail({source, field->key}, what + " (" + config_field + ")");
+  }
+}
+
+// Rules across keys whose components do not check them yet, checked once every value is in.
 void CheckConsistent(const Scenario& s, const std::string& source) {
-  if (s.range_mm / s.step_mm > kMaxStepsPerAxis) {
-    Fail({source, "step_mm"}, "gives more than 10000 steps per axis");
-  }
-  if (s.range_deg / s.step_deg > kMaxStepsPerAxis) {
-    Fail({source, "step_deg"}, "gives more than 10000 steps per axis");
-  }
-  if (s.calibration_range_mm / s.calibration_step_mm > kMaxStepsPerAxis) {
-    Fail({source, "calibration_step_mm"}, "gives more than 10000 steps per axis");
-  }
-  if (s.calibration_range_deg / s.calibration_step_deg > kMaxStepsPerAxis) {
-    Fail({source, "calibration_step_deg"}, "gives more than 10000 steps per axis");
-  }
-  if (s.offset_max_mm < s.offset_min_mm) {
-    Fail({source, "offset_max_mm"}, "must not be below offset_min_mm");
-  }
-  if ((s.offset_max_mm - s.offset_min_mm) / s.offset_step_mm > kMaxStepsPerAxis) {
-    Fail({source, "offset_step_mm"}, "gives more than 10000 offsets");
-  }
-  if (s.first_index_max_mm < s.first_index_min_mm) {
-    Fail({source, "first_index_max_mm"}, "must not be below first_index_min_mm");
-  }
-  if (s.bore_diameter_mm - 2 * s.bore_tolerance_mm < s.string_diameter_mm) {
-    Fail({source, "bore_diameter_mm"},
-         "must exceed string_diameter_mm by twice bore_tolerance_mm: the string must fit");
-  }
   const double helmet_mm = s.helmet_shape == "sphere"
                                ? s.helmet_sphere_mm
                                : std::max(s.helmet_length_mm, s.helmet_width_mm);
@@ -343,9 +416,6 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
     Fail({source, "prediction_horizon_ms"},
          fmt::format("the gait-phase predictor needs a horizon below {:g} ms", shortest_period_ms));
   }
-  if (s.sample_rate_hz < 100) {
-    Fail({source, "sample_rate_hz"}, "must be at least 100 Hz");
-  }
   if (s.motion_cutoff_hz > 0 && s.motion_cutoff_hz >= 0.5 * s.sample_rate_hz) {
     Fail({source, "motion_cutoff_hz"}, "must lie below half of sample_rate_hz");
   }
@@ -354,19 +424,7 @@ void CheckConsistent(const Scenario& s, const std::string& source) {
          "fpga_drop, fpga_truncate, fpga_corrupt, fpga_delay and fpga_reorder add up to more "
          "than 1: one draw per reply picks at most one");
   }
-  if (s.step_duration_s * s.sample_rate_hz < 2) {
-    Fail({source, "step_duration_s"}, "must hold at least two samples at sample_rate_hz");
-  }
-  // The limits of sim::Ur3ErrorParams::Valid, in the scenario's units.
-  if (std::abs(s.ur3_scale_error) >= 0.5) {
-    Fail({source, "ur3_scale_error"}, "must lie within +-0.5");
-  }
-  if (std::abs(s.ur3_tcp_offset_error_mm) > 50) {
-    Fail({source, "ur3_tcp_offset_error_mm"}, "must lie within +-50 mm");
-  }
-  if (s.ur3_repeatability_mm > 10) {
-    Fail({source, "ur3_repeatability_mm"}, "must not exceed 10 mm");
-  }
+  CheckComponents(s, source);
 }
 
 void ApplyOverrides(Scenario* scenario, const ScenarioOverrides& overrides,

@@ -35,7 +35,6 @@ struct ScenarioTwin : sim::TwinRig {
 // encoder draw: the twin's, and the board's that `pettwin emulate fpga` serves.
 estimator::ChannelConversions HomeScenario(const Scenario& scenario,
                                            const estimator::RigGeometry& rig, hw::EncoderBus* bus,
-                                           sim::TwinRig* twin, double* time_s,
-                                           std::string* report);
+                                           sim::TwinRig* twin, double* time_s, std::string* report);
 
 }  // namespace pettwin::app

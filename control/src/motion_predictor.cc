@@ -1,9 +1,13 @@
 #include "pettwin/control/motion_predictor.h"
 
+#include <fmt/format.h>
+
 #include <algorithm>
 #include <cmath>
 #include <stdexcept>
 #include <string>
+
+#include "pettwin/common/units.h"
 
 namespace pettwin::control {
 namespace {
@@ -40,25 +44,28 @@ bool PredictorParams::Valid(std::string* why) const {
     return false;
   };
   if (!(sample_period_s > 0 && sample_period_s <= kCorrelationStepS)) {
-    return fail("sample period must be in (0, 10 ms]");
+    return fail("sample_period_s: must be in (0, 10 ms]");
   }
-  if (!(horizon_s >= 0)) return fail("prediction horizon must be >= 0");
+  if (!(horizon_s >= 0)) return fail("horizon_s: must not be negative");
   if (!(velocity_window_s >= sample_period_s)) {
-    return fail("velocity window must be at least one sample");
+    return fail("velocity_window_s: must be at least one sample");
   }
   if (!(min_period_s > 2 * kCorrelationStepS && max_period_s > min_period_s)) {
-    return fail("gait period bounds must satisfy 0.02 s < min < max");
+    return fail("min_period_s: the gait period bounds must satisfy 0.02 s < min < max");
   }
   if (kind == PredictorKind::kGaitPhase && !(horizon_s < min_period_s)) {
-    return fail("the gait-phase predictor needs a horizon shorter than the shortest period");
+    return fail(
+        fmt::format("horizon_s: the gait-phase predictor needs a horizon below its shortest gait "
+                    "period, {:g} ms",
+                    common::SToMs(min_period_s)));
   }
   if (!(correlation_window_s >= max_period_s)) {
-    return fail("correlation window must be at least the longest period");
+    return fail("correlation_window_s: must be at least the longest period");
   }
-  if (!(period_update_s > 0)) return fail("period update interval must be > 0");
-  if (cycles < 1) return fail("cycles must be >= 1");
+  if (!(period_update_s > 0)) return fail("period_update_s: must be positive");
+  if (cycles < 1) return fail("cycles: must be at least 1");
   if (!(min_periodicity > 0 && min_periodicity < 1))
-    return fail("min periodicity must be in (0, 1)");
+    return fail("min_periodicity: must be in (0, 1)");
   return true;
 }
 

@@ -84,23 +84,26 @@ bool SafetyParams::Valid(std::string* why) const {
     return false;
   };
   const ClearanceGeometry& g = geometry;
-  if (!(g.ring_bore_m > 0)) return fail("ring bore must be > 0");
+  if (!(g.ring_bore_m > 0)) return fail("geometry.ring_bore_m: must be positive");
   if (!(g.helmet_length_m > 0 && g.helmet_width_m > 0 && g.helmet_sphere_m > 0)) {
-    return fail("helmet dimensions must be > 0");
+    return fail("geometry.helmet_length_m: the helmet dimensions must be positive");
   }
   const double helmet = g.helmet == HelmetShape::kEllipse
                             ? std::max(g.helmet_length_m, g.helmet_width_m)
                             : g.helmet_sphere_m;
-  if (helmet >= g.ring_bore_m) return fail("the helmet does not fit in the ring bore");
-  if (!(clearance_margin_m >= 0 && string_separation_m >= 0)) return fail("margins must be >= 0");
+  if (helmet >= g.ring_bore_m)
+    return fail("geometry.ring_bore_m: must exceed the helmet's largest dimension");
+  if (!(clearance_margin_m >= 0 && string_separation_m >= 0))
+    return fail("clearance_margin_m: the margins must not be negative");
   if (!(string_body_angle_rad > 0 && string_body_angle_rad <= common::kPi)) {
-    return fail("string-on-body angle must be in (0, 180] deg");
+    return fail("string_body_angle_rad: must be in (0, 180] deg");
   }
-  if (!(string_range_m > 0)) return fail("string range must be > 0");
+  if (!(string_range_m > 0)) return fail("string_range_m: must be positive");
   if (!(accurate_translation_m > 0 && accurate_rotation_rad > 0)) {
-    return fail("accurate region must be > 0");
+    return fail("accurate_translation_m: the accurate region must be positive");
   }
-  if (!(jump_translation_m > 0 && jump_rotation_rad > 0)) return fail("jump limits must be > 0");
+  if (!(jump_translation_m > 0 && jump_rotation_rad > 0))
+    return fail("jump_translation_m: the jump limits must be positive");
   return true;
 }
 

@@ -67,7 +67,7 @@ TEST_P(PoseEstimatorTest, CountsGiveThePoseWithinAQuantum) {
 
 INSTANTIATE_TEST_SUITE_P(BothSolvers, PoseEstimatorTest,
                          ::testing::Values(FkKind::kProduction, FkKind::kPublished),
-                         [](const auto& info) { return std::string(ToString(info.param)); });
+                         [](const auto& test) { return std::string(ToString(test.param)); });
 
 TEST(PoseEstimator, AnUnhomedChannelSolvesNothingAndKeepsTheEstimate) {
   const RigGeometry rig = testing::NominalRig();

@@ -49,7 +49,9 @@ TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
 INSTANTIATE_TEST_SUITE_P(BothMethods, HomeTest,
                          ::testing::Values(control::HomingMethod::kIndex,
                                            control::HomingMethod::kFixture),
-                         [](const auto& info) { return std::string(control::ToString(info.param)); });
+                         [](const auto& test) {
+                           return std::string(control::ToString(test.param));
+                         });
 
 TEST(Home, IndexHomingOnABusThatNeverLatchesSaysWhichStrings) {
   const estimator::RigGeometry rig = testing::NominalRig();

@@ -90,11 +90,12 @@ bool TwinConfig::Valid(std::string* why) const {
   if (!NonNegative(c.helmet_clearance_m)) {
     return Fail(why, "channel.helmet_clearance_m", "must not be negative");
   }
-  if (!(c.friction >= 0 && c.friction <= 1)) {
-    return Fail(why, "channel.friction", "must lie within [0, 1]");
+  if (!(c.friction >= 0 && c.friction < 1)) {
+    return Fail(why, "channel.friction", "must lie in [0, 1)");
   }
   const AsBuiltTolerances& t = tolerances;
-  if (!NonNegative(t.base_point_m)) return Fail(why, "tolerances.base_point_m", "must not be negative");
+  if (!NonNegative(t.base_point_m))
+    return Fail(why, "tolerances.base_point_m", "must not be negative");
   if (!NonNegative(t.helmet_point_m)) {
     return Fail(why, "tolerances.helmet_point_m", "must not be negative");
   }

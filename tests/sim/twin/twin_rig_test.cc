@@ -46,8 +46,7 @@ INSTANTIATE_TEST_SUITE_P(
         BrokenTwin{"IndexBeyondTheEncoderRange",
                    [](TwinConfig* c) { c->encoders.first_index_max_m = 0.3; },
                    "encoders.first_index_m"},
-        BrokenTwin{"NoTension", [](TwinConfig* c) { c->string_tension_n = 0; },
-                   "string_tension_n"},
+        BrokenTwin{"NoTension", [](TwinConfig* c) { c->string_tension_n = 0; }, "string_tension_n"},
         BrokenTwin{"DropAboveOne", [](TwinConfig* c) { c->sampling.drop_probability = 1; },
                    "sampling.drop_probability"},
         BrokenTwin{"NonFiniteTolerance",
@@ -55,7 +54,7 @@ INSTANTIATE_TEST_SUITE_P(
                      c->tolerances.helmet_point_m = std::numeric_limits<double>::quiet_NaN();
                    },
                    "tolerances.helmet_point_m"}),
-    [](const auto& info) { return std::string(info.param.name); });
+    [](const auto& test) { return std::string(test.param.name); });
 
 TEST(EncoderDraw, DrawsEachFirstIndexWithinTheBandFromTheSeed) {
   EncoderDraw draw;

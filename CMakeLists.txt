@@ -37,6 +37,7 @@ target_compile_options(pettwin_warnings INTERFACE
 set(PETTWIN_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
 add_subdirectory(estimator)
+add_subdirectory(calibration)
 add_subdirectory(hw)
 add_subdirectory(control)
 add_subdirectory(sim)

@@ -16,16 +16,3 @@ target_include_directories(pettwin_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/
 target_link_libraries(pettwin_estimator
   PUBLIC Eigen3::Eigen
   PRIVATE yaml-cpp pettwin::warnings)
-
-# Kinematic calibration (docs/calibration.md): its own target because it needs Ceres, which the
-# real-time estimator must not (docs/design-notes.md). Still no MuJoCo.
-find_package(Ceres REQUIRED)
-add_library(pettwin_calibration
-  src/calibration.cc
-  src/calibration_data.cc
-)
-add_library(pettwin::calibration ALIAS pettwin_calibration)
-target_include_directories(pettwin_calibration PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
-target_link_libraries(pettwin_calibration
-  PUBLIC pettwin::estimator Eigen3::Eigen
-  PRIVATE Ceres::ceres pettwin::warnings)

@@ -31,8 +31,9 @@ pettwin_add_test(estimator_tests unit
 # The calibration library (Ceres) apart from the Eigen-only estimator.
 pettwin_add_test(calibration_tests unit
   SOURCES
-    estimator/calibration_test.cc
-    estimator/calibration_data_test.cc
+    calibration/calibrate_test.cc
+    calibration/calibration_data_test.cc
+    calibration/pose_design_test.cc
   LIBS pettwin::calibration pettwin_test_support)
 
 # The head-motion reference recordings sit beside the repository, never in it; the tests that need

@@ -1,5 +1,6 @@
-# Fails when a source under estimator/ or control/ includes a MuJoCo, OSMesa or sim/ header.
-file(GLOB_RECURSE sources "${ROOT}/estimator/*" "${ROOT}/control/*")
+# Fails when a source under estimator/, calibration/ or control/ includes a MuJoCo, OSMesa or
+# sim/ header.
+file(GLOB_RECURSE sources "${ROOT}/estimator/*" "${ROOT}/calibration/*" "${ROOT}/control/*")
 set(offenders "")
 foreach(source IN LISTS sources)
   file(STRINGS "${source}" lines REGEX "^[ \t]*#[ \t]*include[ \t]*[<\"](mujoco/|GL/osmesa|pettwin/sim/)")

@@ -5,8 +5,9 @@
 #include <ctime>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/estimator/calibration.h"
-#include "pettwin/estimator/calibration_data.h"
+#include "pettwin/calibration/calibrate.h"
+#include "pettwin/calibration/calibrated_rig.h"
+#include "pettwin/calibration/calibration_data.h"
 #include "src/commands.h"
 #include "src/output_files.h"
 
@@ -14,7 +15,7 @@ namespace pettwin::app {
 namespace {
 
 void PrintNullSpace(std::ostream& out, const char* title,
-                    const std::vector<estimator::Unidentifiable>& list) {
+                    const std::vector<calibration::Unidentifiable>& list) {
   if (list.empty()) return;
   fmt::print(out, "{}:\n", title);
   for (const auto& u : list) {
@@ -31,12 +32,12 @@ void PrintNullSpace(std::ostream& out, const char* title,
 
 int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err) {
   // Everything is read and checked before anything is written.
-  const estimator::CalibrationData data = estimator::LoadCalibrationData(options.data);
+  const calibration::CalibrationData data = calibration::LoadCalibrationData(options.data);
   const std::filesystem::path rig_path =
       options.rig.empty() ? std::filesystem::path(PETTWIN_MODELS_DIR) / "rig_nominal.yaml"
                           : options.rig;
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(rig_path);
-  estimator::CalibrationOptions calibration;
+  calibration::CalibrationOptions calibration;
   // Default: the contact model where the rig file describes its channels.
   const std::string model =
       options.model.empty() ? (rig.channels ? "contact" : "fixed") : options.model;
@@ -46,26 +47,26 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
                     "(docs/rig-geometry.md)",
                     rig_path.string()));
   }
-  calibration.model =
-      model == "contact" ? estimator::ExitPointModel::kContact : estimator::ExitPointModel::kFixed;
-  calibration.loss = options.loss == "huber"    ? estimator::RobustLoss::kHuber
-                     : options.loss == "cauchy" ? estimator::RobustLoss::kCauchy
-                                                : estimator::RobustLoss::kNone;
+  calibration.model = model == "contact" ? calibration::ExitPointModel::kContact
+                                         : calibration::ExitPointModel::kFixed;
+  calibration.loss = options.loss == "huber"    ? calibration::RobustLoss::kHuber
+                     : options.loss == "cauchy" ? calibration::RobustLoss::kCauchy
+                                                : calibration::RobustLoss::kNone;
   calibration.loss_scale_m = options.loss_scale_mm * 1e-3;
   calibration.common_offset_m = options.common_offset_mm * 1e-3;
   calibration.fit_scale_error = !options.no_scale_error;
   calibration.fit_tcp = !options.no_tcp;
   if (data.string_count() != rig.string_count()) {
-    throw estimator::CalibrationDataError(
+    throw calibration::CalibrationDataError(
         fmt::format("{}:0: {} counts columns, but the rig '{}' has {} strings",
                     options.data.string(), data.string_count(), rig.name, rig.string_count()));
   }
-  const estimator::CalibrationResult result = estimator::Calibrate(rig, data, calibration);
+  const calibration::CalibrationResult result = calibration::Calibrate(rig, data, calibration);
 
   const auto& id = result.identifiability;
   fmt::print(out, "{}: {} poses, {} residuals; model {}, loss {}\n", options.data.string(),
-             data.pose_count(), result.residuals, estimator::ToString(calibration.model),
-             estimator::ToString(calibration.loss));
+             data.pose_count(), result.residuals, calibration::ToString(calibration.model),
+             calibration::ToString(calibration.loss));
   fmt::print(out,
              "identification Jacobian: {} parameters, rank {} before the gauge choices; {} free, "
              "rank {}, condition number {:.4g}\n",
@@ -73,14 +74,14 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
   PrintNullSpace(out, "gauge freedoms (removed by the gauge choices, docs/calibration.md)",
                  id.gauge_freedoms);
   PrintNullSpace(out, "NOT IDENTIFIABLE from this data", id.free_null_space);
-  if (result.status == estimator::CalibrationStatus::kRankDeficient) {
+  if (result.status == calibration::CalibrationStatus::kRankDeficient) {
     fmt::print(err, "pettwin calibrate: rank-deficient data: {}; {} not written\n", result.message,
                options.out.string());
     return kExitFailed;
   }
   if (!result.ok()) {
     fmt::print(err, "pettwin calibrate: {}: {}; {} not written\n",
-               estimator::ToString(result.status), result.message, options.out.string());
+               calibration::ToString(result.status), result.message, options.out.string());
     return kExitNotConverged;
   }
   fmt::print(out,
@@ -95,7 +96,7 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
     fmt::print(out, "{:<18} {:>12.5f} {:>12.5f} {:>10.5f} {}\n", p.name, p.initial * unit,
                p.value * unit, p.stddev * unit, p.unit);
   }
-  const estimator::RigGeometry calibrated = estimator::CalibratedRig(
+  const estimator::RigGeometry calibrated = calibration::CalibratedRig(
       rig, data, result, calibration,
       std::filesystem::absolute(options.data).lexically_normal().string(), UtcNow());
   WriteFileAtomically(options.out, estimator::FormatRigGeometry(calibrated));

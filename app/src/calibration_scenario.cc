@@ -11,6 +11,8 @@
 #include <random>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/calibration/calibrated_rig.h"
+#include "pettwin/calibration/pose_design.h"
 #include "pettwin/estimator/encoder_conversion.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
@@ -23,10 +25,10 @@
 namespace pettwin::app {
 namespace {
 
-using estimator::CalibrationData;
-using estimator::CalibrationOptions;
-using estimator::CalibrationResult;
-using estimator::RigModel;
+using calibration::CalibrationData;
+using calibration::CalibrationOptions;
+using calibration::CalibrationResult;
+using calibration::RigModel;
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr double kDegToRad = kPi / 180.0;
@@ -38,8 +40,8 @@ constexpr double kTargetRmsMm = 0.05;
 constexpr double kTargetRotationDeg = 0.02;
 constexpr double kTargetImprovement = 5;
 
-estimator::SafeWorkspace Workspace(const Scenario& s) {
-  estimator::SafeWorkspace w;
+calibration::SafeWorkspace Workspace(const Scenario& s) {
+  calibration::SafeWorkspace w;
   w.max_translation_m = s.range_mm * 1e-3;
   w.max_rotation_rad = s.range_deg * kDegToRad;
   return w;
@@ -48,7 +50,7 @@ estimator::SafeWorkspace Workspace(const Scenario& s) {
 // Uniform in +-range per translation axis and per ZYX angle, kept if inside the workspace.
 std::vector<Eigen::Isometry3d> RandomSafePoses(const Scenario& s, const estimator::RigGeometry& rig,
                                                int count, std::mt19937_64& rng) {
-  const estimator::SafeWorkspace workspace = Workspace(s);
+  const calibration::SafeWorkspace workspace = Workspace(s);
   std::uniform_real_distribution<double> t(-s.range_mm * 1e-3, s.range_mm * 1e-3);
   std::uniform_real_distribution<double> r(-s.range_deg * kDegToRad, s.range_deg * kDegToRad);
   std::vector<Eigen::Isometry3d> poses;
@@ -276,12 +278,12 @@ GaugedTruth TruthInGauge(const Scenario& s, const estimator::RigGeometry& drawin
   return truth;
 }
 
-CalibrationOptions OptionsFor(const Scenario& s, estimator::ExitPointModel model) {
+CalibrationOptions OptionsFor(const Scenario& s, calibration::ExitPointModel model) {
   CalibrationOptions o;
   o.model = model;
-  o.loss = s.calibration_loss == "huber"    ? estimator::RobustLoss::kHuber
-           : s.calibration_loss == "cauchy" ? estimator::RobustLoss::kCauchy
-                                            : estimator::RobustLoss::kNone;
+  o.loss = s.calibration_loss == "huber"    ? calibration::RobustLoss::kHuber
+           : s.calibration_loss == "cauchy" ? calibration::RobustLoss::kCauchy
+                                            : calibration::RobustLoss::kNone;
   o.loss_scale_m = s.calibration_loss_scale_mm * 1e-3;
   o.common_offset_m = s.string_offset_mm * 1e-3;
   return o;
@@ -316,10 +318,11 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   drawing.channels = DrawnChannels(scenario);
 
   // Pose-set design on the drawing, before any data: greedy D-optimal from random safe poses.
-  const RigModel design_model = estimator::DrawingModel(drawing, bench.X_ring_base_true());
-  const CalibrationOptions fixed_options = OptionsFor(scenario, estimator::ExitPointModel::kFixed);
+  const RigModel design_model = calibration::DrawingModel(drawing, bench.X_ring_base_true());
+  const CalibrationOptions fixed_options =
+      OptionsFor(scenario, calibration::ExitPointModel::kFixed);
   const CalibrationOptions contact_options =
-      OptionsFor(scenario, estimator::ExitPointModel::kContact);
+      OptionsFor(scenario, calibration::ExitPointModel::kContact);
   const std::vector<Eigen::Isometry3d> candidates =
       RandomSafePoses(scenario, rig, scenario.calibration_candidates, rng);
   const std::vector<Eigen::Isometry3d> published = PublishedCalibrationPattern(scenario);
@@ -329,22 +332,22 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
     return X_base_tcp;
   };
   const Eigen::VectorXd column_scale =
-      estimator::ObservabilityColumnScale(design_model, commands(candidates), contact_options);
+      calibration::ObservabilityColumnScale(design_model, commands(candidates), contact_options);
   const std::vector<int> chosen =
-      estimator::SelectPoses(design_model, commands(candidates), scenario.calibration_poses,
-                             column_scale, contact_options);
+      calibration::SelectPoses(design_model, commands(candidates), scenario.calibration_poses,
+                               column_scale, contact_options);
   std::vector<Eigen::Isometry3d> designed;
   for (int c : chosen) designed.push_back(candidates[c]);
-  const estimator::Observability published_index = estimator::ComputeObservability(
+  const calibration::Observability published_index = calibration::ComputeObservability(
       design_model, commands(published), column_scale, contact_options);
-  const estimator::Observability designed_index = estimator::ComputeObservability(
+  const calibration::Observability designed_index = calibration::ComputeObservability(
       design_model, commands(designed), column_scale, contact_options);
   // The greedy order is nested: its first poses are the design for a smaller count, here the
   // published pattern's, for a comparison at equal cost.
   const std::size_t same_count = std::min(designed.size(), published.size());
   const std::vector<Eigen::Isometry3d> designed_same(designed.begin(),
                                                      designed.begin() + same_count);
-  const estimator::Observability designed_same_index = estimator::ComputeObservability(
+  const calibration::Observability designed_same_index = calibration::ComputeObservability(
       design_model, commands(designed_same), column_scale, contact_options);
 
   // The held-out poses: combined random motions and the single-axis poses between the pattern's.
@@ -360,35 +363,35 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   const Recorded designed_run = Record(&bench, rig, designed, true);
   const Recorded holdout = Record(&bench, rig, holdout_poses, false);
   WriteFileAtomically(dir / "calibration_published.csv",
-                      estimator::FormatCalibrationData(published_run.data));
+                      calibration::FormatCalibrationData(published_run.data));
   WriteFileAtomically(dir / "calibration_designed.csv",
-                      estimator::FormatCalibrationData(designed_run.data));
-  WriteFileAtomically(dir / "holdout.csv", estimator::FormatCalibrationData(holdout.data));
+                      calibration::FormatCalibrationData(designed_run.data));
+  WriteFileAtomically(dir / "holdout.csv", calibration::FormatCalibrationData(holdout.data));
   WriteFileAtomically(dir / "drawing.yaml", estimator::FormatRigGeometry(drawing));
 
   fmt::print(err, "pettwin run: calibrating (contact and fixed models, two pose sets)\n");
   const CalibrationResult contact =
-      estimator::Calibrate(drawing, designed_run.data, contact_options);
-  const CalibrationResult fixed = estimator::Calibrate(drawing, designed_run.data, fixed_options);
+      calibration::Calibrate(drawing, designed_run.data, contact_options);
+  const CalibrationResult fixed = calibration::Calibrate(drawing, designed_run.data, fixed_options);
   const CalibrationResult contact_published =
-      estimator::Calibrate(drawing, published_run.data, contact_options);
+      calibration::Calibrate(drawing, published_run.data, contact_options);
   Recorded designed_same_run = designed_run;  // home and the first same_count poses
   const std::size_t rows = std::min(designed_run.frames.size(), same_count + 1);
   designed_same_run.data.X_base_tcp.resize(rows);
   designed_same_run.data.counts.resize(rows);
   const CalibrationResult contact_same =
-      estimator::Calibrate(drawing, designed_same_run.data, contact_options);
+      calibration::Calibrate(drawing, designed_same_run.data, contact_options);
   // Whether the UR3's scale error must be a parameter: the same fit without it.
   CalibrationOptions no_scale_options = contact_options;
   no_scale_options.fit_scale_error = false;
   const CalibrationResult contact_no_scale =
-      estimator::Calibrate(drawing, designed_run.data, no_scale_options);
+      calibration::Calibrate(drawing, designed_run.data, no_scale_options);
   const std::string date = UtcNow();
   const auto calibrated_rig = [&](const CalibrationResult& result,
                                   const CalibrationOptions& options, const Recorded& run,
                                   const std::string& data_file) {
-    return estimator::CalibratedRig(drawing, run.data, result, options,
-                                    (dir / data_file).lexically_normal().string(), date);
+    return calibration::CalibratedRig(drawing, run.data, result, options,
+                                      (dir / data_file).lexically_normal().string(), date);
   };
   if (contact.ok()) {
     WriteFileAtomically(dir / "calibrated_contact.yaml",
@@ -533,18 +536,19 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
                     best->realized.rotation_rad.rms() * kRadToDeg <= kTargetRotationDeg &&
                     improvement >= kTargetImprovement;
   }
-  const auto null_space = [](const std::vector<estimator::Unidentifiable>& list) {
+  const auto null_space = [](const std::vector<calibration::Unidentifiable>& list) {
     nlohmann::ordered_json j = nlohmann::ordered_json::array();
     for (const auto& u : list) j.push_back(u.description);
     return j;
   };
-  const auto set_json = [&](const estimator::Observability& index, const CalibrationResult& result,
-                            const std::optional<Scores>& scores, int poses) {
+  const auto set_json = [&](const calibration::Observability& index,
+                            const CalibrationResult& result, const std::optional<Scores>& scores,
+                            int poses) {
     nlohmann::ordered_json j = {{"poses", poses},
                                 {"min_singular_value", index.min_singular_value},
                                 {"condition_number", index.condition_number},
                                 {"rank", index.rank},
-                                {"calibration", std::string(estimator::ToString(result.status))},
+                                {"calibration", std::string(calibration::ToString(result.status))},
                                 {"fit_condition_number", result.identifiability.condition_number}};
     if (scores) {
       j["holdout_rms_mm"] = mm(scores->translation_m.rms());
@@ -557,7 +561,7 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   const Eigen::AngleAxisd helmet_rotation(truth.X_helmet_realized.linear());
   nlohmann::ordered_json calibration = {
       {"model", "contact"},
-      {"status", std::string(estimator::ToString(contact.status))},
+      {"status", std::string(calibration::ToString(contact.status))},
       {"message", contact.message},
       {"parameters", parameters},
       {"free_parameters", contact.identifiability.parameters},
@@ -571,7 +575,7 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
       {"residual_max_mm", mm(contact.residual_max_m)},
       {"initial_residual_rms_mm", mm(contact.initial_residual_rms_m)},
       {"fixed_model",
-       {{"status", std::string(estimator::ToString(fixed.status))},
+       {{"status", std::string(calibration::ToString(fixed.status))},
         {"free_parameters", fixed.identifiability.parameters},
         {"rank", fixed.identifiability.rank},
         {"condition_number", fixed.identifiability.condition_number},
@@ -637,7 +641,7 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
              "{:.3g}, fit residual RMS {:.4f} mm ({})\n",
              scenario.name, contact.identifiability.parameters, contact.identifiability.rank,
              contact.identifiability.condition_number, mm(contact.residual_rms_m),
-             estimator::ToString(contact.status));
+             calibration::ToString(contact.status));
   fmt::print(out, "held-out poses: {} (realized frames; body frames in the last two columns)\n",
              holdout.data.pose_count());
   fmt::print(out, "{:<28} {:>8} {:>8} {:>13} {:>12} {:>13}\n", "model", "rms_mm", "max_mm",
@@ -648,7 +652,7 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
                m.realized.rotation_rad.rms() * kRadToDeg, mm(m.body.translation_m.rms()),
                m.body.rotation_rad.rms() * kRadToDeg);
   }
-  const auto print_set = [&](const char* name, const estimator::Observability& index,
+  const auto print_set = [&](const char* name, const calibration::Observability& index,
                              const std::optional<Scores>& scores, int poses) {
     fmt::print(out, "pose set {:<20} {:>4} poses, min sv {:.4g}, cond {:.4g}", name, poses,
                index.min_singular_value, index.condition_number);
@@ -666,7 +670,7 @@ int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometr
   fmt::print(err, "pettwin run: calibration in {:.1f} s; results in {}\n", wall_time_s,
              dir.string());
   if (!contact.ok()) {
-    fmt::print(err, "pettwin run: calibration {}: {}\n", estimator::ToString(contact.status),
+    fmt::print(err, "pettwin run: calibration {}: {}\n", calibration::ToString(contact.status),
                contact.message);
     return kExitNotConverged;
   }

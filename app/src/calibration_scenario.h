@@ -5,7 +5,7 @@
 #include <vector>
 
 #include "pettwin/app/scenario.h"
-#include "pettwin/estimator/calibration.h"
+#include "pettwin/calibration/calibrate.h"
 #include "pettwin/estimator/rig_geometry.h"
 
 namespace pettwin::app {

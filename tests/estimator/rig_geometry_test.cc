@@ -196,5 +196,98 @@ TEST(LoadRigGeometry, NamesTheFileInFieldErrors) {
   std::filesystem::remove(path);
 }
 
+TEST(RigGeometryFile, RoundTripsWithTheCalibrationBlock) {
+  RigGeometry rig = testing::NominalRig();
+  rig.strings[2].p_ring_B.x() += 0.123456789e-3;
+  rig.strings[4].length_offset_m = -0.4321e-3;
+  RigCalibrationRecord record;
+  record.data = "runs/calibration.csv";
+  record.date = "2026-12-15T05:00:00Z";
+  record.model = "contact";
+  record.loss = "huber";
+  record.poses = 66;
+  record.parameters = 50;
+  record.rank = 50;
+  record.condition_number = 812.5;
+  record.residual_rms_mm = 0.0051;
+  record.residual_max_mm = 0.012;
+  record.common_offset_mm = 3;
+  record.registration_mm = {1, 2, -300};
+  record.tcp_mm = {0.1, -0.2, 0.51};
+  record.tcp_deg = {0.01, 0, -0.02};
+  record.clearance_sd_mm = std::array<double, 2>{0.016, 0.019};
+  record.covariance_parameters = {"B1.x[mm]", "tcp.rz[deg]", "scale_error"};
+  record.covariance = {{1e-4, 2e-6, -3e-9}, {2e-6, 4e-5, 0}, {-3e-9, 0, 1.6e-8}};
+  record.scale_error = -0.0134;
+  for (const auto& s : rig.strings) {
+    RigCalibrationRecord::String e;
+    e.id = s.id;
+    e.base_sd_mm = {0.01, 0.02, 0.03};
+    record.strings.push_back(e);
+  }
+  rig.calibration = record;
+  const RigGeometry back = ParseRigGeometry(FormatRigGeometry(rig), "rig.yaml");
+  ASSERT_EQ(back.string_count(), 6);
+  EXPECT_LT((back.strings[2].p_ring_B - rig.strings[2].p_ring_B).norm(), 1e-9);
+  EXPECT_NEAR(back.strings[4].length_offset_m, -0.4321e-3, 1e-12);
+  ASSERT_TRUE(back.calibration.has_value());
+  EXPECT_EQ(back.calibration->data, "runs/calibration.csv");
+  EXPECT_EQ(back.calibration->date, "2026-12-15T05:00:00Z");
+  EXPECT_EQ(back.calibration->rank, 50);
+  EXPECT_DOUBLE_EQ(back.calibration->residual_rms_mm, 0.0051);
+  EXPECT_DOUBLE_EQ(back.calibration->strings[3].base_sd_mm[1], 0.02);
+  EXPECT_DOUBLE_EQ(back.calibration->registration_mm[2], -300);
+  EXPECT_DOUBLE_EQ(back.calibration->tcp_mm[2], 0.51);
+  EXPECT_DOUBLE_EQ(back.calibration->tcp_deg[2], -0.02);
+  EXPECT_EQ(back.calibration->covariance_parameters, record.covariance_parameters);
+  EXPECT_EQ(back.calibration->covariance, record.covariance);
+  ASSERT_TRUE(back.calibration->clearance_sd_mm);
+  EXPECT_DOUBLE_EQ((*back.calibration->clearance_sd_mm)[1], 0.019);
+  // A plain rig file has no record.
+  EXPECT_FALSE(testing::NominalRig().calibration.has_value());
+}
+
+TEST(RigGeometryFile, RejectsABadCalibrationBlock) {
+  RigGeometry rig = testing::NominalRig();
+  RigCalibrationRecord record;
+  record.model = "fixed";
+  for (const auto& s : rig.strings) record.strings.push_back({s.id, {}, {}, 0});
+  rig.calibration = record;
+  std::string text = FormatRigGeometry(rig);
+  const auto replace = [&](const std::string& from, const std::string& to) {
+    std::string t = text;
+    t.replace(t.find(from), from.size(), to);
+    return t;
+  };
+  const auto fails = [&](const std::string& from, const std::string& to, const std::string& what) {
+    try {
+      ParseRigGeometry(replace(from, to), "r.yaml");
+      ADD_FAILURE() << what;
+    } catch (const RigGeometryError& e) {
+      EXPECT_NE(std::string(e.what()).find(what), std::string::npos) << e.what();
+    }
+  };
+  fails("model: fixed", "model: bent", "r.yaml: calibration.model: expected fixed or contact");
+  fails("rank: 0", "rank: many", "r.yaml: calibration.rank");
+  fails("tcp_mm: [0, 0, 0]", "tcp_mm: [0, .nan, 0]",
+        "r.yaml: calibration.tcp_mm[1]: must be finite");
+  // The contact model's record carries the clearances' standard deviations.
+  fails("model: fixed", "model: contact", "r.yaml: calibration.clearance_sd_mm: missing");
+  // The covariance: one square, symmetric row per parameter, no negative variance.
+  RigGeometry with_covariance = rig;
+  with_covariance.calibration->covariance_parameters = {"B1.x[mm]", "B1.y[mm]"};
+  with_covariance.calibration->covariance = {{1e-4, 1e-6}, {1e-6, 1e-4}};
+  text = FormatRigGeometry(with_covariance);
+  EXPECT_NO_THROW(ParseRigGeometry(text, "r.yaml"));
+  fails("- [1e-06, 0.0001]", "- [2e-06, 0.0001]",
+        "r.yaml: calibration.covariance[1][0]: the matrix must be symmetric");
+  fails("- [1e-06, 0.0001]", "- [1e-06, -0.0001]",
+        "r.yaml: calibration.covariance[1]: a variance must not be negative");
+  fails("- [1e-06, 0.0001]", "- [1e-06]",
+        "r.yaml: calibration.covariance[1]: expected a list of 2");
+  fails("[\"B1.x[mm]\", \"B1.y[mm]\"]", "[\"B1.x[mm]\"]",
+        "r.yaml: calibration.covariance: expected 1 rows");
+}
+
 }  // namespace
 }  // namespace pettwin::estimator

@@ -8,7 +8,7 @@
 
 #include <Eigen/Geometry>
 
-namespace pettwin::estimator {
+namespace pettwin::calibration {
 
 // A recorded calibration run (docs/calibration.md, "Recorded data"): per pose the TCP pose the
 // robot reported and the raw counts of every string, with each channel's counts-to-reading
@@ -41,4 +41,4 @@ CalibrationData LoadCalibrationData(const std::filesystem::path& path);
 // The file text (round-trips through ParseCalibrationData to 1 nm / 1e-12 rad).
 std::string FormatCalibrationData(const CalibrationData& data);
 
-}  // namespace pettwin::estimator
+}  // namespace pettwin::calibration

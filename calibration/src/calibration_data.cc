@@ -1,4 +1,4 @@
-#include "pettwin/estimator/calibration_data.h"
+#include "pettwin/calibration/calibration_data.h"
 
 #include <cerrno>
 #include <cmath>
@@ -11,7 +11,7 @@
 
 #include "pettwin/estimator/pose.h"
 
-namespace pettwin::estimator {
+namespace pettwin::calibration {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
@@ -182,7 +182,7 @@ CalibrationData ParseCalibrationData(const std::string& text, const std::string&
       Fail(source, line, "rx_rad,ry_rad,rz_rad: rotation vector longer than 2 pi");
     }
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.linear() = RotationFromVector(rotation_vector);
+    X.linear() = estimator::RotationFromVector(rotation_vector);
     X.translation() = p;
     std::vector<std::int32_t> counts;
     for (std::size_t k = kPoseColumns; k < fields.size(); ++k) {
@@ -233,4 +233,4 @@ std::string FormatCalibrationData(const CalibrationData& data) {
   return out.str();
 }
 
-}  // namespace pettwin::estimator
+}  // namespace pettwin::calibration

@@ -22,7 +22,8 @@ struct StringModel {
 
 struct RigModel {
   std::vector<StringModel> strings;
-  std::optional<estimator::GuideChannels> channels;  // the contact model's; none for the fixed
+  // The contact model's guide channels; none for the fixed model.
+  std::optional<estimator::GuideChannels> channels;
   Eigen::Isometry3d X_ring_base = Eigen::Isometry3d::Identity();
   // The helmet frame (the one its eyelets realize) in the robot's tool frame: the TCP correction.
   Eigen::Isometry3d X_tool_helmet = Eigen::Isometry3d::Identity();

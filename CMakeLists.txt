@@ -38,6 +38,7 @@ set(PETTWIN_MODELS_DIR "${PROJECT_SOURCE_DIR}/models")
 
 add_subdirectory(common)
 add_subdirectory(estimator)
+add_subdirectory(calibration)
 add_subdirectory(hw)
 add_subdirectory(control)
 add_subdirectory(sim)
@@ -53,6 +54,9 @@ pettwin_forbid_links(TARGETS pettwin_estimator pettwin_calibration pettwin_contr
 pettwin_forbid_links(TARGETS pettwin_sim_motion pettwin_sim_emulators
   FORBIDDEN ${PETTWIN_MUJOCO_AND_PICTURES}
   REASON "head motion and the emulators must not depend on MuJoCo, OSMesa or FFmpeg")
+pettwin_forbid_links(TARGETS pettwin_calibration
+  FORBIDDEN "pettwin_(hw|control|sim|experiments|app)|pettwin::(hw|control|sim|experiments|app)"
+  REASON "the calibration depends on the estimator and Ceres only")
 pettwin_forbid_links(TARGETS pettwin_experiments
   FORBIDDEN "pettwin_app|pettwin::app"
   REASON "the procedures must not depend on the CLI")

@@ -3,8 +3,8 @@
 # pattern, then why.
 set(mujoco_and_pictures "mujoco/|GL/osmesa|libav[a-z]*/|libswscale/")
 set(rules
-  "estimator control" "${mujoco_and_pictures}|pettwin/sim/"
-    "the estimator and controller must not include MuJoCo, OSMesa, FFmpeg or sim/"
+  "estimator calibration control" "${mujoco_and_pictures}|pettwin/sim/"
+    "the estimator, calibration and controller must not include MuJoCo, OSMesa, FFmpeg or sim/"
   "sim/motion sim/emulators" "${mujoco_and_pictures}"
     "head motion and the emulators must not include MuJoCo, OSMesa or FFmpeg"
   "experiments" "pettwin/app/|src/"

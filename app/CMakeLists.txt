@@ -11,14 +11,13 @@ add_library(pettwin_app
   src/import_command.cc
   src/model_commands.cc
   src/output_files.cc
-  src/paper_study.cc
   src/render_command.cc
   src/run_command.cc
   src/run_logs.cc
   src/scenario.cc
   src/solve_command.cc
   src/study_command.cc
-  src/study_monte_carlo.cc
+  src/study_report.cc
   src/twin_setup.cc
   src/sweep.cc
   src/twin_sweep.cc

@@ -5,6 +5,8 @@ add_library(pettwin_experiments
   src/bench.cc
   src/pose_sets.cc
   src/seeds.cc
+  src/study.cc
+  src/study_monte_carlo.cc
   src/twin_setup.cc
 )
 add_library(pettwin::experiments ALIAS pettwin_experiments)

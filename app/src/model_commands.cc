@@ -2,11 +2,11 @@
 #include <fmt/ostream.h>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/study_command.h"
 #include "src/walk_command.h"
 
 namespace pettwin::app {

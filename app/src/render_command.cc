@@ -4,11 +4,11 @@
 #include <cmath>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "pettwin/sim/image.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/study_command.h"
 
 namespace pettwin::app {
 namespace {

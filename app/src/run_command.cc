@@ -6,7 +6,6 @@
 #include <nlohmann/json.hpp>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/sim/encoder_model.h"

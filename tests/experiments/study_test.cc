@@ -1,0 +1,233 @@
+#include "pettwin/experiments/study.h"
+
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <set>
+#include <stdexcept>
+#include <string>
+
+#include "pettwin/experiments/seeds.h"
+#include "pettwin/experiments/study_monte_carlo.h"
+#include "test_rig.h"
+
+namespace pettwin::experiments {
+namespace {
+
+// A small study: 5 mm / 5 deg grids, three candidate offsets, 50 ms moves, the published bench
+// errors; without the calibration the twin's best offset.
+StudyConfig QuickStudy(StudyParts parts) {
+  StudyConfig config;
+  config.bench.setup.estimator.start = estimator::StartPolicy::kWarmThenCold;
+  config.bench.setup.estimator.string_offset_m = 1.5e-3;
+  config.string_offset_mm = 1.5;
+  config.bench.ur3.scale_error = -0.0135;
+  config.bench.ur3.tcp_offset_error_m = 0.5e-3;
+  config.bench.step_duration_s = 0.05;
+  config.parts = parts;
+  config.accuracy = {5, 5, 5, 5};
+  config.calibration = {5, 5, 5, 5};
+  config.offsets = {0, 2, 1};
+  config.combined_poses = 4;
+  config.monte_carlo.tcp_offset_error_mm = 0.5;
+  return config;
+}
+
+std::set<std::string> FigureNames(const StudyFigures& figures) {
+  std::set<std::string> names;
+  for (const auto& [name, value] : figures) names.insert(name);
+  return names;
+}
+
+class StudyPartsTest : public ::testing::TestWithParam<StudyParts> {};
+
+// Each part that runs is done, reads its poses and has its figures; the others leave nothing.
+TEST_P(StudyPartsTest, RunsTheRegistrationAndTheParts) {
+  const StudyParts parts = GetParam();
+  const StudyConfig config = QuickStudy(parts);
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int readings_seen = 0;
+  StudyCallbacks callbacks;
+  callbacks.on_reading = [&](const StudyReading&) { ++readings_seen; };
+  double last_done = 0;
+  RunControl control;
+  control.on_progress = [&](double done, double total) {
+    last_done = done;
+    EXPECT_EQ(total, StudyReadingCount(config));
+  };
+  const StudyResult r = RunTwinStudy(config, rig, rig, control, callbacks);
+
+  EXPECT_FALSE(r.interrupted);
+  EXPECT_EQ(r.readings, StudyReadingCount(config));
+  EXPECT_EQ(last_done, r.readings);
+  EXPECT_EQ(readings_seen, r.readings);  // every reading scored once, the calibration's too
+  EXPECT_EQ(r.samples, r.readings * 50);
+  EXPECT_EQ(r.fk.failures, 0);
+  ASSERT_TRUE(r.registration_error.has_value());
+  EXPECT_LT(r.registration_error->dP_norm_m, 2e-3);
+  EXPECT_EQ(r.calibrated, parts.calibration);
+  EXPECT_EQ(r.offset_sweep.size(), parts.calibration ? 3u : 0u);
+  EXPECT_EQ(r.accuracy_done, parts.accuracy);
+  EXPECT_EQ(r.accuracy.size(), parts.accuracy ? 18u : 0u);  // 3 steps on each of 6 axes
+  EXPECT_EQ(r.combined_done, parts.combined);
+  EXPECT_EQ(r.combined.size(), parts.combined ? 4u : 0u);
+  EXPECT_EQ(r.applied_offset_mm, parts.calibration ? r.best_offset_mm : config.string_offset_mm);
+
+  const std::set<std::string> names = FigureNames(FiguresOf(r));
+  EXPECT_TRUE(names.contains("registration.translation_mm"));
+  EXPECT_EQ(names.contains("best_offset_mm"), parts.calibration);
+  EXPECT_EQ(names.contains("per_axis.x.rms_mm"), parts.accuracy);
+  EXPECT_EQ(names.contains("combined.rms_mm"), parts.combined);
+}
+
+std::string KindName(const ::testing::TestParamInfo<StudyParts>& param) {
+  return param.param.calibration && param.param.accuracy ? "PaperStudy"
+         : param.param.calibration                       ? "OffsetCalibration"
+                                                         : "AccuracyTest";
+}
+
+INSTANTIATE_TEST_SUITE_P(Kinds, StudyPartsTest,
+                         ::testing::Values(StudyParts{true, false, false},
+                                           StudyParts{false, true, true},
+                                           StudyParts{true, true, true}),
+                         KindName);
+
+// A bench that knows no truth, as a real UR3 bench: the study runs, only the scoring against
+// the truth is left out.
+class NoTruthBench final : public Bench {
+ public:
+  explicit NoTruthBench(TwinBench* twin) : twin_(twin) {}
+  Reading MoveTo(const Eigen::Isometry3d& X_base_tcp, const SampleCallback& on_sample) override {
+    return twin_->MoveTo(X_base_tcp, on_sample);
+  }
+  Eigen::Isometry3d X_ring_base_nominal() const override { return twin_->X_ring_base_nominal(); }
+  std::optional<Eigen::Isometry3d> X_ring_base_true() const override { return std::nullopt; }
+  const estimator::ChannelConversions& conversions() const override { return twin_->conversions(); }
+  const std::string& homing_report() const override { return twin_->homing_report(); }
+  hw::LinkHealth health() const override { return twin_->health(); }
+  std::uint64_t out_of_range_samples() const override { return twin_->out_of_range_samples(); }
+
+ private:
+  TwinBench* twin_;
+};
+
+TEST(Study, RunsOnABenchThatKnowsNoTruth) {
+  const StudyConfig config = QuickStudy({false, true, false});
+  const estimator::RigGeometry rig = testing::NominalRig();
+  TwinBench twin(config.bench, rig, rig);
+  NoTruthBench bench(&twin);
+  const StudyResult r = RunStudy(config, bench, rig);
+  EXPECT_TRUE(r.accuracy_done);
+  EXPECT_FALSE(r.X_ring_base_true.has_value());
+  EXPECT_FALSE(r.registration_error.has_value());
+  EXPECT_FALSE(FigureNames(FiguresOf(r)).contains("registration.translation_mm"));
+}
+
+TEST(Study, AStopEndsTheRunBeforeTheNextReading) {
+  const StudyConfig config = QuickStudy({true, true, true});
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int readings = 0;
+  RunControl control;
+  control.on_progress = [&](double done, double) { readings = static_cast<int>(done); };
+  control.stop_requested = [&] { return readings >= 5; };
+  const StudyResult r = RunTwinStudy(config, rig, rig, control);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.readings, 5);
+  EXPECT_FALSE(r.calibrated);
+}
+
+TEST(StudyConfig, NamesThePartAndFieldItRefuses) {
+  const auto why_of = [](const StudyConfig& config) {
+    std::string why;
+    EXPECT_FALSE(config.Valid(&why));
+    return why;
+  };
+  std::string why;
+  EXPECT_TRUE(QuickStudy({true, true, true}).Valid(&why)) << why;
+
+  StudyConfig config = QuickStudy({false, true, false});
+  config.accuracy.step_mm = 0;
+  EXPECT_EQ(why_of(config).rfind("accuracy.step_mm", 0), 0u);
+  config = QuickStudy({false, true, false});
+  config.offsets.step_mm = 0;  // no calibration: the offsets are not used
+  EXPECT_TRUE(config.Valid(&why)) << why;
+  config.parts.calibration = true;
+  EXPECT_EQ(why_of(config).rfind("offsets.step_mm", 0), 0u);
+  config = QuickStudy({true, true, true});
+  config.bench.step_duration_s = 0.001;
+  EXPECT_EQ(why_of(config).rfind("bench.step_duration_s", 0), 0u);
+  config = QuickStudy({true, true, true});
+  config.registration_readings = 0;
+  EXPECT_EQ(why_of(config).rfind("registration_readings", 0), 0u);
+  config = QuickStudy({true, true, true});
+  config.monte_carlo.tcp_offset_error_mm = 60;
+  EXPECT_EQ(why_of(config).rfind("monte_carlo.tcp_offset_error_mm", 0), 0u);
+  const estimator::RigGeometry rig = testing::NominalRig();
+  EXPECT_THROW(RunTwinStudy(config, rig, rig), std::invalid_argument);
+}
+
+TEST(MonteCarloDraw, GivesEachDrawItsOwnSeedAndTcpOffsetError) {
+  StudyConfig config = QuickStudy({true, true, true});
+  config.monte_carlo.draws = 3;
+  const StudyConfig a = MonteCarloDraw(config, 0);
+  const StudyConfig b = MonteCarloDraw(config, 1);
+  EXPECT_EQ(a.bench.setup.seed, SeedFor(config.bench.setup.seed, Stream::kMonteCarlo));
+  EXPECT_EQ(b.bench.setup.seed, a.bench.setup.seed + 1);
+  EXPECT_EQ(a.bench.ur3.seed, SeedFor(a.bench.setup.seed, Stream::kUr3));
+  EXPECT_NE(a.bench.ur3.tcp_offset_error_m, b.bench.ur3.tcp_offset_error_m);
+  for (const StudyConfig& draw : {a, b}) {
+    EXPECT_LE(std::abs(draw.bench.ur3.tcp_offset_error_m), 0.5e-3);
+    EXPECT_EQ(draw.bench.ur3.scale_error, config.bench.ur3.scale_error);
+    EXPECT_EQ(draw.monte_carlo.draws, 0);
+  }
+  EXPECT_EQ(MonteCarloDraw(config, 1).bench.ur3.tcp_offset_error_m, b.bench.ur3.tcp_offset_error_m);
+}
+
+TEST(BudgetStudies, SwitchesOneSourceOnAtATime) {
+  StudyConfig config = QuickStudy({true, true, true});
+  config.bench.setup.twin.encoders.eccentricity_m = 0.01e-3;
+  const auto rows = BudgetStudies(config);
+  std::vector<std::string> names;
+  for (const auto& [source, study] : rows) names.push_back(source.name);
+  EXPECT_EQ(names, (std::vector<std::string>{
+                       "quantization", "channel_clearance", "attachment_tolerances",
+                       "tcp_offset_error", "scale_error", "repeatability", "eccentricity", "all"}));
+  const StudyConfig& floor = rows.front().second;
+  EXPECT_EQ(floor.bench.setup.twin.channel.bore_diameter_m,
+            floor.bench.setup.twin.channel.string_diameter_m);
+  EXPECT_EQ(floor.bench.ur3.scale_error, 0);
+  EXPECT_EQ(floor.bench.setup.twin.encoders.counts_per_m,
+            config.bench.setup.twin.encoders.counts_per_m);
+  const StudyConfig& tcp = rows[3].second;
+  EXPECT_EQ(tcp.bench.ur3.tcp_offset_error_m, config.bench.ur3.tcp_offset_error_m);
+  EXPECT_EQ(tcp.bench.ur3.scale_error, 0);
+  EXPECT_EQ(tcp.bench.setup.twin.tolerances.base_point_m, 0);
+  EXPECT_EQ(rows.back().second.bench.ur3.scale_error, config.bench.ur3.scale_error);
+  for (const auto& [source, study] : rows) EXPECT_EQ(study.monte_carlo.draws, 0) << source.name;
+}
+
+TEST(MonteCarlo, RunsTheDrawsAndTheBudgetOnThreads) {
+  StudyConfig config = QuickStudy({false, true, false});
+  config.accuracy = {5, 10, 5, 10};
+  config.monte_carlo.draws = 2;
+  config.monte_carlo.threads = 2;
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int last_done = 0;
+  RunControl control;
+  control.on_progress = [&](double done, double) { last_done = static_cast<int>(done); };
+  const MonteCarloResult mc = RunMonteCarlo(config, rig, rig, control);
+  EXPECT_FALSE(mc.interrupted);
+  EXPECT_EQ(mc.draws, 2);
+  EXPECT_EQ(mc.failed_draws, 0);
+  ASSERT_EQ(mc.per_draw.size(), 2u);
+  EXPECT_EQ(mc.budget.size(), BudgetStudies(config).size());
+  EXPECT_EQ(last_done, 2 + static_cast<int>(mc.budget.size()));
+  ASSERT_EQ(mc.distribution.size(), mc.per_draw.front().size());
+  for (const FigureDistribution& d : mc.distribution) {
+    EXPECT_LE(d.p5, d.p50) << d.name;
+    EXPECT_LE(d.p50, d.p95) << d.name;
+  }
+}
+
+}  // namespace
+}  // namespace pettwin::experiments

@@ -15,6 +15,7 @@
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
 #include "src/parse_number.h"
+#include "src/study_command.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -184,7 +185,8 @@ const std::vector<Field>& Fields() {
       Number("range_deg", &Scenario::range_deg, {"grid.range_deg"}),
       Number("step_deg", &Scenario::step_deg, {"grid.step_deg"}),
       Number("string_offset_mm", &Scenario::string_offset_mm,
-             {"setup.estimator.string_offset_m", "setup.homing.string_offset_m"}),
+             {"setup.estimator.string_offset_m", "setup.homing.string_offset_m",
+              "study.string_offset_mm"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),
@@ -366,6 +368,7 @@ const std::vector<ComponentCheck>& ComponentChecks() {
          return experiments::OffsetRange{s.offset_min_mm, s.offset_max_mm, s.offset_step_mm}.Valid(
              why);
        }},
+      {"study", [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
   };
   return checks;
 }

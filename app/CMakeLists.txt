@@ -22,7 +22,6 @@ add_library(pettwin_app
   src/twin_setup.cc
   src/sweep.cc
   src/twin_sweep.cc
-  src/walk.cc
   src/walk_command.cc
 )
 add_library(pettwin::app ALIAS pettwin_app)

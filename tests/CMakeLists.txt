@@ -65,6 +65,7 @@ pettwin_add_test(experiments_tests unit
   SOURCES
     experiments/bench_test.cc
     experiments/twin_setup_test.cc
+    experiments/walk_test.cc
   LIBS pettwin::experiments pettwin_test_support)
 
 pettwin_add_test(hw_tests unit

@@ -7,13 +7,13 @@
 #include <thread>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/app/walk.h"
 #include "pettwin/hw/ur_kinematics.h"
 #include "pettwin/sim/ring_robot_model.h"
 #include "src/commands.h"
 #include "src/hardware_backends.h"
 #include "src/output_files.h"
 #include "src/twin_setup.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 namespace {
@@ -70,13 +70,13 @@ int EmulateUr(const EmulateOptions& options, std::ostream& out, std::ostream& er
   ur.model = hw::UrModel::kUr5;
   ur.faults.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kFaults);
   ur.X_flange_ring = Eigen::Isometry3d::Identity();
-  ur.X_world_base = Ur5BaseInWalkWorld();
+  ur.X_world_base = experiments::Ur5BaseInWalkWorld();
   std::string why;
   if (!ur.Valid(&why)) {
     fmt::print(err, "pettwin emulate: {}\n", why);
     return kExitBadInput;
   }
-  sim::SimRingRobot servo(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  sim::SimRingRobot servo(WalkConfigFor(scenario).servo, Eigen::Isometry3d::Identity());
   const InterruptGuard interrupts;
   sim::UrEmulator emulator(&servo, ur);
   emulator.Start();
@@ -122,7 +122,8 @@ int EmulateCommand(const EmulateOptions& options, std::ostream& out, std::ostrea
   }
 
   // The twin stays where it is built, at the nominal pose.
-  ScenarioTwin twin(scenario, rig);
+  sim::TwinRig twin(TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin,
+                    TwinDrawing(scenario, rig), rig, experiments::TwinSeedsFor(scenario.seed));
   const InterruptGuard interrupts;
   sim::FpgaEmulator emulator(&twin.bus, board);
   emulator.Start();

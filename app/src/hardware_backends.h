@@ -1,138 +1,34 @@
 #pragma once
 
-#include <cstdint>
 #include <filesystem>
 #include <memory>
-#include <optional>
 #include <string>
 
 #include "pettwin/app/scenario.h"
-#include "pettwin/app/walk.h"
 #include "pettwin/estimator/rig_geometry.h"
-#include "pettwin/hw/fpga_udp_bus.h"
+#include "pettwin/experiments/walk_backends.h"
 #include "pettwin/hw/raw_log.h"
-#include "pettwin/hw/ur_realtime.h"
-#include "pettwin/sim/fpga_emulator.h"
-#include "pettwin/sim/ring_robot_model.h"
-#include "pettwin/sim/ur_emulator.h"
-#include "src/twin_setup.h"
 
 namespace pettwin::app {
 
-// What --backend and --robot name (docs/cli.md, "Hardware in the loop").
-struct HardwareSpec {
-  // kLoopback: the twin behind in-process emulators, reached over 127.0.0.1 through the real
-  // clients in lockstep (kind hil_loopback; not an option).
-  enum class Bus { kSim, kFpga, kReplay, kLoopback };
-  // kInProcessUr5: the UR5 arm model of the UR emulator and the UR client's arithmetic, no
-  // socket (hil_loopback's in-process run; not an option).
-  enum class Robot { kSim, kUr, kInProcessUr5 };
-  Bus bus = Bus::kSim;
-  Robot robot = Robot::kSim;
-  std::string fpga_ip;
-  std::uint16_t fpga_port = hw::kBoardUdpPort;
-  std::string ur_ip;
-  std::uint16_t ur_port = 30003;
-  std::filesystem::path log;  // replay
-
-  bool sim() const { return bus == Bus::kSim && robot == Robot::kSim; }
-  std::string backend_text() const;  // as given: sim, fpga:IP:PORT, replay:LOG
-  std::string robot_text() const;    // sim, ur:IP:PORT, or replay (from the log)
-};
+using experiments::HardwareSpec;
 
 // Parses --backend sim|fpga:IP[:PORT]|replay:LOG and --robot sim|ur:IP[:PORT] (empty: sim, or
 // the log's robot in replay). Throws std::runtime_error naming the option.
 HardwareSpec ParseHardware(const std::string& backend, const std::string& robot);
 
-// Where the UR5 that holds the ring stands in a walk's world frame: the ring starts at the world
-// origin, on the flange of a UR5 at its home joints (sim::UrEmulatorOptions::q_seed). The UR
-// client and the UR emulator share it; a real UR5 starts a walk there.
-Eigen::Isometry3d Ur5BaseInWalkWorld();
-
-// The scenario's fpga_* faults, seeded from its fault stream.
-sim::FpgaFaults FpgaFaultsFor(const Scenario& scenario);
-
-// The FPGA client and an in-process emulator of the board on 127.0.0.1, in one thread: each
-// read sends the request, lets the emulator serve it, then takes the reply, so a run over the
-// wire is as deterministic as the twin behind it.
-class LockstepFpgaBus final : public hw::EncoderBus {
+// A walk's backends as the scenario and the command line name them, with the files they read
+// and write: the replay's log is read here, and the raw stream recorder writes here.
+class WalkBackends : public experiments::WalkBackends {
  public:
-  // `board_bus` is what the emulated board reads (the twin's bus); `faults` start after the
-  // board is identified. Throws std::invalid_argument for bad faults.
-  LockstepFpgaBus(hw::EncoderBus* board_bus, const sim::FpgaFaults& faults);
-  // Identifies the board (its emulator serving on a thread for the while).
-  hw::BusStatus Open() override;
-  hw::BusStatus Read(double now_s, hw::EncoderFrame* frame) override;
-  hw::BusStatus Preload(int channel, std::int32_t counts) override;
-  void Close() override { client_->Close(); }
-  hw::LinkHealth health() const override { return client_->health(); }
-
-  const hw::FpgaUdpBus& client() const { return *client_; }
-  sim::FpgaEmulatorStats board_stats() const { return board_.stats(); }
-
- private:
-  double clock_s_ = 0;  // the board's time: the loop's
-  sim::FpgaFaults faults_;
-  sim::FpgaEmulator board_;
-  std::unique_ptr<hw::FpgaUdpBus> client_;
-};
-
-// The UR5 client and an in-process UR emulator on 127.0.0.1, in one thread, as LockstepFpgaBus:
-// each read has the emulator publish the servo's state and waits for it; each command and stop
-// waits until the emulator has applied it.
-class LockstepUrRobot final : public hw::RingRobot {
- public:
-  // `servo` is the arm the emulator carries the ring with (the twin's ring follows it).
-  explicit LockstepUrRobot(sim::SimRingRobot* servo);
-  hw::RobotStatus Open() override;
-  hw::RobotStatus Read(double now_s, Eigen::Isometry3d* X_world_ring) override;
-  hw::RobotStatus Command(double now_s, const Eigen::Isometry3d& X_world_ring) override;
-  void Stop(double now_s) override;
-  void Close() override { client_->Close(); }
-
-  const hw::UrRingRobot& client() const { return *client_; }
-  sim::UrEmulatorStats arm_stats() const { return arm_.stats(); }
-
- private:
-  // Lets the emulator apply every script line the client has written.
-  void Deliver();
-  sim::UrEmulator arm_;
-  std::unique_ptr<hw::UrRingRobot> client_;
-};
-
-// The objects behind a walk's WalkHardware for one HardwareSpec, and the raw stream recorder
-// when the run records.
-class WalkBackends {
- public:
-  // Opens nothing yet (RunWalk opens the bus and robot); a replay reads its whole log here.
   // Throws std::runtime_error (hw::RawLogError for a bad log).
   WalkBackends(const HardwareSpec& spec, const Scenario& scenario,
                const estimator::RigGeometry& rig);
-  WalkBackends(const WalkBackends&) = delete;
-  WalkBackends& operator=(const WalkBackends&) = delete;
   // From now on every call across the seam is logged to `path`. Throws std::runtime_error.
   void Record(const std::filesystem::path& path);
 
-  WalkHardware& hardware() { return hardware_; }
-  hw::RawLogReplay* replay() { return replay_.get(); }
-  hw::RawLogWriter* recorder() { return recorder_.get(); }
-  hw::FpgaUdpBus* fpga() { return fpga_.get(); }
-  LockstepFpgaBus* loopback() { return loopback_.get(); }
-  LockstepUrRobot* loopback_robot() { return loopback_robot_.get(); }
-
  private:
-  std::optional<ScenarioTwin> twin_;
-  std::optional<sim::SimRingRobot> servo_;
-  std::unique_ptr<hw::FpgaUdpBus> fpga_;
-  std::unique_ptr<LockstepFpgaBus> loopback_;
-  std::unique_ptr<hw::UrRingRobot> ur_;
-  std::unique_ptr<LockstepUrRobot> loopback_robot_;
-  std::unique_ptr<sim::InProcessUr5> in_process_ur5_;
-  std::unique_ptr<hw::RawLogReplay> replay_;
-  std::unique_ptr<hw::RawLogWriter> recorder_;
-  std::unique_ptr<hw::RecordingBus> recording_bus_;
-  std::unique_ptr<hw::RecordingRobot> recording_robot_;
-  WalkHardware hardware_;
+  std::unique_ptr<hw::RawLogWriter> writer_;
 };
 
 }  // namespace pettwin::app

@@ -3,126 +3,119 @@
 #include <fmt/format.h>
 #include <fmt/ostream.h>
 
-#include <algorithm>
-#include <optional>
-#include <vector>
+#include <memory>
 
 #include "pettwin/app/cli.h"
-#include "pettwin/estimator/pose_error.h"
-#include "src/hardware_backends.h"
+#include "pettwin/common/units.h"
 #include "src/output_files.h"
-#include "src/run_logs.h"
-#include "src/walk_command.h"
+#include "src/twin_setup.h"
 
 namespace pettwin::app {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-bool FaultsInjected(const Scenario& s) {
-  return s.fpga_drop > 0 || s.fpga_truncate > 0 || s.fpga_corrupt > 0 || s.fpga_delay > 0 ||
-         s.fpga_reorder > 0 || s.fpga_stop_after >= 0;
+nlohmann::ordered_json HilJson(const experiments::HilLoopbackResult& r) {
+  const hw::LinkHealth& link = r.walk.bus_health;
+  const hw::UrLinkHealth& arm = r.robot_link;
+  const sim::FpgaEmulatorStats& board = r.board;
+  return {
+      {"max_pose_difference_mm", common::MToMm(r.max_translation_difference_m)},
+      {"max_rotation_difference_deg", common::RadToDeg(r.max_rotation_difference_rad)},
+      {"cycles", r.cycles},
+      {"reference_cycles", r.reference_cycles},
+      {"timeouts", link.timeouts},
+      {"malformed", link.malformed},
+      {"late", link.late},
+      {"rtt_p50_us", r.rtt_p50_s * 1e6},
+      {"rtt_p99_us", r.rtt_p99_s * 1e6},
+      {"robot_link",
+       {{"messages", arm.messages},
+        {"malformed", arm.malformed},
+        {"timeouts", arm.timeouts},
+        {"disconnects", arm.disconnects},
+        {"scripts_sent", arm.scripts_sent}}},
+      {"faults_injected",
+       {{"dropped", board.dropped},
+        {"truncated", board.truncated},
+        {"corrupted", board.corrupted},
+        {"delayed", board.delayed},
+        {"reordered", board.reordered},
+        {"unanswered", board.unanswered}}},
+  };
 }
 
-}  // namespace
-
-int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                           const HeadMotion& motion, bool record, const std::filesystem::path& dir,
-                           std::ostream& out, std::ostream& err) {
-  // The reference: the same loop on the in-process twin, its estimates kept.
-  std::vector<Eigen::Isometry3d> reference;
-  {
-    fmt::print(err, "pettwin run: hil_loopback: the in-process run first\n");
-    Progress progress(err);
-    const InterruptGuard interrupts;
-    HardwareSpec reference_spec;
-    reference_spec.robot = HardwareSpec::Robot::kInProcessUr5;
-    WalkBackends in_process(reference_spec, scenario, rig);
-    WalkCallbacks callbacks;
-    callbacks.on_sample = [&](const WalkSample& s) { reference.push_back(s.X_ring_helmet_est); };
-    callbacks.on_event = [](const control::SafetyEvent&) {};
-    callbacks.on_progress = [&](double done_s, double total_s) {
-      progress.Update(done_s, total_s, "s of motion, in-process");
-    };
-    callbacks.stop_requested = [] { return InterruptGuard::requested(); };
-    WalkResult result;
-    try {
-      result = RunWalk(scenario, rig, motion, in_process.hardware(), callbacks);
-    } catch (const std::exception& e) {
-      return ReportFailure(scenario, dir, std::string("in-process run: ") + e.what(), err);
-    }
-    if (result.interrupted) {
-      fmt::print(err,
-                 "pettwin run: interrupted by signal {} in the in-process run, before the "
-                 "loopback run wrote anything\n",
-                 InterruptGuard::signal_number());
-      return kExitInterrupted;
-    }
-  }
-
-  fmt::print(err, "pettwin run: hil_loopback: the same loop through the emulators on 127.0.0.1\n");
-  HardwareSpec spec;
-  spec.bus = HardwareSpec::Bus::kLoopback;
-  WalkBackends loopback(spec, scenario, rig);
-  if (record) loopback.Record(dir / "raw.csv");
-  std::size_t cycles = 0;
-  double max_translation_m = 0;
-  double max_rotation_rad = 0;
-  WalkExtras extras;
-  extras.on_sample = [&](const WalkSample& s) {
-    if (cycles < reference.size()) {
-      const estimator::PoseError d =
-          estimator::ComputePoseError(s.X_ring_helmet_est, reference[cycles]);
-      max_translation_m = std::max(max_translation_m, d.dP_norm_m);
-      max_rotation_rad = std::max(max_rotation_rad, d.rotation_rad);
-    }
-    ++cycles;
-  };
-  extras.extend_summary = [&](nlohmann::ordered_json* summary) {
-    const LockstepFpgaBus& bus = *loopback.loopback();
-    const hw::UrLinkHealth& arm = loopback.loopback_robot()->client().client().health();
-    const hw::LinkHealth link = bus.health();
-    const sim::FpgaEmulatorStats board = bus.board_stats();
-    (*summary)["hil"] = {
-        {"max_pose_difference_mm", max_translation_m * 1e3},
-        {"max_rotation_difference_deg", max_rotation_rad * kRadToDeg},
-        {"cycles", cycles},
-        {"reference_cycles", reference.size()},
-        {"timeouts", link.timeouts},
-        {"malformed", link.malformed},
-        {"late", link.late},
-        {"rtt_p50_us", bus.client().RoundTripQuantile(0.5) * 1e6},
-        {"rtt_p99_us", bus.client().RoundTripQuantile(0.99) * 1e6},
-        {"robot_link",
-         {{"messages", arm.messages},
-          {"malformed", arm.malformed},
-          {"timeouts", arm.timeouts},
-          {"disconnects", arm.disconnects},
-          {"scripts_sent", arm.scripts_sent}}},
-        {"faults_injected",
-         {{"dropped", board.dropped},
-          {"truncated", board.truncated},
-          {"corrupted", board.corrupted},
-          {"delayed", board.delayed},
-          {"reordered", board.reordered},
-          {"unanswered", board.unanswered}}},
-    };
-  };
-  std::optional<sim::VideoRecorder> no_video;
-  const int code =
-      RunWalkScenario(scenario, rig, motion, loopback, spec, dir, no_video, out, err, extras);
-  if (code != kExitOk) return code;
-  const bool identical =
-      max_translation_m == 0 && max_rotation_rad == 0 && cycles == reference.size();
+// Without injected faults the loopback estimates must equal the in-process ones.
+int Verdict(const experiments::HilLoopbackConfig& config, const experiments::HilLoopbackResult& r,
+            std::ostream& out, std::ostream& err) {
   fmt::print(out, "hil loopback        {} cycles, largest difference {:.3g} mm {:.3g} deg\n",
-             cycles, max_translation_m * 1e3, max_rotation_rad * kRadToDeg);
-  if (!identical && !FaultsInjected(scenario)) {
+             r.cycles, common::MToMm(r.max_translation_difference_m),
+             common::RadToDeg(r.max_rotation_difference_rad));
+  if (!r.identical() && !config.faults_injected()) {
     fmt::print(err,
                "pettwin run: hil_loopback: with no faults injected the loopback estimates differ "
                "from the in-process ones\n");
     return kExitNotConverged;
   }
   return kExitOk;
+}
+
+}  // namespace
+
+experiments::HilLoopbackConfig HilLoopbackConfigFor(const Scenario& scenario) {
+  experiments::HilLoopbackConfig config;
+  config.walk = WalkConfigFor(scenario);
+  sim::FpgaFaults& faults = config.faults;
+  faults.drop = scenario.fpga_drop;
+  faults.truncate = scenario.fpga_truncate;
+  faults.corrupt = scenario.fpga_corrupt;
+  faults.delay = scenario.fpga_delay;
+  faults.delay_ms = scenario.fpga_delay_ms;
+  faults.reorder = scenario.fpga_reorder;
+  faults.stop_after = scenario.fpga_stop_after;
+  faults.seed = experiments::SeedFor(scenario.seed, experiments::Stream::kFaults);
+  return config;
+}
+
+int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
+                           const HeadMotion& motion, bool record, const std::filesystem::path& dir,
+                           std::ostream& out, std::ostream& err) {
+  const experiments::HilLoopbackConfig config = HilLoopbackConfigFor(scenario);
+  const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
+  std::unique_ptr<hw::RawLogWriter> recorder;
+  if (record) recorder = std::make_unique<hw::RawLogWriter>(dir / "raw.csv");
+  WalkLogs logs(dir, rig, recorder.get());
+  fmt::print(err,
+             "pettwin run: hil_loopback: the in-process run, then the same loop through the "
+             "emulators on 127.0.0.1\n");
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  experiments::HilLoopbackResult result;
+  try {
+    result = experiments::RunHilLoopback(config, drawing, rig, motion,
+                                         MotionProgress(progress, "s of motion, both runs"),
+                                         logs.Callbacks(), recorder.get());
+  } catch (const std::exception& e) {
+    return ReportFailure(scenario, dir, e.what(), err);
+  }
+  if (result.reference_interrupted) {
+    fmt::print(err,
+               "pettwin run: interrupted by signal {} in the in-process run, before the "
+               "loopback run logged a cycle\n",
+               InterruptGuard::signal_number());
+    return kExitInterrupted;
+  }
+  if (recorder != nullptr) recorder->Flush();
+  HardwareSpec spec;
+  spec.bus = HardwareSpec::Bus::kLoopback;
+  WalkReport report{scenario, motion, spec, result.walk};
+  report.wall_time_s = progress.elapsed_s();
+  report.recorded = record;
+  report.extend_summary = [&](nlohmann::ordered_json* summary) {
+    (*summary)["hil"] = HilJson(result);
+  };
+  report.verdict = [&](std::ostream& verdict_out, std::ostream& verdict_err) {
+    return Verdict(config, result, verdict_out, verdict_err);
+  };
+  return ReportWalk(report, dir, out, err);
 }
 
 }  // namespace pettwin::app

@@ -4,16 +4,19 @@
 #include <ostream>
 
 #include "pettwin/app/scenario.h"
-#include "pettwin/app/walk.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/experiments/hil_loopback.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 
-// kind hil_loopback: the walk on the in-process twin, then the same closed loop on a second,
-// identical twin behind the emulators, reached through the real clients over 127.0.0.1 in
-// lockstep; summary.json `hil` holds the largest difference between the two estimate streams
-// (zero without injected faults) and the link's figures. The second run writes the walk's logs
-// into `dir`, and raw.csv with `record`. Returns the exit code.
+// The scenario's walk, and its fpga_* faults seeded from its fault stream.
+experiments::HilLoopbackConfig HilLoopbackConfigFor(const Scenario& scenario);
+
+// kind hil_loopback (experiments::RunHilLoopback): the loopback run writes the walk's logs and
+// report into `dir`, and raw.csv with `record`; summary.json `hil` holds the largest difference
+// between the two estimate streams (zero without injected faults) and the link's figures.
+// Returns the exit code.
 int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                            const HeadMotion& motion, bool record, const std::filesystem::path& dir,
                            std::ostream& out, std::ostream& err);

@@ -6,8 +6,10 @@
 #include <nlohmann/json.hpp>
 
 #include <memory>
+#include <stdexcept>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/common/units.h"
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"
@@ -18,14 +20,101 @@
 namespace pettwin::app {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
+// The servo model of the scenario's ring robot (`robot`), with its loop latency and step.
+sim::RingServoParams ServoFor(const Scenario& scenario) {
+  sim::RingServoParams servo =
+      scenario.robot == "heavy" ? sim::HeavyRingServo() : sim::Ur5RingServo();
+  servo.latency_s = common::MsToS(scenario.loop_latency_ms);
+  servo.step_s = 1.0 / scenario.sample_rate_hz;
+  return servo;
+}
+
+control::PredictorParams PredictorFor(const Scenario& scenario) {
+  control::PredictorParams p;
+  p.kind = control::ParsePredictorKind(scenario.predictor);
+  p.horizon_s = common::MsToS(scenario.prediction_horizon_ms < 0 ? scenario.loop_latency_ms
+                                                                 : scenario.prediction_horizon_ms);
+  p.sample_period_s = 1.0 / scenario.sample_rate_hz;
+  return p;
+}
+
+control::SafetyParams SafetyFor(const Scenario& scenario) {
+  control::SafetyParams p;
+  p.geometry.ring_bore_m = common::MmToM(scenario.ring_bore_mm);
+  p.geometry.helmet = control::ParseHelmetShape(scenario.helmet_shape);
+  p.geometry.helmet_length_m = common::MmToM(scenario.helmet_length_mm);
+  p.geometry.helmet_width_m = common::MmToM(scenario.helmet_width_mm);
+  p.geometry.helmet_sphere_m = common::MmToM(scenario.helmet_sphere_mm);
+  p.clearance_margin_m = common::MmToM(scenario.clearance_margin_mm);
+  p.action = control::ParseSafetyAction(scenario.safety_action);
+  return p;
+}
 
 // Estimates of a replay against the logged ones, bit for bit.
 struct ReplayCheck {
   std::size_t compared = 0;
   std::size_t mismatches = 0;
   double max_difference_m = 0;
+
+  void Compare(const hw::RawLogReplay& replay, const WalkSample& s) {
+    const auto& logged = replay.estimates();
+    if (compared < logged.size()) {
+      const hw::RawRecord& e = logged[compared];
+      if (e.now_s != s.now_s || e.X.matrix() != s.X_ring_helmet_est.matrix()) ++mismatches;
+      max_difference_m = std::max(max_difference_m,
+                                  (e.X.translation() - s.X_ring_helmet_est.translation()).norm());
+    } else {
+      ++mismatches;  // an estimate the log does not have
+    }
+    ++compared;
+  }
+  bool Identical(const hw::RawLogReplay& replay) const {
+    return mismatches == 0 && compared == replay.estimates().size() && replay.divergences() == 0;
+  }
+  nlohmann::ordered_json Json(const hw::RawLogReplay& replay, const HardwareSpec& spec) const {
+    return {{"log", spec.log.string()},
+            {"estimates_logged", replay.estimates().size()},
+            {"estimates_compared", compared},
+            {"estimate_mismatches", mismatches},
+            {"max_difference_mm", common::MToMm(max_difference_m)},
+            {"divergences", replay.divergences()},
+            {"first_divergence", replay.first_divergence()},
+            {"identical", Identical(replay)}};
+  }
+  int Verdict(const hw::RawLogReplay& replay, std::ostream& err) const {
+    if (!Identical(replay)) {
+      fmt::print(err,
+                 "pettwin run: the replay differs from the log: {} of {} estimates differ, {} "
+                 "divergence(s){}{}\n",
+                 mismatches, compared, replay.divergences(),
+                 replay.divergences() > 0 ? ", first: " : "", replay.first_divergence());
+      return kExitNotConverged;
+    }
+    fmt::print(err, "pettwin run: replay reproduced all {} logged estimates bit for bit\n",
+               compared);
+    return kExitOk;
+  }
 };
+
+std::string CountsHeader(const estimator::RigGeometry& rig) {
+  std::string header;
+  for (const auto& s : rig.strings) header += fmt::format(",counts_{}", s.id);
+  return header;
+}
+
+nlohmann::ordered_json HardwareJson(const HardwareSpec& spec, bool recorded, const WalkResult& r) {
+  const hw::LinkHealth& link = r.bus_health;
+  return {{"backend", spec.backend_text()},
+          {"robot", spec.robot_text()},
+          {"recorded", recorded},
+          {"bus",
+           {{"frames", link.frames},
+            {"dropped", link.dropped},
+            {"timeouts", link.timeouts},
+            {"malformed", link.malformed},
+            {"late", link.late}}},
+          {"robot_faults", r.robot_faults}};
+}
 
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
                                const WalkResult& r, double wall_time_s,
@@ -60,13 +149,15 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
       {"loop_latency_ms", scenario.loop_latency_ms},
       {"predictor", scenario.predictor},
       {"gait_period_s", r.gait_period_s},
-      {"error", scored({{"translation_rms_mm", r.translation_error_m.rms() * 1e3},
-                        {"translation_max_mm", r.translation_error_m.max() * 1e3},
-                        {"rotation_rms_deg", r.rotation_error_rad.rms() * kRadToDeg},
-                        {"rotation_max_deg", r.rotation_error_rad.max() * kRadToDeg}})},
-      {"relative_motion", scored({{"max_translation_mm", r.max_relative_translation_m * 1e3},
-                                  {"max_rotation_deg", r.max_relative_rotation_rad * kRadToDeg}})},
-      {"clearance", scored({{"min_mm", r.min_clearance_m * 1e3}, {"collisions", r.collisions}})},
+      {"error", scored({{"translation_rms_mm", common::MToMm(r.translation_error_m.rms())},
+                        {"translation_max_mm", common::MToMm(r.translation_error_m.max())},
+                        {"rotation_rms_deg", common::RadToDeg(r.rotation_error_rad.rms())},
+                        {"rotation_max_deg", common::RadToDeg(r.rotation_error_rad.max())}})},
+      {"relative_motion",
+       scored({{"max_translation_mm", common::MToMm(r.max_relative_translation_m)},
+               {"max_rotation_deg", common::RadToDeg(r.max_relative_rotation_rad)}})},
+      {"clearance",
+       scored({{"min_mm", common::MToMm(r.min_clearance_m)}, {"collisions", r.collisions}})},
       {"safety_events", events},
       {"robot_stopped_s", r.robot_stopped_s < 0 ? nlohmann::ordered_json(nullptr)
                                                 : nlohmann::ordered_json(r.robot_stopped_s)},
@@ -85,12 +176,13 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
   if (r.scored) {
     fmt::print(
         out, "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max\n",
-        r.translation_error_m.rms() * 1e3, r.translation_error_m.max() * 1e3,
-        r.rotation_error_rad.rms() * kRadToDeg, r.rotation_error_rad.max() * kRadToDeg);
+        common::MToMm(r.translation_error_m.rms()), common::MToMm(r.translation_error_m.max()),
+        common::RadToDeg(r.rotation_error_rad.rms()), common::RadToDeg(r.rotation_error_rad.max()));
     fmt::print(out, "relative motion     {:8.2f} mm max {:8.2f} deg max\n",
-               r.max_relative_translation_m * 1e3, r.max_relative_rotation_rad * kRadToDeg);
+               common::MToMm(r.max_relative_translation_m),
+               common::RadToDeg(r.max_relative_rotation_rad));
     fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n",
-               r.min_clearance_m * 1e3, r.collisions);
+               common::MToMm(r.min_clearance_m), r.collisions);
   } else {
     fmt::print(out, "estimate error      not scored: no twin behind the hardware\n");
   }
@@ -156,69 +248,114 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
   return motion;
 }
 
-int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                    const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
-                    const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
-                    std::ostream& out, std::ostream& err, const WalkExtras& extras) {
-  std::string counts_header;
-  for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
-  CsvLog samples(dir / "samples.csv", "time_s,delivered" + counts_header + "," +
-                                          PoseHeader("true") + "," + PoseHeader("est") + "," +
-                                          PoseHeader("ring") + "," + PoseHeader("command") +
-                                          ",clearance_mm,fk_status,action,predicting");
-  CsvLog events(dir / "events.csv", "time_s,condition,value,unit,action");
+experiments::RunControl MotionProgress(Progress& progress, const char* what) {
+  experiments::RunControl control;
+  control.on_progress = [&progress, what](double done_s, double total_s) {
+    progress.Update(done_s, total_s, what);
+  };
+  control.stop_requested = [] { return InterruptGuard::requested(); };
+  return control;
+}
 
-  Progress progress(err);
-  const InterruptGuard interrupts;
-  hw::RawLogWriter* const recorder = backends.recorder();
-  const hw::RawLogReplay* const replay = backends.replay();
-  ReplayCheck check;
-  WalkCallbacks callbacks;
-  callbacks.on_sample = [&](const WalkSample& s) {
-    if (recorder != nullptr) recorder->Estimate(s.now_s, s.X_ring_helmet_est);
-    if (replay != nullptr) {
-      const auto& logged = replay->estimates();
-      if (check.compared < logged.size()) {
-        const hw::RawRecord& e = logged[check.compared];
-        if (e.now_s != s.now_s || e.X.matrix() != s.X_ring_helmet_est.matrix()) ++check.mismatches;
-        check.max_difference_m = std::max(
-            check.max_difference_m, (e.X.translation() - s.X_ring_helmet_est.translation()).norm());
-      } else {
-        ++check.mismatches;  // an estimate the log does not have
-      }
-      ++check.compared;
-    }
-    if (extras.on_sample) extras.on_sample(s);
+experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
+  experiments::WalkConfig config;
+  config.setup = TwinSetupFor(scenario, estimator::StartPolicy::kWarm);
+  config.predictor = PredictorFor(scenario);
+  config.safety = SafetyFor(scenario);
+  config.servo = ServoFor(scenario);
+  config.duration_s = scenario.duration_s;
+  config.fade_in_s = scenario.motion_fade_in_s;
+  config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};
+  return config;
+}
+
+WalkLogs::WalkLogs(const std::filesystem::path& dir, const estimator::RigGeometry& rig,
+                   hw::RawLogWriter* recorder)
+    : samples_(dir / "samples.csv", "time_s,delivered" + CountsHeader(rig) + "," +
+                                        PoseHeader("true") + "," + PoseHeader("est") + "," +
+                                        PoseHeader("ring") + "," + PoseHeader("command") +
+                                        ",clearance_mm,fk_status,action,predicting"),
+      events_(dir / "events.csv", "time_s,condition,value,unit,action"),
+      recorder_(recorder) {}
+
+experiments::WalkCallbacks WalkLogs::Callbacks(std::function<void(const WalkSample&)> also) {
+  experiments::WalkCallbacks callbacks;
+  callbacks.on_sample = [this, also = std::move(also)](const WalkSample& s) {
+    if (recorder_ != nullptr) recorder_->Estimate(s.now_s, s.X_ring_helmet_est);
+    if (also) also(s);
     std::string counts;
     for (int i = 0; i < s.counts_by_string.size(); ++i) {
       counts += fmt::format(",{}", s.counts_by_string[i]);
     }
-    samples.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{}", s.time_s,
-                             s.delivered ? 1 : 0, counts, PoseColumns(s.X_ring_helmet_true),
-                             PoseColumns(s.X_ring_helmet_est), PoseColumns(s.X_world_ring),
-                             PoseColumns(s.X_world_ring_command), s.clearance_m * 1e3,
-                             s.delivered ? estimator::ToString(s.fk.status) : "dropped",
-                             control::ToString(s.action), s.predicting ? 1 : 0));
+    samples_.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{}", s.time_s,
+                              s.delivered ? 1 : 0, counts, PoseColumns(s.X_ring_helmet_true),
+                              PoseColumns(s.X_ring_helmet_est), PoseColumns(s.X_world_ring),
+                              PoseColumns(s.X_world_ring_command), common::MToMm(s.clearance_m),
+                              s.delivered ? estimator::ToString(s.fk.status) : "dropped",
+                              control::ToString(s.action), s.predicting ? 1 : 0));
   };
-  callbacks.on_event = [&](const control::SafetyEvent& e) {
-    events.Line(fmt::format("{:.6f},{},{:.4f},{},{}", e.time_s, control::ToString(e.condition),
-                            e.value, control::SafetyEventUnit(e.condition),
-                            control::ToString(e.action)));
+  callbacks.on_event = [this](const control::SafetyEvent& e) {
+    events_.Line(fmt::format("{:.6f},{},{:.4f},{},{}", e.time_s, control::ToString(e.condition),
+                             e.value, control::SafetyEventUnit(e.condition),
+                             control::ToString(e.action)));
   };
-  callbacks.on_progress = [&](double done_s, double total_s) {
-    progress.Update(done_s, total_s, "s of motion");
-  };
-  callbacks.stop_requested = [] { return InterruptGuard::requested(); };
+  return callbacks;
+}
+
+int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::ostream& out,
+               std::ostream& err) {
+  const Scenario& scenario = report.scenario;
+  const WalkResult& result = report.result;
+  nlohmann::ordered_json summary =
+      Summary(scenario, report.motion, result, report.wall_time_s, report.video);
+  summary["hardware"] = HardwareJson(report.spec, report.recorded, result);
+  if (report.extend_summary) report.extend_summary(&summary);
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
+  PrintTable(out, scenario, report.motion, result, summary["realtime_factor"].get<double>());
+  if (report.video != nullptr) ReportVideo(err, scenario, *report.video, result.interrupted);
+  if (result.interrupted) {
+    fmt::print(err,
+               "pettwin run: interrupted by signal {} at {:.3f} s of motion; {} holds complete "
+               "logs up to there\n",
+               InterruptGuard::signal_number(), result.samples / scenario.sample_rate_hz,
+               dir.string());
+    return kExitInterrupted;
+  }
+  if (report.verdict) {
+    const int code = report.verdict(out, err);
+    if (code != kExitOk) return code;
+  }
+  if (report.recorded) {
+    fmt::print(err, "pettwin run: raw stream recorded in {}\n", (dir / "raw.csv").string());
+  }
+  fmt::print(err, "pettwin run: {} samples in {:.3f} s; results in {}\n", result.samples,
+             report.wall_time_s, dir.string());
+  return kExitOk;
+}
+
+int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
+                    const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
+                    const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
+                    std::ostream& out, std::ostream& err) {
+  hw::RawLogWriter* const recorder = backends.recorder();
+  const hw::RawLogReplay* const replay = backends.replay();
+  WalkLogs logs(dir, rig, recorder);
+  ReplayCheck check;
+  experiments::WalkCallbacks callbacks = logs.Callbacks([&](const WalkSample& s) {
+    if (replay != nullptr) check.Compare(*replay, s);
+  });
   if (video) {
     callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& twin,
                                   const sim::RenderOverlay& overlay) {
       video->Offer(t_s, twin, overlay);
     };
   }
-
+  Progress progress(err);
+  const InterruptGuard interrupts;
   WalkResult result;
   try {
-    result = RunWalk(scenario, rig, motion, backends.hardware(), callbacks);
+    result = experiments::RunWalk(WalkConfigFor(scenario), rig, motion, backends.hardware(),
+                                  MotionProgress(progress, "s of motion"), callbacks);
   } catch (const std::exception& e) {
     return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
   }
@@ -228,64 +365,19 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
     video.reset();
     fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   }
-  const double wall_time_s = progress.elapsed_s();
-  nlohmann::ordered_json summary =
-      Summary(scenario, motion, result, wall_time_s, video ? &*video : nullptr);
-  const hw::LinkHealth& link = result.bus_health;
-  summary["hardware"] = {{"backend", spec.backend_text()},
-                         {"robot", spec.robot_text()},
-                         {"recorded", recorder != nullptr},
-                         {"bus",
-                          {{"frames", link.frames},
-                           {"dropped", link.dropped},
-                           {"timeouts", link.timeouts},
-                           {"malformed", link.malformed},
-                           {"late", link.late}}},
-                         {"robot_faults", result.robot_faults}};
-  bool replay_identical = true;
+  WalkReport report{scenario, motion, spec, result};
+  report.wall_time_s = progress.elapsed_s();
+  report.recorded = recorder != nullptr;
+  report.video = video ? &*video : nullptr;
   if (replay != nullptr) {
-    const std::size_t logged = replay->estimates().size();
-    replay_identical =
-        check.mismatches == 0 && check.compared == logged && replay->divergences() == 0;
-    summary["replay"] = {{"log", spec.log.string()},
-                         {"estimates_logged", logged},
-                         {"estimates_compared", check.compared},
-                         {"estimate_mismatches", check.mismatches},
-                         {"max_difference_mm", check.max_difference_m * 1e3},
-                         {"divergences", replay->divergences()},
-                         {"first_divergence", replay->first_divergence()},
-                         {"identical", replay_identical}};
+    report.extend_summary = [&](nlohmann::ordered_json* summary) {
+      (*summary)["replay"] = check.Json(*replay, spec);
+    };
+    report.verdict = [&](std::ostream&, std::ostream& verdict_err) {
+      return check.Verdict(*replay, verdict_err);
+    };
   }
-  if (extras.extend_summary) extras.extend_summary(&summary);
-  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
-  PrintTable(out, scenario, motion, result, summary["realtime_factor"].get<double>());
-  if (video) ReportVideo(err, scenario, *video, result.interrupted);
-  if (result.interrupted) {
-    fmt::print(err,
-               "pettwin run: interrupted by signal {} at {:.3f} s of motion; {} holds complete "
-               "logs up to there\n",
-               InterruptGuard::signal_number(), result.samples / scenario.sample_rate_hz,
-               dir.string());
-    return kExitInterrupted;
-  }
-  if (replay != nullptr) {
-    if (!replay_identical) {
-      fmt::print(err,
-                 "pettwin run: the replay differs from the log: {} of {} estimates differ, {} "
-                 "divergence(s){}{}\n",
-                 check.mismatches, check.compared, replay->divergences(),
-                 replay->divergences() > 0 ? ", first: " : "", replay->first_divergence());
-      return kExitNotConverged;
-    }
-    fmt::print(err, "pettwin run: replay reproduced all {} logged estimates bit for bit\n",
-               check.compared);
-  }
-  if (recorder != nullptr) {
-    fmt::print(err, "pettwin run: raw stream recorded in {}\n", (dir / "raw.csv").string());
-  }
-  fmt::print(err, "pettwin run: {} samples in {:.3f} s; results in {}\n", result.samples,
-             wall_time_s, dir.string());
-  return kExitOk;
+  return ReportWalk(report, dir, out, err);
 }
 
 }  // namespace pettwin::app

@@ -8,10 +8,11 @@
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
+#include "pettwin/experiments/walk_backends.h"
 #include "pettwin/hw/raw_log.h"
 #include "pettwin/sim/fpga_emulator.h"
-#include "src/hardware_backends.h"
 #include "src/twin_setup.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 namespace {
@@ -25,6 +26,12 @@ const std::string kWalk = std::string(PETTWIN_SCENARIOS_DIR) + "/synthetic_walk.
 
 nlohmann::json Summary(const std::filesystem::path& dir) {
   return nlohmann::json::parse(ReadText(dir / "summary.json"));
+}
+
+// The twin an emulated board serves, as the scenario builds it.
+sim::TwinRig BoardTwin(const Scenario& scenario, const estimator::RigGeometry& rig) {
+  return sim::TwinRig(TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin,
+                      TwinDrawing(scenario, rig), rig, experiments::TwinSeedsFor(scenario.seed));
 }
 
 int Lines(const std::filesystem::path& file) {
@@ -95,7 +102,7 @@ TEST(HilLoopback, ABoardThatStopsAnsweringStopsTheRobotWhenSoConfigured) {
 TEST(Backends, AWalkRunsAgainstAnFpgaBoardOverLoopback) {
   Scenario scenario = DefaultScenario();
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
-  ScenarioTwin twin(scenario, rig);  // the board's twin, still at the nominal pose
+  sim::TwinRig twin = BoardTwin(scenario, rig);  // still at the nominal pose
   sim::FpgaEmulator board(&twin.bus, sim::FpgaEmulatorOptions{});
   board.Start();
   const TempDir dir;
@@ -179,54 +186,14 @@ TEST(Backends, BadBackendsAndLogsAreRefusedBeforeAnythingIsWritten) {
   EXPECT_NE(sweep.err.find("runs on the twin only"), std::string::npos) << sweep.err;
 }
 
-}  // namespace
-}  // namespace pettwin::app
-
-namespace pettwin::app {
-namespace {
-
-// The in-process UR5 makes the very operations the emulator and the client make over the wire.
-TEST(Backends, InProcessUr5MatchesTheLoopbackArmBitForBit) {
-  const Scenario scenario = DefaultScenario();
-  sim::SimRingRobot servo_a(ServoFor(scenario), Eigen::Isometry3d::Identity());
-  sim::SimRingRobot servo_b(ServoFor(scenario), Eigen::Isometry3d::Identity());
-  hw::UrRingRobotOptions frames;
-  frames.X_world_base = Ur5BaseInWalkWorld();
-  sim::UrEmulatorOptions arm;
-  arm.X_world_base = Ur5BaseInWalkWorld();
-  sim::InProcessUr5 in_process(&servo_a, arm, frames);
-  LockstepUrRobot loopback(&servo_b);
-  ASSERT_EQ(in_process.Open(), hw::RobotStatus::kOk);
-  ASSERT_EQ(loopback.Open(), hw::RobotStatus::kOk);
-  for (int k = 0; k < 400; ++k) {
-    const double t = 1e-3 * k;
-    Eigen::Isometry3d a;
-    Eigen::Isometry3d b;
-    ASSERT_EQ(in_process.Read(t, &a), hw::RobotStatus::kOk);
-    ASSERT_EQ(loopback.Read(t, &b), hw::RobotStatus::kOk) << k;
-    ASSERT_EQ(a.matrix(), b.matrix()) << k;
-    Eigen::Isometry3d target = a;
-    target.translation() += Eigen::Vector3d(0.02 * std::sin(3 * t), 0.01 * t, -0.005 * t);
-    target.rotate(Eigen::AngleAxisd(0.05 * std::sin(2 * t), Eigen::Vector3d::UnitZ()));
-    ASSERT_EQ(in_process.Command(t, target), loopback.Command(t, target));
-    ASSERT_EQ(in_process.last_command(), loopback.client().last_command()) << k;
-  }
-}
-
-}  // namespace
-}  // namespace pettwin::app
-
-namespace pettwin::app {
-namespace {
-
 TEST(Backends, AWalkRunsAgainstAnFpgaBoardAndAUr5OverLoopback) {
   Scenario scenario = DefaultScenario();
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
-  ScenarioTwin twin(scenario, rig);
+  sim::TwinRig twin = BoardTwin(scenario, rig);
   sim::FpgaEmulator board(&twin.bus, sim::FpgaEmulatorOptions{});
-  sim::SimRingRobot servo(ServoFor(scenario), Eigen::Isometry3d::Identity());
+  sim::SimRingRobot servo(WalkConfigFor(scenario).servo, Eigen::Isometry3d::Identity());
   sim::UrEmulatorOptions arm;
-  arm.X_world_base = Ur5BaseInWalkWorld();
+  arm.X_world_base = experiments::Ur5BaseInWalkWorld();
   sim::UrEmulator ur5(&servo, arm);
   board.Start();
   ur5.Start();

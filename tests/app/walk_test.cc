@@ -1,14 +1,12 @@
-#include "pettwin/app/walk.h"
-
+// The walk command: its logs, summary, video and signals (the procedure: experiments/walk_test.cc).
 #include <gtest/gtest.h>
 
 #include <algorithm>
-#include <cmath>
+#include <filesystem>
 #include <nlohmann/json.hpp>
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
-#include "pettwin/common/units.h"
 
 namespace pettwin::app {
 namespace {
@@ -20,79 +18,6 @@ using testing::WriteText;
 
 int CountLines(const std::string& text) {
   return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
-}
-
-// A head swaying 90 mm peak to peak at the stride frequency, moving 40 mm fore-aft and bobbing
-// 42 mm at the step frequency, with a little turning: about the treadmill recording's largest
-// per-stride amplitudes, without its wander.
-HeadMotion Sway(double duration_s) {
-  HeadMotion motion;
-  motion.duration_s = duration_s;
-  motion.source = "sway";
-  motion.X_walk_helmet = [](double t) {
-    const double w = 2 * common::kPi * 0.82;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.translation() << 0.020 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
-        0.021 * std::sin(2 * w * t + 1);
-    X.linear() = Eigen::AngleAxisd(0.045 * std::sin(w * t + 0.5), Eigen::Vector3d::UnitZ())
-                     .toRotationMatrix();
-    return X;
-  };
-  return motion;
-}
-
-// Scored after the motion has faded in and the predictor has locked.
-constexpr double kSteadyAfterS = 8;
-
-struct Steady {
-  double max_offset_m = 0;
-  double min_clearance_m = 1;
-};
-
-WalkResult Walk(const std::string& predictor, double latency_ms, Steady* steady) {
-  Scenario scenario;
-  scenario.kind = ScenarioKind::kWalk;
-  scenario.predictor = predictor;
-  scenario.loop_latency_ms = latency_ms;
-  scenario.string_offset_mm = 1.5;  // the twin's best constant offset
-  WalkCallbacks callbacks;
-  callbacks.on_sample = [&](const WalkSample& s) {
-    if (s.time_s < kSteadyAfterS) return;
-    steady->max_offset_m =
-        std::max(steady->max_offset_m, s.X_ring_helmet_true.translation().norm());
-    steady->min_clearance_m = std::min(steady->min_clearance_m, s.clearance_m);
-  };
-  callbacks.on_event = [](const control::SafetyEvent&) {};
-  callbacks.on_progress = [](double, double) {};
-  callbacks.stop_requested = [] { return false; };
-  return RunWalk(scenario, estimator::LoadRigGeometry(ShippedRigPath()), Sway(16), callbacks);
-}
-
-TEST(Walk, PredictionKeepsTheHelmetClearWhereTheFollowerTouches) {
-  Steady follower_steady, predictive_steady;
-  const WalkResult follower = Walk("none", 100, &follower_steady);
-  const WalkResult predictive = Walk("gait_phase", 100, &predictive_steady);
-  // 100 ms behind the fore-aft motion the helmet reaches the bore; predicting the stride keeps
-  // it well clear and near the centre.
-  EXPECT_GT(follower.collisions, 0);
-  EXPECT_LT(follower_steady.min_clearance_m, 0);
-  EXPECT_EQ(predictive.collisions, 0);
-  EXPECT_GT(predictive_steady.min_clearance_m, 0.010);
-  EXPECT_LT(predictive_steady.max_offset_m, 0.2 * follower_steady.max_offset_m);
-  EXPECT_GT(predictive.gait_period_s, 1 / 0.82 - 0.02);
-  EXPECT_LT(predictive.gait_period_s, 1 / 0.82 + 0.02);
-}
-
-TEST(Walk, TheEstimateTracksTheTruthThroughTheLoop) {
-  Steady steady;
-  const WalkResult r = Walk("gait_phase", 50, &steady);
-  EXPECT_EQ(r.samples, 16001);
-  EXPECT_EQ(r.fk.failures, 0);
-  // The twin's guide channels and as-built deviations, at small relative motion: well under a
-  // millimetre, and not zero (the estimator sees only counts).
-  EXPECT_GT(r.translation_error_m.rms(), 1e-6);
-  EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
-  EXPECT_LT(r.rotation_error_rad.rms(), 0.2 * common::kPi / 180);
 }
 
 nlohmann::json RunSynthetic(const TempDir& dir, std::vector<std::string> extra = {}) {

@@ -1,22 +1,26 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <functional>
 #include <string>
-#include <vector>
 
-#include "pettwin/app/scenario.h"
-#include "pettwin/app/sweep.h"
+#include "pettwin/control/motion_predictor.h"
 #include "pettwin/control/ring_compensation.h"
 #include "pettwin/control/safety_monitor.h"
+#include "pettwin/estimator/pose_error.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/experiments/pose_sets.h"
+#include "pettwin/experiments/run_control.h"
+#include "pettwin/experiments/twin_setup.h"
 #include "pettwin/hw/encoder_bus.h"
+#include "pettwin/hw/ground_truth.h"
 #include "pettwin/hw/ring_robot.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/ring_robot_model.h"
 #include "pettwin/sim/twin_rig.h"
 
-namespace pettwin::app {
+namespace pettwin::experiments {
 
 // Head motion to replay: the helmet's pose in the walking frame (x forward, y left, z up) at a
 // time from 0 to duration_s.
@@ -26,13 +30,35 @@ struct HeadMotion {
   std::string source;  // what it came from, for the log
 };
 
-// One 1 kHz cycle of a walk, as the log records it.
+// kind walk: the twin and its estimator (setup.estimator.start kWarm: each cycle starts from the
+// last estimate), the compensation loop's predictor and safety monitor, and the servo model of
+// the ring robot (its step the sample period).
+struct WalkConfig {
+  TwinSetup setup;
+  control::PredictorParams predictor;
+  control::SafetyParams safety;
+  sim::RingServoParams servo;
+  double duration_s = 0;  // of the motion replayed; 0: all of it
+  double fade_in_s = 5;   // the motion grows from the start pose over this long
+  // What the video caption names: the scenario, and the loop latency and predictor as given.
+  struct Caption {
+    std::string scenario;
+    double loop_latency_ms = 0;
+    std::string predictor;
+  } caption;
+
+  // False, with "part.field: what" in *why, for a walk that cannot run.
+  bool Valid(std::string* why) const;
+};
+
+// One cycle of a walk (1 kHz by default), as the log records it.
 struct WalkSample {
   double time_s = 0;  // since the motion started
   double now_s = 0;   // the loop's clock, homing included (the raw stream log's time)
   bool delivered = false;
   Eigen::Matrix<std::int32_t, Eigen::Dynamic, 1, 0, estimator::kMaxStrings, 1> counts_by_string;
-  Eigen::Isometry3d X_ring_helmet_true;
+  // Where the ground truth answers; identity otherwise (hardware, replay).
+  Eigen::Isometry3d X_ring_helmet_true = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_ring_helmet_est;
   Eigen::Isometry3d X_world_ring;          // where the robot has the ring
   Eigen::Isometry3d X_world_ring_command;  // where the controller wants it
@@ -44,7 +70,7 @@ struct WalkSample {
 
 struct WalkResult {
   int samples = 0;
-  bool scored = false;  // a twin gave the truth; without one the error fields stay empty
+  bool scored = false;  // a ground truth was given; without one the error fields stay empty
   bool interrupted = false;
   double motion_duration_s = 0;  // of the motion replayed
   std::string homing;
@@ -64,14 +90,17 @@ struct WalkResult {
   std::uint64_t robot_faults = 0;  // cycles the robot did not answer ok
 };
 
-// What a walk's loop talks to: the seam's encoder bus and ring robot, and the twin behind them
-// where the run has one.
+// What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that
+// scores the estimate, and the twin behind them where the run has one.
 struct WalkHardware {
   hw::EncoderBus* bus = nullptr;   // read by homing and the estimator
   hw::RingRobot* robot = nullptr;  // read and commanded by the controller
+  // Scoring only: the true helmet pose, never seen by the estimator or the controller. Null on
+  // hardware without a UR3 and in replay: the loop then scores nothing.
+  hw::GroundTruth* truth = nullptr;
   // The twin and the robot model that carries its ring: each cycle the twin's ring goes where
-  // that model has it and its helmet replays the motion, and the truth scores the estimate. Both
-  // null on hardware and in replay: the loop then moves nothing and scores nothing.
+  // that model has it and its helmet replays the motion. Both null on hardware and in replay,
+  // where the loop moves nothing.
   sim::TwinRig* twin = nullptr;
   sim::SimRingRobot* ring = nullptr;
   // Real hardware: the loop's clock is the steady clock and cycles are paced at the sample
@@ -81,33 +110,24 @@ struct WalkHardware {
   std::function<void(double now_s)> after_cycle;
 };
 
-// The servo model of the scenario's ring robot.
-sim::RingServoParams ServoFor(const Scenario& scenario);
-
 struct WalkCallbacks {
-  std::function<void(const WalkSample&)> on_sample;
-  std::function<void(const control::SafetyEvent&)> on_event;
-  std::function<void(double done_s, double total_s)> on_progress;
-  std::function<bool()> stop_requested;
+  std::function<void(const WalkSample&)> on_sample;           // optional
+  std::function<void(const control::SafetyEvent&)> on_event;  // optional
   // Optional: the twin after each cycle, with what the picture shows beside it (video).
   std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
 };
 
-// The parameters the scenario gives the controller, predictor and safety monitor.
-control::PredictorParams PredictorFor(const Scenario& scenario);
-control::SafetyParams SafetyFor(const Scenario& scenario);
-// The ring robot's servo the scenario names (`robot`), with its loop latency and step.
-sim::RingServoParams ServoFor(const Scenario& scenario);
-
 // kind walk: homing at the nominal pose, then the helmet follows the head motion while the ring
 // robot carries the ring after it, commanded by the compensation loop from the estimator's
-// output alone. Throws std::runtime_error if homing fails.
-WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
-                   const HeadMotion& motion, WalkHardware& hardware,
-                   const WalkCallbacks& callbacks);
+// output alone. Progress is in seconds of motion. Throws std::invalid_argument for an invalid
+// config, std::runtime_error if the hardware does not open or homing fails.
+WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,
+                   const HeadMotion& motion, WalkHardware& hardware, const RunControl& control,
+                   const WalkCallbacks& callbacks = {});
 
-// The same on the in-process twin and servo model.
-WalkResult RunWalk(const Scenario& scenario, const estimator::RigGeometry& rig,
-                   const HeadMotion& motion, const WalkCallbacks& callbacks);
+// The same on a twin built from `drawing` and the servo model, scored by the twin's truth.
+WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& drawing,
+                   const estimator::RigGeometry& rig, const HeadMotion& motion,
+                   const RunControl& control, const WalkCallbacks& callbacks = {});
 
-}  // namespace pettwin::app
+}  // namespace pettwin::experiments

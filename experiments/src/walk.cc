@@ -1,0 +1,308 @@
+#include "pettwin/experiments/walk.h"
+
+#include <fmt/format.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+#include <optional>
+#include <stdexcept>
+#include <thread>
+#include <vector>
+
+#include "pettwin/common/units.h"
+#include "pettwin/estimator/pose_estimator.h"
+#include "pettwin/experiments/seeds.h"
+
+namespace pettwin::experiments {
+namespace {
+
+// The subject starts from standing: the motion grows from the start pose over `fade_in_s`.
+Eigen::Isometry3d FadeIn(const Eigen::Isometry3d& start, const Eigen::Isometry3d& X, double t,
+                         double fade_in_s) {
+  if (t >= fade_in_s) return X;
+  const double u = t / fade_in_s;
+  const double w = u * u * (3 - 2 * u);  // smoothstep: no jump in velocity at either end
+  Eigen::Isometry3d faded = Eigen::Isometry3d::Identity();
+  faded.translation() = (1 - w) * start.translation() + w * X.translation();
+  faded.linear() = Eigen::Quaterniond(start.linear())
+                       .slerp(w, Eigen::Quaterniond(X.linear()))
+                       .toRotationMatrix();
+  return faded;
+}
+
+bool Prefixed(const char* part, bool valid, const std::string& part_why, std::string* why) {
+  if (!valid && why != nullptr) *why = std::string(part) + "." + part_why;
+  return valid;
+}
+
+// Fails with "field: what".
+bool Fail(const char* what, std::string* why) {
+  if (why != nullptr) *why = what;
+  return false;
+}
+
+// The 1 kHz cycle of docs/architecture.md, one method per step: the twin moves (head motion in,
+// ring where the robot has it), the bus is read and the estimator turns counts into a pose, the
+// controller commands the robot, the ground truth scores the estimate, the twin is filmed, the
+// sample is logged.
+class WalkLoop {
+ public:
+  WalkLoop(const WalkConfig& config, const estimator::RigGeometry& rig, const HeadMotion& motion,
+           WalkHardware& hardware, const WalkCallbacks& callbacks)
+      : config_(config),
+        rig_(rig),
+        motion_(motion),
+        hardware_(hardware),
+        callbacks_(callbacks),
+        dt_(1.0 / config.setup.sample_rate_hz),
+        X_walk_start_(motion.X_walk_helmet(0)),
+        X_world_walk_(X_walk_start_.inverse()),
+        caption_(fmt::format("walk '{}': {}, {} ms loop, {}", config.caption.scenario,
+                             motion.source, config.caption.loop_latency_ms,
+                             config.caption.predictor)) {}
+
+  WalkResult Run(const RunControl& control);
+
+ private:
+  void Open();
+  void MoveTwin(WalkSample* sample);
+  bool ReadAndEstimate(WalkSample* sample);
+  void Control(bool fresh, WalkSample* sample);
+  void Score(WalkSample* sample);
+  void Film(const WalkSample& sample);
+  void Log(WalkSample* sample, const RunControl& control);
+  void Pace(double t);
+  void Finish();
+
+  const WalkConfig& config_;
+  const estimator::RigGeometry& rig_;
+  const HeadMotion& motion_;
+  WalkHardware& hardware_;
+  const WalkCallbacks& callbacks_;
+  const double dt_;
+  // The world frame is the walking frame moved so that the helmet starts centred in the ring,
+  // which starts at the origin.
+  const Eigen::Isometry3d X_walk_start_;
+  const Eigen::Isometry3d X_world_walk_;
+  const std::string caption_;
+  std::chrono::steady_clock::time_point clock_start_;
+  double now_s_ = 0;
+  double paced_start_s_ = 0;
+  WalkResult result_;
+  std::optional<estimator::PoseEstimator> estimator_;
+  std::optional<control::CompensationLoop> loop_;
+  estimator::StringVector lengths_;
+  hw::EncoderFrame frame_;
+  hw::EncoderFrame last_frame_;
+  std::vector<control::SafetyEvent> events_;
+  bool touching_ = false;
+};
+
+// Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
+void WalkLoop::Open() {
+  if (hardware_.bus->Open() != hw::BusStatus::kOk) {
+    throw std::runtime_error("the encoder bus did not open");
+  }
+  if (hardware_.robot->Open() != hw::RobotStatus::kOk) {
+    throw std::runtime_error("the ring robot did not open");
+  }
+  clock_start_ = std::chrono::steady_clock::now();
+  const TwinSetup& setup = config_.setup;
+  const auto records = IndexRecords(
+      setup.twin.encoders.Draw(rig_.string_count(), TwinSeedsFor(setup.seed).encoders));
+  const estimator::ChannelConversions conversions =
+      Home(setup.homing, rig_, records, setup.sample_rate_hz, hardware_.bus, hardware_.twin,
+           &now_s_, &result_.homing);
+  estimator_.emplace(rig_, conversions, setup.estimator);
+  loop_.emplace(rig_, config_.predictor, config_.safety);
+  paced_start_s_ = now_s_;
+}
+
+// Real hardware: one cycle per sample period of the steady clock, whatever the previous one took.
+void WalkLoop::Pace(double t) {
+  if (!hardware_.paced) return;
+  const auto clock_s = [&] {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count();
+  };
+  const double due_s = paced_start_s_ + t;
+  while (clock_s() < due_s) std::this_thread::sleep_for(std::chrono::microseconds(50));
+  now_s_ = clock_s();
+}
+
+// The twin's ring goes where the robot model has it, its helmet where the motion is.
+void WalkLoop::MoveTwin(WalkSample* sample) {
+  if (hardware_.twin == nullptr) return;
+  const double t = sample->time_s;
+  const Eigen::Isometry3d X_world_helmet =
+      X_world_walk_ * FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s);
+  Eigen::Isometry3d X_world_ring;
+  hardware_.ring->Read(now_s_, &X_world_ring);
+  hardware_.twin->twin.SetPoses(X_world_ring, X_world_ring.inverse() * X_world_helmet);
+}
+
+// True when this cycle's counts gave a converged estimate.
+bool WalkLoop::ReadAndEstimate(WalkSample* sample) {
+  sample->delivered = hardware_.bus->Read(now_s_, &frame_) == hw::BusStatus::kOk;
+  bool fresh = false;
+  if (sample->delivered) {
+    last_frame_ = frame_;
+    const estimator::PoseEstimate solved = estimator_->Update(frame_.counts);
+    lengths_ = solved.lengths_m;
+    sample->fk = solved.fk;
+    result_.fk.Add(sample->fk);
+    fresh = solved.ok();
+  }
+  sample->X_ring_helmet_est = estimator_->estimate();
+  return fresh;
+}
+
+void WalkLoop::Control(bool fresh, WalkSample* sample) {
+  events_.clear();
+  const control::CompensationCycle cycle =
+      loop_->Cycle(now_s_, sample->X_ring_helmet_est, lengths_, fresh, hardware_.robot, &events_);
+  if (hardware_.after_cycle) hardware_.after_cycle(now_s_);
+  for (const auto& event : events_) {
+    ++result_.safety_events[static_cast<std::size_t>(event.condition)];
+    if (callbacks_.on_event) callbacks_.on_event(event);
+  }
+  if (cycle.robot != hw::RobotStatus::kOk) ++result_.robot_faults;
+  if (loop_->stopped() && result_.robot_stopped_s < 0) result_.robot_stopped_s = sample->time_s;
+  sample->X_world_ring = cycle.X_world_ring;
+  sample->X_world_ring_command = cycle.X_world_ring_command;
+  sample->action = cycle.action;
+  sample->predicting = loop_->compensator().predictor().locked();
+}
+
+// Scoring against the truth, which nothing above has read.
+void WalkLoop::Score(WalkSample* sample) {
+  if (hardware_.truth == nullptr ||
+      !hardware_.truth->HelmetPose(now_s_, &sample->X_ring_helmet_true)) {
+    return;
+  }
+  const Eigen::Isometry3d& truth = sample->X_ring_helmet_true;
+  const estimator::PoseError error = estimator::ComputePoseError(sample->X_ring_helmet_est, truth);
+  result_.translation_error_m.Add(error.dP_norm_m);
+  result_.rotation_error_rad.Add(error.rotation_rad);
+  result_.max_relative_translation_m =
+      std::max(result_.max_relative_translation_m, truth.translation().norm());
+  result_.max_relative_rotation_rad =
+      std::max(result_.max_relative_rotation_rad, Eigen::AngleAxisd(truth.linear()).angle());
+  sample->clearance_m = control::HelmetClearance(config_.safety.geometry, truth);
+  result_.min_clearance_m = std::min(result_.min_clearance_m, sample->clearance_m);
+  if (sample->clearance_m < 0 && !touching_) ++result_.collisions;
+  touching_ = sample->clearance_m < 0;
+}
+
+void WalkLoop::Film(const WalkSample& sample) {
+  if (hardware_.twin == nullptr || !callbacks_.on_twin_state) return;
+  sim::RenderOverlay overlay;
+  overlay.X_ring_helmet_est = sample.X_ring_helmet_est;
+  overlay.clearance_mm = common::MToMm(sample.clearance_m);
+  overlay.caption = caption_;
+  callbacks_.on_twin_state(sample.time_s, hardware_.twin->twin, overlay);
+}
+
+void WalkLoop::Log(WalkSample* sample, const RunControl& control) {
+  sample->counts_by_string.resize(rig_.string_count());
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    sample->counts_by_string[i] =
+        last_frame_.counts[rig_.strings[static_cast<std::size_t>(i)].channel];
+  }
+  ++result_.samples;
+  if (callbacks_.on_sample) callbacks_.on_sample(*sample);
+  if (result_.samples % 1000 == 1) control.Progress(sample->time_s, result_.motion_duration_s);
+}
+
+void WalkLoop::Finish() {
+  if (result_.translation_error_m.count() == 0) result_.min_clearance_m = 0;  // none scored
+  result_.gait_period_s = loop_->compensator().predictor().period_s();
+  result_.bus_health = hardware_.bus->health();
+  result_.dropped_samples = result_.bus_health.dropped;
+  if (hardware_.twin != nullptr) {
+    result_.out_of_range_samples = hardware_.twin->bus.out_of_range_samples();
+  }
+}
+
+WalkResult WalkLoop::Run(const RunControl& control) {
+  Open();
+  result_.scored = hardware_.truth != nullptr;
+  result_.motion_duration_s = config_.duration_s > 0
+                                  ? std::min(config_.duration_s, motion_.duration_s)
+                                  : motion_.duration_s;
+  result_.min_clearance_m = std::numeric_limits<double>::infinity();
+  const long cycles = static_cast<long>(std::floor(result_.motion_duration_s / dt_ + 1e-9)) + 1;
+  for (long k = 0; k < cycles; ++k) {
+    if (k % 100 == 0 && control.StopRequested()) {
+      result_.interrupted = true;
+      break;
+    }
+    const double t = static_cast<double>(k) * dt_;
+    Pace(t);
+    WalkSample sample;
+    sample.time_s = t;
+    sample.now_s = now_s_;
+    MoveTwin(&sample);
+    const bool fresh = ReadAndEstimate(&sample);
+    Control(fresh, &sample);
+    Score(&sample);
+    Film(sample);
+    Log(&sample, control);
+    if (!hardware_.paced) now_s_ += dt_;
+  }
+  Finish();
+  return result_;
+}
+
+const WalkConfig& Checked(const WalkConfig& config) {
+  std::string why;
+  if (!config.Valid(&why)) throw std::invalid_argument("walk: " + why);
+  return config;
+}
+
+}  // namespace
+
+bool WalkConfig::Valid(std::string* why) const {
+  std::string part_why;
+  if (!Prefixed("setup", setup.Valid(&part_why), part_why, why)) return false;
+  if (!Prefixed("predictor", predictor.Valid(&part_why), part_why, why)) return false;
+  if (!Prefixed("safety", safety.Valid(&part_why), part_why, why)) return false;
+  if (!Prefixed("servo", servo.Valid(&part_why), part_why, why)) return false;
+  // The predictor and the servo model advance once per cycle.
+  const double sample_period_s = 1.0 / setup.sample_rate_hz;
+  if (predictor.sample_period_s != sample_period_s) {
+    return Fail("predictor.sample_period_s: must be the sample period", why);
+  }
+  if (servo.step_s != sample_period_s) return Fail("servo.step_s: must be the sample period", why);
+  if (!(std::isfinite(duration_s) && duration_s >= 0)) {
+    return Fail("duration_s: must be finite and not negative", why);
+  }
+  if (!(std::isfinite(fade_in_s) && fade_in_s >= 0)) {
+    return Fail("fade_in_s: must be finite and not negative", why);
+  }
+  return true;
+}
+
+WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,
+                   const HeadMotion& motion, WalkHardware& hardware, const RunControl& control,
+                   const WalkCallbacks& callbacks) {
+  return WalkLoop(Checked(config), rig, motion, hardware, callbacks).Run(control);
+}
+
+WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& drawing,
+                   const estimator::RigGeometry& rig, const HeadMotion& motion,
+                   const RunControl& control, const WalkCallbacks& callbacks) {
+  sim::TwinRig twin(Checked(config).setup.twin, drawing, rig, TwinSeedsFor(config.setup.seed));
+  sim::SimRingRobot robot(config.servo, Eigen::Isometry3d::Identity());
+  sim::TwinGroundTruth truth(twin.twin);
+  WalkHardware hardware;
+  hardware.bus = &twin.bus;
+  hardware.robot = &robot;
+  hardware.truth = &truth;
+  hardware.twin = &twin;
+  hardware.ring = &robot;
+  return RunWalk(config, rig, motion, hardware, control, callbacks);
+}
+
+}  // namespace pettwin::experiments

@@ -1,0 +1,229 @@
+#include "pettwin/experiments/walk.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <string>
+
+#include "pettwin/common/units.h"
+#include "pettwin/experiments/hil_loopback.h"
+#include "pettwin/experiments/seeds.h"
+#include "pettwin/experiments/walk_backends.h"
+#include "test_rig.h"
+
+namespace pettwin::experiments {
+namespace {
+
+// A head swaying 90 mm peak to peak at the stride frequency, moving 40 mm fore-aft and bobbing
+// 42 mm at the step frequency, with a little turning: about the treadmill recording's largest
+// per-stride amplitudes, without its wander.
+HeadMotion Sway(double duration_s) {
+  HeadMotion motion;
+  motion.duration_s = duration_s;
+  motion.source = "sway";
+  motion.X_walk_helmet = [](double t) {
+    const double w = 2 * common::kPi * 0.82;
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() << 0.020 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
+        0.021 * std::sin(2 * w * t + 1);
+    X.linear() = Eigen::AngleAxisd(0.045 * std::sin(w * t + 0.5), Eigen::Vector3d::UnitZ())
+                     .toRotationMatrix();
+    return X;
+  };
+  return motion;
+}
+
+// The defaults with the predictor, the loop latency and the twin's best constant offset.
+WalkConfig Config(control::PredictorKind predictor, double latency_s) {
+  WalkConfig config;
+  config.setup.estimator.start = estimator::StartPolicy::kWarm;
+  config.setup.estimator.string_offset_m = 1.5e-3;
+  config.setup.homing.string_offset_m = 1.5e-3;
+  config.predictor.kind = predictor;
+  config.predictor.horizon_s = latency_s;
+  config.servo.latency_s = latency_s;
+  return config;
+}
+
+// Scored after the motion has faded in and the predictor has locked.
+constexpr double kSteadyAfterS = 8;
+
+struct Steady {
+  double max_offset_m = 0;
+  double min_clearance_m = 1;
+};
+
+WalkResult Walk(control::PredictorKind predictor, double latency_s, Steady* steady) {
+  WalkCallbacks callbacks;
+  callbacks.on_sample = [&](const WalkSample& s) {
+    if (s.time_s < kSteadyAfterS) return;
+    steady->max_offset_m =
+        std::max(steady->max_offset_m, s.X_ring_helmet_true.translation().norm());
+    steady->min_clearance_m = std::min(steady->min_clearance_m, s.clearance_m);
+  };
+  const estimator::RigGeometry rig = testing::NominalRig();
+  return RunWalk(Config(predictor, latency_s), rig, rig, Sway(16), RunControl{}, callbacks);
+}
+
+TEST(Walk, PredictionKeepsTheHelmetClearWhereTheFollowerTouches) {
+  Steady follower_steady, predictive_steady;
+  const WalkResult follower = Walk(control::PredictorKind::kNone, 0.1, &follower_steady);
+  const WalkResult predictive = Walk(control::PredictorKind::kGaitPhase, 0.1, &predictive_steady);
+  // 100 ms behind the fore-aft motion the helmet reaches the bore; predicting the stride keeps
+  // it well clear and near the centre.
+  EXPECT_GT(follower.collisions, 0);
+  EXPECT_LT(follower_steady.min_clearance_m, 0);
+  EXPECT_EQ(predictive.collisions, 0);
+  EXPECT_GT(predictive_steady.min_clearance_m, 0.010);
+  EXPECT_LT(predictive_steady.max_offset_m, 0.2 * follower_steady.max_offset_m);
+  EXPECT_GT(predictive.gait_period_s, 1 / 0.82 - 0.02);
+  EXPECT_LT(predictive.gait_period_s, 1 / 0.82 + 0.02);
+}
+
+TEST(Walk, TheEstimateTracksTheTruthThroughTheLoop) {
+  Steady steady;
+  const WalkResult r = Walk(control::PredictorKind::kGaitPhase, 0.05, &steady);
+  EXPECT_EQ(r.samples, 16001);
+  EXPECT_TRUE(r.scored);
+  EXPECT_EQ(r.fk.failures, 0);
+  // The twin's guide channels and as-built deviations, at small relative motion: well under a
+  // millimetre, and not zero (the estimator sees only counts).
+  EXPECT_GT(r.translation_error_m.rms(), 1e-6);
+  EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
+  EXPECT_LT(r.rotation_error_rad.rms(), 0.2 * common::kPi / 180);
+}
+
+// A ground truth that knows nothing: the walk scores only the cycles it answers.
+class SilentTruth final : public hw::GroundTruth {
+ public:
+  bool HelmetPose(double, Eigen::Isometry3d*) override { return false; }
+};
+
+// The loop scores whatever ground truth it is given, and nothing without one.
+class WalkTruthTest : public ::testing::TestWithParam<int> {};
+
+TEST_P(WalkTruthTest, ScoresTheCyclesItsGroundTruthAnswers) {
+  const WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  const estimator::RigGeometry rig = testing::NominalRig();
+  WalkBackends backends(HardwareSpec{}, config, rig, rig);
+  SilentTruth silent;
+  WalkHardware& hardware = backends.hardware();
+  const bool twin_truth = GetParam() == 0;
+  if (GetParam() == 1) hardware.truth = &silent;
+  if (GetParam() == 2) hardware.truth = nullptr;
+  const WalkResult r = RunWalk(config, rig, Sway(0.2), hardware, RunControl{});
+  EXPECT_EQ(r.samples, 201);
+  EXPECT_EQ(r.scored, GetParam() != 2);
+  EXPECT_EQ(r.translation_error_m.count(), twin_truth ? 201 : 0);
+  if (twin_truth) {
+    EXPECT_GT(r.min_clearance_m, 0);
+  } else {
+    EXPECT_EQ(r.min_clearance_m, 0);
+    EXPECT_EQ(r.max_relative_translation_m, 0);
+  }
+}
+
+INSTANTIATE_TEST_SUITE_P(TwinSilentNone, WalkTruthTest, ::testing::Values(0, 1, 2));
+
+TEST(Walk, AStopEndsTheRunWithinAHundredCycles) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int samples = 0;
+  double last_done_s = -1;
+  RunControl control;
+  control.stop_requested = [&] { return samples >= 250; };
+  control.on_progress = [&](double done_s, double) { last_done_s = done_s; };
+  WalkCallbacks callbacks;
+  callbacks.on_sample = [&](const WalkSample&) { ++samples; };
+  const WalkResult r = RunWalk(Config(control::PredictorKind::kGaitPhase, 0.1), rig, rig, Sway(10),
+                               control, callbacks);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(r.samples, 300);
+  EXPECT_EQ(last_done_s, 0);
+}
+
+TEST(WalkConfig, ValidNamesThePartAndTheField) {
+  const auto why_not = [](const WalkConfig& config) {
+    std::string why;
+    EXPECT_FALSE(config.Valid(&why));
+    return why;
+  };
+  EXPECT_TRUE(WalkConfig{}.Valid(nullptr));
+  WalkConfig config;
+  config.setup.sample_rate_hz = 50;
+  EXPECT_EQ(why_not(config).rfind("setup.sample_rate_hz", 0), 0u) << why_not(config);
+  config = WalkConfig{};
+  config.predictor.horizon_s = 0.6;  // beyond the shortest gait period
+  EXPECT_EQ(why_not(config).rfind("predictor.", 0), 0u);
+  config = WalkConfig{};
+  config.safety.geometry.ring_bore_m = 0.2;  // the helmet does not fit
+  EXPECT_EQ(why_not(config).rfind("safety.", 0), 0u);
+  config = WalkConfig{};
+  config.setup.sample_rate_hz = 500;  // the predictor and servo still step at 1 kHz
+  EXPECT_EQ(why_not(config), "predictor.sample_period_s: must be the sample period");
+  config.predictor.sample_period_s = 1.0 / 500;
+  EXPECT_EQ(why_not(config), "servo.step_s: must be the sample period");
+  config = WalkConfig{};
+  config.fade_in_s = -1;
+  EXPECT_EQ(why_not(config), "fade_in_s: must be finite and not negative");
+}
+
+// The in-process UR5 makes the very operations the emulator and the client make over the wire.
+TEST(Backends, InProcessUr5MatchesTheLoopbackArmBitForBit) {
+  const sim::RingServoParams servo = WalkConfig{}.servo;
+  sim::SimRingRobot servo_a(servo, Eigen::Isometry3d::Identity());
+  sim::SimRingRobot servo_b(servo, Eigen::Isometry3d::Identity());
+  hw::UrRingRobotOptions frames;
+  frames.X_world_base = Ur5BaseInWalkWorld();
+  sim::UrEmulatorOptions arm;
+  arm.X_world_base = Ur5BaseInWalkWorld();
+  sim::InProcessUr5 in_process(&servo_a, arm, frames);
+  LockstepUrRobot loopback(&servo_b);
+  ASSERT_EQ(in_process.Open(), hw::RobotStatus::kOk);
+  ASSERT_EQ(loopback.Open(), hw::RobotStatus::kOk);
+  for (int k = 0; k < 400; ++k) {
+    const double t = 1e-3 * k;
+    Eigen::Isometry3d a;
+    Eigen::Isometry3d b;
+    ASSERT_EQ(in_process.Read(t, &a), hw::RobotStatus::kOk);
+    ASSERT_EQ(loopback.Read(t, &b), hw::RobotStatus::kOk) << k;
+    ASSERT_EQ(a.matrix(), b.matrix()) << k;
+    Eigen::Isometry3d target = a;
+    target.translation() += Eigen::Vector3d(0.02 * std::sin(3 * t), 0.01 * t, -0.005 * t);
+    target.rotate(Eigen::AngleAxisd(0.05 * std::sin(2 * t), Eigen::Vector3d::UnitZ()));
+    ASSERT_EQ(in_process.Command(t, target), loopback.Command(t, target));
+    ASSERT_EQ(in_process.last_command(), loopback.client().last_command()) << k;
+  }
+}
+
+TEST(HilLoopback, TheLoopOverTheWireEstimatesWhatTheInProcessLoopDoes) {
+  HilLoopbackConfig config;
+  config.walk = Config(control::PredictorKind::kGaitPhase, 0.1);
+  EXPECT_FALSE(config.faults_injected());
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int logged = 0;
+  WalkCallbacks callbacks;
+  callbacks.on_sample = [&](const WalkSample&) { ++logged; };
+  const HilLoopbackResult r = RunHilLoopback(config, rig, rig, Sway(0.5), RunControl{}, callbacks);
+  EXPECT_FALSE(r.reference_interrupted);
+  EXPECT_EQ(r.reference_cycles, 501u);
+  EXPECT_EQ(r.cycles, 501u);
+  EXPECT_EQ(logged, 501);
+  EXPECT_TRUE(r.identical());
+  EXPECT_TRUE(r.walk.scored);
+  EXPECT_GT(r.rtt_p50_s, 0);
+  EXPECT_GT(r.robot_link.scripts_sent, 0u);
+  EXPECT_EQ(r.board.dropped, 0u);
+}
+
+TEST(HilLoopback, AnInvalidConfigNamesItsPart) {
+  HilLoopbackConfig config;
+  config.faults.drop = 2;
+  std::string why;
+  EXPECT_FALSE(config.Valid(&why));
+  EXPECT_EQ(why.rfind("faults.drop", 0), 0u) << why;
+  EXPECT_TRUE(config.faults_injected());
+}
+
+}  // namespace
+}  // namespace pettwin::experiments

@@ -10,13 +10,14 @@
 #include <sstream>
 #include <vector>
 
-#include "pettwin/control/motion_predictor.h"
 #include "pettwin/experiments/pose_sets.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
+#include "src/hil_loopback.h"
 #include "src/parse_number.h"
 #include "src/study_command.h"
 #include "src/twin_setup.h"
+#include "src/walk_command.h"
 
 namespace pettwin::app {
 namespace {
@@ -255,27 +256,32 @@ const std::vector<Field>& Fields() {
                     : std::filesystem::absolute(s.motion).lexically_normal().string();
        }},
       Choice("motion_format", &Scenario::motion_format, {"auto", "csv", "trc", "bvh"}),
-      Number("duration_s", &Scenario::duration_s, Check::kNonNegative),
+      Number("duration_s", &Scenario::duration_s, {"walk.duration_s"}),
       Number("motion_cutoff_hz", &Scenario::motion_cutoff_hz, Check::kNonNegative),
-      Number("motion_fade_in_s", &Scenario::motion_fade_in_s, Check::kNonNegative),
+      Number("motion_fade_in_s", &Scenario::motion_fade_in_s, {"walk.fade_in_s"}),
       Number("gait_cadence_steps_per_min", &Scenario::gait_cadence_steps_per_min, Check::kPositive),
       Choice("robot", &Scenario::robot, {"ur5", "heavy"}),
-      Number("loop_latency_ms", &Scenario::loop_latency_ms, Check::kNonNegative),
+      Number("loop_latency_ms", &Scenario::loop_latency_ms, {"walk.servo.latency_s"}),
       Choice("predictor", &Scenario::predictor, {"gait_phase", "constant_velocity", "none"}),
-      Number("prediction_horizon_ms", &Scenario::prediction_horizon_ms, Check::kAny),
+      Number("prediction_horizon_ms", &Scenario::prediction_horizon_ms,
+             {"walk.predictor.horizon_s"}),
       Choice("safety_action", &Scenario::safety_action, {"warn", "hold", "stop"}),
       Choice("helmet_shape", &Scenario::helmet_shape, {"ellipse", "sphere"}),
-      Number("ring_bore_mm", &Scenario::ring_bore_mm, Check::kPositive),
-      Number("helmet_length_mm", &Scenario::helmet_length_mm, Check::kPositive),
-      Number("helmet_width_mm", &Scenario::helmet_width_mm, Check::kPositive),
-      Number("helmet_sphere_mm", &Scenario::helmet_sphere_mm, Check::kPositive),
-      Number("clearance_margin_mm", &Scenario::clearance_margin_mm, Check::kNonNegative),
-      Number("fpga_drop", &Scenario::fpga_drop, Check::kFraction),
-      Number("fpga_truncate", &Scenario::fpga_truncate, Check::kFraction),
-      Number("fpga_corrupt", &Scenario::fpga_corrupt, Check::kFraction),
-      Number("fpga_delay", &Scenario::fpga_delay, Check::kFraction),
-      Number("fpga_delay_ms", &Scenario::fpga_delay_ms, Check::kNonNegative),
-      Number("fpga_reorder", &Scenario::fpga_reorder, Check::kFraction),
+      Number("ring_bore_mm", &Scenario::ring_bore_mm, {"walk.safety.geometry.ring_bore_m"}),
+      Number("helmet_length_mm", &Scenario::helmet_length_mm,
+             {"walk.safety.geometry.helmet_length_m"}),
+      Number("helmet_width_mm", &Scenario::helmet_width_mm,
+             {"walk.safety.geometry.helmet_width_m"}),
+      Number("helmet_sphere_mm", &Scenario::helmet_sphere_mm,
+             {"walk.safety.geometry.helmet_sphere_m"}),
+      Number("clearance_margin_mm", &Scenario::clearance_margin_mm,
+             {"walk.safety.clearance_margin_m"}),
+      Number("fpga_drop", &Scenario::fpga_drop, {"hil.faults.drop"}),
+      Number("fpga_truncate", &Scenario::fpga_truncate, {"hil.faults.truncate"}),
+      Number("fpga_corrupt", &Scenario::fpga_corrupt, {"hil.faults.corrupt"}),
+      Number("fpga_delay", &Scenario::fpga_delay, {"hil.faults.delay"}),
+      Number("fpga_delay_ms", &Scenario::fpga_delay_ms, {"hil.faults.delay_ms"}),
+      Number("fpga_reorder", &Scenario::fpga_reorder, {"hil.faults.reorder"}),
       {"fpga_stop_after",
        [](Scenario& s, const std::string& v, const Origin& o) {
          if (!std::regex_match(v, std::regex("-1|[0-9]{1,15}"))) {
@@ -369,6 +375,9 @@ const std::vector<ComponentCheck>& ComponentChecks() {
              why);
        }},
       {"study", [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
+      {"walk", [](const Scenario& s, std::string* why) { return WalkConfigFor(s).Valid(why); }},
+      {"hil",
+       [](const Scenario& s, std::string* why) { return HilLoopbackConfigFor(s).Valid(why); }},
   };
   return checks;
 }
@@ -404,28 +413,11 @@ void CheckComponents(const Scenario& s, const std::string& source) {
   }
 }
 
-// Rules across keys whose components do not check them yet, checked once every value is in.
+// The one rule across keys that no component checks: the head motion is low-passed when it is
+// resampled to the sample rate, which only its loader (app/src/walk_command.cc) sees.
 void CheckConsistent(const Scenario& s, const std::string& source) {
-  const double helmet_mm = s.helmet_shape == "sphere"
-                               ? s.helmet_sphere_mm
-                               : std::max(s.helmet_length_mm, s.helmet_width_mm);
-  if (helmet_mm >= s.ring_bore_mm) {
-    Fail({source, "ring_bore_mm"}, "must exceed the helmet's largest dimension");
-  }
-  const double horizon_ms =
-      s.prediction_horizon_ms < 0 ? s.loop_latency_ms : s.prediction_horizon_ms;
-  const double shortest_period_ms = control::PredictorParams{}.min_period_s * 1e3;
-  if (s.predictor == "gait_phase" && horizon_ms >= shortest_period_ms) {
-    Fail({source, "prediction_horizon_ms"},
-         fmt::format("the gait-phase predictor needs a horizon below {:g} ms", shortest_period_ms));
-  }
   if (s.motion_cutoff_hz > 0 && s.motion_cutoff_hz >= 0.5 * s.sample_rate_hz) {
     Fail({source, "motion_cutoff_hz"}, "must lie below half of sample_rate_hz");
-  }
-  if (s.fpga_drop + s.fpga_truncate + s.fpga_corrupt + s.fpga_delay + s.fpga_reorder > 1) {
-    Fail({source, "fpga_drop"},
-         "fpga_drop, fpga_truncate, fpga_corrupt, fpga_delay and fpga_reorder add up to more "
-         "than 1: one draw per reply picks at most one");
   }
   CheckComponents(s, source);
 }

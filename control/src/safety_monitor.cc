@@ -85,16 +85,16 @@ bool SafetyParams::Valid(std::string* why) const {
   };
   const ClearanceGeometry& g = geometry;
   if (!(g.ring_bore_m > 0)) return fail("geometry.ring_bore_m: must be positive");
-  if (!(g.helmet_length_m > 0 && g.helmet_width_m > 0 && g.helmet_sphere_m > 0)) {
-    return fail("geometry.helmet_length_m: the helmet dimensions must be positive");
-  }
+  if (!(g.helmet_length_m > 0)) return fail("geometry.helmet_length_m: must be positive");
+  if (!(g.helmet_width_m > 0)) return fail("geometry.helmet_width_m: must be positive");
+  if (!(g.helmet_sphere_m > 0)) return fail("geometry.helmet_sphere_m: must be positive");
   const double helmet = g.helmet == HelmetShape::kEllipse
                             ? std::max(g.helmet_length_m, g.helmet_width_m)
                             : g.helmet_sphere_m;
   if (helmet >= g.ring_bore_m)
     return fail("geometry.ring_bore_m: must exceed the helmet's largest dimension");
-  if (!(clearance_margin_m >= 0 && string_separation_m >= 0))
-    return fail("clearance_margin_m: the margins must not be negative");
+  if (!(clearance_margin_m >= 0)) return fail("clearance_margin_m: must not be negative");
+  if (!(string_separation_m >= 0)) return fail("string_separation_m: must not be negative");
   if (!(string_body_angle_rad > 0 && string_body_angle_rad <= common::kPi)) {
     return fail("string_body_angle_rad: must be in (0, 180] deg");
   }

@@ -62,9 +62,12 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf(kHeader + "predictor: oracle\n"),
             "predictor: expected one of 'gait_phase', 'constant_velocity', 'none', got 'oracle'");
   EXPECT_EQ(ErrorOf(kHeader + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),
-            "ring_bore_mm: must exceed the helmet's largest dimension");
-  EXPECT_EQ(ErrorOf(kHeader + "loop_latency_ms: 600\n"),
-            "prediction_horizon_ms: the gait-phase predictor needs a horizon below 500 ms");
+            "ring_bore_mm: must exceed the helmet's largest dimension "
+            "(walk.safety.geometry.ring_bore_m)");
+  EXPECT_EQ(
+      ErrorOf(kHeader + "loop_latency_ms: 600\n"),
+      "prediction_horizon_ms: the gait-phase predictor needs a horizon below its shortest gait "
+      "period, 500 ms (walk.predictor.horizon_s)");
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
             "--set solver=fast: expected one of 'production', 'published', got 'fast'");
   EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"),

@@ -26,15 +26,16 @@ bool RingServoParams::Valid(std::string* why) const {
     *why = what;
     return false;
   };
-  if (!(latency_s >= 0)) return fail("latency must be >= 0");
-  if (!(bandwidth_hz > 0)) return fail("bandwidth must be > 0");
+  if (!(latency_s >= 0)) return fail("latency_s: must not be negative");
+  if (!(bandwidth_hz > 0)) return fail("bandwidth_hz: must be positive");
   if (!(max_speed_m_s > 0 && max_accel_m_s2 > 0))
-    return fail("speed and acceleration limits must be > 0");
+    return fail("max_speed_m_s: the speed and acceleration limits must be positive");
   if (!(max_angular_speed_rad_s > 0 && max_angular_accel_rad_s2 > 0)) {
-    return fail("angular speed and acceleration limits must be > 0");
+    return fail(
+        "max_angular_speed_rad_s: the angular speed and acceleration limits must be positive");
   }
   if (!(step_s > 0 && step_s * bandwidth_hz * kVelocityLoopRatio < 0.05)) {
-    return fail("integration step must be > 0 and well below the servo period");
+    return fail("step_s: the integration step must be positive and well below the servo period");
   }
   return true;
 }

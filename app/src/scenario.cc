@@ -181,10 +181,10 @@ const std::vector<Field>& Fields() {
          return std::filesystem::absolute(TwinRigPath(s)).lexically_normal().string();
        }},
       Choice("solver", &Scenario::solver, {"production", "published"}),
-      Number("range_mm", &Scenario::range_mm, {"grid.range_mm"}),
-      Number("step_mm", &Scenario::step_mm, {"grid.step_mm"}),
-      Number("range_deg", &Scenario::range_deg, {"grid.range_deg"}),
-      Number("step_deg", &Scenario::step_deg, {"grid.step_deg"}),
+      Number("range_mm", &Scenario::range_mm, {"grid.range_mm", "accuracy.range_mm"}),
+      Number("step_mm", &Scenario::step_mm, {"grid.step_mm", "accuracy.step_mm"}),
+      Number("range_deg", &Scenario::range_deg, {"grid.range_deg", "accuracy.range_deg"}),
+      Number("step_deg", &Scenario::step_deg, {"grid.step_deg", "accuracy.step_deg"}),
       Number("string_offset_mm", &Scenario::string_offset_mm,
              {"setup.estimator.string_offset_m", "setup.homing.string_offset_m",
               "study.string_offset_mm"}),
@@ -321,13 +321,10 @@ const std::vector<Field>& Fields() {
        },
        [](const Scenario& s) { return s.video_camera; }},
       Number("video_ghost_scale", &Scenario::video_ghost_scale, Check::kPositive),
-      Number("calibration_range_mm", &Scenario::calibration_range_mm,
-             {"calibration_grid.range_mm"}),
-      Number("calibration_step_mm", &Scenario::calibration_step_mm, {"calibration_grid.step_mm"}),
-      Number("calibration_range_deg", &Scenario::calibration_range_deg,
-             {"calibration_grid.range_deg"}),
-      Number("calibration_step_deg", &Scenario::calibration_step_deg,
-             {"calibration_grid.step_deg"}),
+      Number("calibration_range_mm", &Scenario::calibration_range_mm, {"calibration.range_mm"}),
+      Number("calibration_step_mm", &Scenario::calibration_step_mm, {"calibration.step_mm"}),
+      Number("calibration_range_deg", &Scenario::calibration_range_deg, {"calibration.range_deg"}),
+      Number("calibration_step_deg", &Scenario::calibration_step_deg, {"calibration.step_deg"}),
       Boolean("use_calibrated_offset", &Scenario::use_calibrated_offset),
       Integer("registration_readings", &Scenario::registration_readings, 1, 1000),
       Boolean("study_tracking", &Scenario::study_tracking),
@@ -346,40 +343,56 @@ const Field* FindField(const std::string& key) {
 }
 
 // What the scenario maps to, checked by the components themselves: each names the config field
-// ("part.field: what") that the key table leads back to its key.
+// ("part.field: what") that the key table leads back to its key. Only the configs of the kind
+// that runs are checked: a key the kind does not use cannot stop it.
 struct ComponentCheck {
   const char* part;
+  std::function<bool(ScenarioKind)> applies;
   std::function<bool(const Scenario&, std::string*)> valid;
 };
+
+bool IsSweep(ScenarioKind kind) {
+  return kind == ScenarioKind::kAxisSweep || kind == ScenarioKind::kOffsetSweep ||
+         kind == ScenarioKind::kIdealRigSweep;
+}
 
 const std::vector<ComponentCheck>& ComponentChecks() {
   using estimator::StartPolicy;
   static const std::vector<ComponentCheck> checks = {
-      {"setup", [](const Scenario& s,
-                   std::string* why) { return TwinSetupFor(s, StartPolicy::kWarm).Valid(why); }},
-      {"bench", [](const Scenario& s,
-                   std::string* why) { return BenchConfigFor(s, StartPolicy::kWarm).Valid(why); }},
-      {"grid",
+      {"setup",
+       [](ScenarioKind k) {
+         return k == ScenarioKind::kAxisSweep || k == ScenarioKind::kOffsetSweep;
+       },
+       [](const Scenario& s, std::string* why) {
+         return TwinSetupFor(s, StartPolicy::kWarm).Valid(why);
+       }},
+      {"grid", IsSweep,
        [](const Scenario& s, std::string* why) {
          return experiments::AxisGrid{s.range_mm, s.step_mm, s.range_deg, s.step_deg}.Valid(why);
        }},
-      {"calibration_grid",
-       [](const Scenario& s, std::string* why) {
-         return experiments::AxisGrid{s.calibration_range_mm, s.calibration_step_mm,
-                                      s.calibration_range_deg, s.calibration_step_deg}
-             .Valid(why);
-       }},
-      {"offsets",
+      {"offsets", [](ScenarioKind k) { return k == ScenarioKind::kOffsetSweep; },
        [](const Scenario& s, std::string* why) {
          return experiments::OffsetRange{s.offset_min_mm, s.offset_max_mm, s.offset_step_mm}.Valid(
              why);
        }},
-      {"study", [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
-      {"walk", [](const Scenario& s, std::string* why) { return WalkConfigFor(s).Valid(why); }},
-      {"hil",
+      {"study", IsStudy,
+       [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
+      {"walk", [](ScenarioKind k) { return k == ScenarioKind::kWalk; },
+       [](const Scenario& s, std::string* why) { return WalkConfigFor(s).Valid(why); }},
+      {"hil", [](ScenarioKind k) { return k == ScenarioKind::kHilLoopback; },
        [](const Scenario& s, std::string* why) { return HilLoopbackConfigFor(s).Valid(why); }},
   };
   return checks;
+}
+
+// Whether `path` ends in the config field `field` at a part boundary ("study.bench.setup.x"
+// holds "setup.x").
+bool Holds(const std::string& path, const std::string& field) {
+  for (std::size_t at = path.find(field); at != std::string::npos; at = path.find(field, at + 1)) {
+    const std::size_t end = at + field.size();
+    if ((at == 0 || path[at - 1] == '.') && (end == path.size() || path[end] == '.')) return true;
+  }
+  return false;
 }
 
 // The key whose config fields hold `config_field` (the longest match), or null.
@@ -388,7 +401,7 @@ const Field* KeyOf(const std::string& config_field) {
   std::size_t best_length = 0;
   for (const Field& field : Fields()) {
     for (const std::string& f : field.config_fields) {
-      if (f.size() > best_length && config_field.rfind(f, 0) == 0) {
+      if (f.size() > best_length && Holds(config_field, f)) {
         best = &field;
         best_length = f.size();
       }
@@ -397,10 +410,11 @@ const Field* KeyOf(const std::string& config_field) {
   return best;
 }
 
-void CheckComponents(const Scenario& s, const std::string& source) {
+void CheckComponents(const Scenario& s, const std::string& source,
+                     const ScenarioOverrides& overrides) {
   for (const ComponentCheck& check : ComponentChecks()) {
     std::string why;
-    if (check.valid(s, &why)) continue;
+    if (!check.applies(s.kind) || check.valid(s, &why)) continue;
     // "field: what" or "field what": the field is the leading name.
     const std::size_t end =
         why.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.");
@@ -409,17 +423,22 @@ void CheckComponents(const Scenario& s, const std::string& source) {
     what.erase(0, what.find_first_not_of(": "));
     const Field* field = KeyOf(config_field);
     if (field == nullptr) Fail({source, check.part}, why);
-    Fail({source, field->key}, what + " (" + config_field + ")");
+    const auto set = overrides.find(field->key);
+    const Origin origin = set == overrides.end()
+                              ? Origin{source, field->key}
+                              : Origin{source, field->key + "=" + set->second, true};
+    Fail(origin, what + " (" + config_field + ")");
   }
 }
 
 // The one rule across keys that no component checks: the head motion is low-passed when it is
 // resampled to the sample rate, which only its loader (app/src/walk_command.cc) sees.
-void CheckConsistent(const Scenario& s, const std::string& source) {
+void CheckConsistent(const Scenario& s, const std::string& source,
+                     const ScenarioOverrides& overrides) {
   if (s.motion_cutoff_hz > 0 && s.motion_cutoff_hz >= 0.5 * s.sample_rate_hz) {
     Fail({source, "motion_cutoff_hz"}, "must lie below half of sample_rate_hz");
   }
-  CheckComponents(s, source);
+  CheckComponents(s, source, overrides);
 }
 
 void ApplyOverrides(Scenario* scenario, const ScenarioOverrides& overrides,
@@ -490,14 +509,14 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   if (!IsSyntheticMotion(scenario) && scenario.motion.is_relative()) {
     scenario.motion = path.parent_path() / scenario.motion;
   }
-  CheckConsistent(scenario, source);
+  CheckConsistent(scenario, source, overrides);
   return scenario;
 }
 
 Scenario DefaultScenario(const ScenarioOverrides& overrides) {
   Scenario scenario;
   ApplyOverrides(&scenario, overrides, "<built-in default>");
-  CheckConsistent(scenario, "<built-in default>");
+  CheckConsistent(scenario, "<built-in default>", overrides);
   return scenario;
 }
 

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <string>
+#include <utility>
+#include <vector>
+
 #include "cli_runner.h"
 
 namespace pettwin::app {
@@ -11,6 +15,8 @@ using testing::TempDir;
 using testing::WriteText;
 
 const std::string kHeader = "format: pettwin-scenario\nversion: 1\nkind: axis_sweep\n";
+const std::string kWalk = "format: pettwin-scenario\nversion: 1\nkind: walk\n";
+const std::string kStudy = "format: pettwin-scenario\nversion: 1\nkind: paper_study\n";
 
 std::string ErrorOf(const std::string& text, const ScenarioOverrides& overrides = {}) {
   TempDir dir;
@@ -61,11 +67,11 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
       "offset_calibration, accuracy_test, paper_study, calibration)");
   EXPECT_EQ(ErrorOf(kHeader + "predictor: oracle\n"),
             "predictor: expected one of 'gait_phase', 'constant_velocity', 'none', got 'oracle'");
-  EXPECT_EQ(ErrorOf(kHeader + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),
+  EXPECT_EQ(ErrorOf(kWalk + "helmet_sphere_mm: 300\nhelmet_shape: sphere\n"),
             "ring_bore_mm: must exceed the helmet's largest dimension "
             "(walk.safety.geometry.ring_bore_m)");
   EXPECT_EQ(
-      ErrorOf(kHeader + "loop_latency_ms: 600\n"),
+      ErrorOf(kWalk + "loop_latency_ms: 600\n"),
       "prediction_horizon_ms: the gait-phase predictor needs a horizon below its shortest gait "
       "period, 500 ms (walk.predictor.horizon_s)");
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
@@ -79,16 +85,26 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
             "offset_max_mm: must not be below min_mm (offsets.max_mm)");
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
-  EXPECT_EQ(ErrorOf(kHeader + "ur3_scale_error: 0.7\n"),
-            "ur3_scale_error: must be finite and within +-0.5 (bench.ur3.scale_error)");
+  EXPECT_EQ(ErrorOf(kStudy + "ur3_scale_error: 0.7\n"),
+            "ur3_scale_error: must be finite and within +-0.5 (study.bench.ur3.scale_error)");
   EXPECT_EQ(ErrorOf(kHeader + "sample_rate_hz: 50\n"),
             "sample_rate_hz: must be at least 100 Hz (setup.sample_rate_hz)");
   EXPECT_EQ(ErrorOf(kHeader + "first_index_min_mm: 13\n"),
             "first_index_max_mm: must not be below first_index_min_m "
             "(setup.twin.encoders.first_index_max_m)");
-  EXPECT_THROW(DefaultScenario({{"ur3_scale_error", "0.7"}}), ScenarioError);
-  EXPECT_THROW(DefaultScenario({{"ur3_repeatability_mm", "-1"}}), ScenarioError);
-  EXPECT_THROW(DefaultScenario({{"ur3_tcp_offset_error_mm", "80"}}), ScenarioError);
+  for (const auto& [key, value] :
+       std::vector<std::pair<std::string, std::string>>{{"ur3_scale_error", "0.7"},
+                                                        {"ur3_repeatability_mm", "-1"},
+                                                        {"ur3_tcp_offset_error_mm", "80"}}) {
+    EXPECT_NE(ErrorOf(kStudy, {{key, value}}).find("--set " + key + "=" + value + ":"),
+              std::string::npos)
+        << key;
+    EXPECT_EQ(ErrorOf(kHeader, {{key, value}}), "") << key << ": the axis sweep has no UR3";
+  }
+  // A key the kind does not use cannot stop it: an ideal rig needs no encoder index train.
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\nkind: ideal_rig_sweep\n",
+                    {{"counts_per_mm", "6"}}),
+            "");
 }
 
 TEST(LoadScenario, ShippedScenariosAreValid) {

@@ -3,6 +3,10 @@
 # files to these configs and writes the reports. Never depends on app/ (DependencyRule.cmake).
 add_library(pettwin_experiments
   src/bench.cc
+  src/calibration_poses.cc
+  src/calibration_procedure.cc
+  src/calibration_recording.cc
+  src/calibration_scoring.cc
   src/pose_sets.cc
   src/seeds.cc
   src/twin_setup.cc

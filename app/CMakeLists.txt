@@ -7,7 +7,6 @@ add_library(pettwin_app
   src/hardware_backends.cc
   src/hil_loopback.cc
   src/gnuplot.cc
-  src/ideal_sweep.cc
   src/import_command.cc
   src/model_commands.cc
   src/output_files.cc
@@ -20,8 +19,6 @@ add_library(pettwin_app
   src/study_command.cc
   src/study_monte_carlo.cc
   src/twin_setup.cc
-  src/sweep.cc
-  src/twin_sweep.cc
   src/walk.cc
   src/walk_command.cc
 )

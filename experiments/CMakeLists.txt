@@ -3,9 +3,12 @@
 # files to these configs and writes the reports. Never depends on app/ (DependencyRule.cmake).
 add_library(pettwin_experiments
   src/bench.cc
+  src/ideal_sweep.cc
   src/pose_sets.cc
   src/seeds.cc
+  src/sweep.cc
   src/twin_setup.cc
+  src/twin_sweep.cc
 )
 add_library(pettwin::experiments ALIAS pettwin_experiments)
 target_include_directories(pettwin_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -10,6 +10,7 @@
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/experiments/sweep.h"
 #include "pettwin/sim/fpga_emulator.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/ur_emulator.h"
@@ -111,6 +112,11 @@ Scenario ResolveScenario(const RunOptions& options);
 
 // How the scenario's pictures look; throws ScenarioError for a camera on a string the rig lacks.
 sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator::RigGeometry& rig);
+
+// The scenario's axis grid (range_*, step_*), and the sweep kinds' config (axis_sweep,
+// offset_sweep, ideal_rig_sweep), the estimator warm-started.
+experiments::AxisGrid AxisGridFor(const Scenario& scenario);
+experiments::SweepConfig SweepConfigFor(const Scenario& scenario);
 
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err);
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);

@@ -3,13 +3,30 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/study.h"
-#include "pettwin/app/sweep.h"
+#include "pettwin/experiments/pose_sets.h"
+#include "pettwin/experiments/seeds.h"
+#include "pettwin/sim/rig_model.h"
 #include "src/calibration_scenario.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/twin_setup.h"
 #include "src/walk_command.h"
 
 namespace pettwin::app {
+namespace {
+
+// The twin's MJCF for the scenario: the drawing, or the rig as built with the seed's deviations.
+std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig, bool as_built) {
+  const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
+  const int n = drawing.string_count();
+  const sim::TwinConfig twin = TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin;
+  return sim::RigMjcf(drawing, twin.channel,
+                      as_built ? sim::DrawAsBuilt(twin.tolerances, n,
+                                                  experiments::TwinSeedsFor(scenario.seed).as_built)
+                               : sim::AsBuiltDeviations::None(n));
+}
+
+}  // namespace
 
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&) {
   const Scenario scenario = ResolveScenario(options);
@@ -23,7 +40,7 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&)
       : IsStudy(scenario.kind) ? fmt::format("{} robot poses", StudyReadingCount(scenario))
       : scenario.kind == ScenarioKind::kCalibration
           ? fmt::format("{} poses", CalibrationStepCount(scenario))
-          : fmt::format("{} steps", StepCount(scenario));
+          : fmt::format("{} steps", experiments::AxisPoses(AxisGridFor(scenario)).size());
   fmt::print(out, "{}: valid {} scenario '{}', {}, rig '{}' with {} strings\n",
              options.scenario ? options.scenario->string() : "<built-in default>",
              ToString(scenario.kind), scenario.name, what, rig.name, rig.string_count());

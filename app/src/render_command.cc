@@ -5,10 +5,11 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/study.h"
-#include "pettwin/app/sweep.h"
+#include "pettwin/experiments/sweep.h"
 #include "pettwin/sim/image.h"
 #include "src/commands.h"
 #include "src/output_files.h"
+#include "src/twin_setup.h"
 
 namespace pettwin::app {
 namespace {
@@ -51,11 +52,9 @@ int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream&
   double shown_s = 0;
   double last_s = 0;
   const InterruptGuard interrupts;
-  SweepCallbacks callbacks;
-  callbacks.on_step = [](const StepResult&) {};
-  callbacks.on_sample = [](const TwinSample&) {};
-  callbacks.on_progress = [](int, int) {};
-  callbacks.stop_requested = [&] { return !png.empty() || InterruptGuard::requested(); };
+  experiments::RunControl control;
+  control.stop_requested = [&] { return !png.empty() || InterruptGuard::requested(); };
+  experiments::SweepCallbacks callbacks;
   callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& twin,
                                 const sim::RenderOverlay& overlay) {
     last_s = t_s;
@@ -65,7 +64,8 @@ int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream&
     shown_s = t_s;
   };
   try {
-    RunTwinSweep(scenario, rig, callbacks);
+    experiments::RunTwinSweep(SweepConfigFor(scenario), TwinDrawing(scenario, rig), rig, control,
+                              callbacks);
   } catch (const std::exception& e) {
     fmt::print(err, "pettwin render: failed: {}; no picture written\n", e.what());
     return kExitFailed;

@@ -8,7 +8,9 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/app/study.h"
 #include "pettwin/app/sweep.h"
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/experiments/sweep.h"
 #include "pettwin/sim/encoder_model.h"
 #include "pettwin/sim/video_recorder.h"
 #include "src/calibration_scenario.h"
@@ -17,36 +19,35 @@
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/study_command.h"
+#include "src/twin_setup.h"
 #include "src/walk_command.h"
 
 namespace pettwin::app {
 namespace {
 
-constexpr double kRadToDeg = 180.0 / 3.14159265358979323846;
-
-nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& result,
+nlohmann::ordered_json Summary(const Scenario& scenario, const experiments::SweepResult& result,
                                double wall_time_s, const sim::VideoRecorder* video) {
   nlohmann::ordered_json per_axis;
   for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
     per_axis[std::string(estimator::ToString(estimator::kAllAxes[a]))] = {
-        {"rms_mm", result.translation_error_m[a].rms() * 1e3},
-        {"max_mm", result.translation_error_m[a].max() * 1e3}};
+        {"rms_mm", common::MToMm(result.translation_error_m[a].rms())},
+        {"max_mm", common::MToMm(result.translation_error_m[a].max())}};
   }
   nlohmann::ordered_json summary = {
-      {"scenario", scenario.name}, {"kind", ToString(scenario.kind)},
-      {"seed", scenario.seed},     {"status", result.interrupted ? "interrupted" : "complete"},
-      {"unsolved", result.fk.failures},
-      {"solver", scenario.solver}, {"samples", result.samples},
-      {"steps", result.steps},     {"wall_time_s", wall_time_s},
-      {"fk", FkJson(result.fk)},   {"per_axis", per_axis},
+      {"scenario", scenario.name},      {"kind", ToString(scenario.kind)},
+      {"seed", scenario.seed},          {"status", result.interrupted ? "interrupted" : "complete"},
+      {"unsolved", result.fk.failures}, {"solver", scenario.solver},
+      {"samples", result.samples},      {"steps", result.steps},
+      {"wall_time_s", wall_time_s},     {"fk", FkJson(result.fk)},
+      {"per_axis", per_axis},
   };
   if (scenario.kind != ScenarioKind::kIdealRigSweep) {
     nlohmann::ordered_json relative;
     for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
       relative[std::string(estimator::ToString(estimator::kAllAxes[a]))] = {
-          {"rms_mm", result.relative_translation_error_m[a].rms() * 1e3},
-          {"max_mm", result.relative_translation_error_m[a].max() * 1e3},
-          {"rotation_rms_deg", result.relative_rotation_error_rad[a].rms() * kRadToDeg}};
+          {"rms_mm", common::MToMm(result.relative_translation_error_m[a].rms())},
+          {"max_mm", common::MToMm(result.relative_translation_error_m[a].max())},
+          {"rotation_rms_deg", common::RadToDeg(result.relative_rotation_error_rad[a].rms())}};
     }
     summary["motion_error"] = {{"reference", "first_sample"}, {"per_axis", relative}};
     summary["string_offset_mm"] = scenario.string_offset_mm;
@@ -69,7 +70,8 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const SweepResult& resu
   return summary;
 }
 
-void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult& result) {
+void PrintTables(std::ostream& out, const Scenario& scenario,
+                 const experiments::SweepResult& result) {
   fmt::print(out, "{} '{}': +-{} mm in {} mm steps, +-{} deg in {} deg steps, {} solver",
              ToString(scenario.kind), scenario.name, scenario.range_mm, scenario.step_mm,
              scenario.range_deg, scenario.step_deg, scenario.solver);
@@ -83,11 +85,12 @@ void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult&
   for (std::size_t a = 0; a < estimator::kAllAxes.size(); ++a) {
     fmt::print(out, "{:<6} {:>6} {:>14.4f} {:>14.4f} {:>16.4f}{}\n",
                estimator::ToString(estimator::kAllAxes[a]), result.translation_error_m[a].count(),
-               result.translation_error_m[a].rms() * 1e3, result.translation_error_m[a].max() * 1e3,
-               result.rotation_error_rad[a].rms() * kRadToDeg,
+               common::MToMm(result.translation_error_m[a].rms()),
+               common::MToMm(result.translation_error_m[a].max()),
+               common::RadToDeg(result.rotation_error_rad[a].rms()),
                twin ? fmt::format(" {:>17.4f} {:>17.4f}",
-                                  result.relative_translation_error_m[a].rms() * 1e3,
-                                  result.relative_translation_error_m[a].max() * 1e3)
+                                  common::MToMm(result.relative_translation_error_m[a].rms()),
+                                  common::MToMm(result.relative_translation_error_m[a].max()))
                     : "");
   }
   if (twin) {
@@ -104,6 +107,104 @@ void PrintTables(std::ostream& out, const Scenario& scenario, const SweepResult&
                  o.failures, o.offset_mm == result.best_offset_mm ? "  <- best" : "");
     }
   }
+}
+
+std::string StepLine(const experiments::StepResult& s) {
+  return fmt::format("{},{},{},{},{:.6f},{:.6f},{},{},{:.3e},{:.4f}",
+                     estimator::ToString(s.pose.axis), s.pose.displacement,
+                     PoseColumns(s.pose.X_ring_helmet), PoseColumns(s.X_ring_helmet_est),
+                     common::MToMm(s.error.dP_norm_m), common::RadToDeg(s.error.rotation_rad),
+                     estimator::ToString(s.fk.status), s.fk.iterations,
+                     common::MToMm(s.fk.residual_m), s.fk.condition_number);
+}
+
+std::string SampleLine(const experiments::TwinSample& s) {
+  std::string counts;
+  for (int i = 0; i < s.counts_by_string.size(); ++i) {
+    counts += fmt::format(",{}", s.counts_by_string[i]);
+  }
+  return fmt::format("{:.6f},{},{}{},{},{},{}", s.time_s, s.step, s.delivered ? 1 : 0, counts,
+                     PoseColumns(s.X_ring_helmet_true), PoseColumns(s.X_ring_helmet_est),
+                     s.delivered ? estimator::ToString(s.fk.status) : "dropped");
+}
+
+// After the sweep: the video finished, summary.json, the tables on `out`, the exit code.
+int ReportSweep(const Scenario& scenario, const experiments::SweepResult& result,
+                double wall_time_s, const std::filesystem::path& dir,
+                std::optional<sim::VideoRecorder>& video, bool strict, std::ostream& out,
+                std::ostream& err) {
+  // Interrupted or not, the video so far becomes a complete MP4.
+  const bool no_frames = video && !video->Finish();
+  if (no_frames) video.reset();
+  WriteFileAtomically(
+      dir / "summary.json",
+      Summary(scenario, result, wall_time_s, video ? &*video : nullptr).dump(2) + "\n");
+  PrintTables(out, scenario, result);
+  if (video) ReportVideo(err, scenario, *video, result.interrupted);
+  if (no_frames) fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
+  if (result.interrupted) {
+    fmt::print(err,
+               "pettwin run: interrupted by signal {} after {} steps; {} holds complete "
+               "logs up to there\n",
+               InterruptGuard::signal_number(), result.steps, dir.string());
+    return kExitInterrupted;
+  }
+  fmt::print(err, "pettwin run: {} steps, {} samples in {:.3f} s; results in {}\n", result.steps,
+             result.samples, wall_time_s, dir.string());
+  return CompletedExit(result.fk, strict, err);
+}
+
+// The sweep kinds into `dir` (which holds scenario.resolved.yaml already): steps.csv, for the
+// twin kinds samples.csv and the video when there is one, then the report.
+int RunSweepScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
+                     const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
+                     bool strict, std::ostream& out, std::ostream& err) {
+  const bool twin = scenario.kind != ScenarioKind::kIdealRigSweep;
+  CsvLog steps(dir / "steps.csv",
+               "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +
+                   ",dP_mm,rotation_error_deg,fk_status,fk_iterations,fk_residual_mm,"
+                   "condition_number");
+  std::string counts_header;
+  for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
+  std::optional<CsvLog> samples;
+  if (twin) {
+    samples.emplace(dir / "samples.csv", "time_s,step,delivered" + counts_header + "," +
+                                             PoseHeader("true") + "," + PoseHeader("est") +
+                                             ",fk_status");
+  }
+
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  experiments::RunControl control;
+  control.on_progress = [&](double done, double total) {
+    progress.Update(
+        done, total, "steps",
+        video ? fmt::format(", video {} frames ({:.1f} s)", video->frames(), video->duration_s())
+              : "");
+  };
+  control.stop_requested = [] { return InterruptGuard::requested(); };
+  experiments::SweepCallbacks callbacks;
+  callbacks.on_step = [&](const experiments::StepResult& s) { steps.Line(StepLine(s)); };
+  if (twin) {
+    callbacks.on_sample = [&](const experiments::TwinSample& s) { samples->Line(SampleLine(s)); };
+  }
+  if (video) {
+    callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& rig_twin,
+                                  const sim::RenderOverlay& overlay) {
+      video->Offer(t_s, rig_twin, overlay);
+    };
+  }
+
+  experiments::SweepResult result;
+  try {
+    const experiments::SweepConfig config = SweepConfigFor(scenario);
+    result = twin ? experiments::RunTwinSweep(config, TwinDrawing(scenario, rig), rig, control,
+                                              callbacks)
+                  : experiments::RunIdealSweep(config, rig, control, callbacks);
+  } catch (const std::exception& e) {
+    return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
+  }
+  return ReportSweep(scenario, result, progress.elapsed_s(), dir, video, strict, out, err);
 }
 
 ScenarioOverrides ParseOverrides(const std::vector<std::string>& set) {
@@ -140,6 +241,27 @@ void ApplyVideoFlags(const VideoFlags& flags, Scenario* scenario) {
 }
 
 }  // namespace
+
+experiments::AxisGrid AxisGridFor(const Scenario& scenario) {
+  return {scenario.range_mm, scenario.step_mm, scenario.range_deg, scenario.step_deg};
+}
+
+std::vector<SweepPose> SweepPoses(const Scenario& scenario) {
+  return experiments::AxisPoses(AxisGridFor(scenario));
+}
+
+experiments::SweepConfig SweepConfigFor(const Scenario& scenario) {
+  experiments::SweepConfig config;
+  config.setup = TwinSetupFor(scenario, estimator::StartPolicy::kWarm);
+  config.grid = AxisGridFor(scenario);
+  config.step_duration_s = scenario.step_duration_s;
+  if (scenario.kind == ScenarioKind::kOffsetSweep) {
+    config.offsets = experiments::OffsetRange{scenario.offset_min_mm, scenario.offset_max_mm,
+                                              scenario.offset_step_mm};
+  }
+  config.caption = fmt::format("{} '{}'", ToString(scenario.kind), scenario.name);
+  return config;
+}
 
 Scenario ResolveScenario(const RunOptions& options) {
   const ScenarioOverrides overrides = ParseOverrides(options.set);
@@ -230,81 +352,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     }
   }
 
-  CsvLog steps(dir / "steps.csv",
-               "axis,displacement," + PoseHeader("true") + "," + PoseHeader("est") +
-                   ",dP_mm,rotation_error_deg,fk_status,fk_iterations,fk_residual_mm,"
-                   "condition_number");
-  std::string counts_header;
-  for (const auto& s : rig.strings) counts_header += fmt::format(",counts_{}", s.id);
-  std::optional<CsvLog> samples;
-  if (scenario.kind != ScenarioKind::kIdealRigSweep) {
-    samples.emplace(dir / "samples.csv", "time_s,step,delivered" + counts_header + "," +
-                                             PoseHeader("true") + "," + PoseHeader("est") +
-                                             ",fk_status");
-  }
-
-  Progress progress(err);
-  const InterruptGuard interrupts;
-  SweepCallbacks callbacks;
-  callbacks.on_step = [&](const StepResult& s) {
-    steps.Line(fmt::format(
-        "{},{},{},{},{:.6f},{:.6f},{},{},{:.3e},{:.4f}", estimator::ToString(s.pose.axis),
-        s.pose.displacement, PoseColumns(s.pose.X_ring_helmet), PoseColumns(s.X_ring_helmet_est),
-        s.error.dP_norm_m * 1e3, s.error.rotation_rad * kRadToDeg, estimator::ToString(s.fk.status),
-        s.fk.iterations, s.fk.residual_m * 1e3, s.fk.condition_number));
-  };
-  callbacks.on_sample = [&](const TwinSample& s) {
-    std::string counts;
-    for (int i = 0; i < s.counts_by_string.size(); ++i) {
-      counts += fmt::format(",{}", s.counts_by_string[i]);
-    }
-    samples->Line(fmt::format("{:.6f},{},{}{},{},{},{}", s.time_s, s.step, s.delivered ? 1 : 0,
-                              counts, PoseColumns(s.X_ring_helmet_true),
-                              PoseColumns(s.X_ring_helmet_est),
-                              s.delivered ? estimator::ToString(s.fk.status) : "dropped"));
-  };
-  callbacks.on_progress = [&](int done, int total) {
-    progress.Update(
-        done, total, "steps",
-        video ? fmt::format(", video {} frames ({:.1f} s)", video->frames(), video->duration_s())
-              : "");
-  };
-  callbacks.stop_requested = [] { return InterruptGuard::requested(); };
-  if (video) {
-    callbacks.on_twin_state = [&](double t_s, const sim::RigTwin& twin,
-                                  const sim::RenderOverlay& overlay) {
-      video->Offer(t_s, twin, overlay);
-    };
-  }
-
-  SweepResult result;
-  try {
-    result = scenario.kind == ScenarioKind::kIdealRigSweep ? RunIdealSweep(scenario, rig, callbacks)
-                                                           : RunTwinSweep(scenario, rig, callbacks);
-  } catch (const std::exception& e) {
-    return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
-  }
-
-  // Interrupted or not, the video so far becomes a complete MP4.
-  const bool no_frames = video && !video->Finish();
-  if (no_frames) video.reset();
-  const double wall_time_s = progress.elapsed_s();
-  WriteFileAtomically(
-      dir / "summary.json",
-      Summary(scenario, result, wall_time_s, video ? &*video : nullptr).dump(2) + "\n");
-  PrintTables(out, scenario, result);
-  if (video) ReportVideo(err, scenario, *video, result.interrupted);
-  if (no_frames) fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
-  if (result.interrupted) {
-    fmt::print(err,
-               "pettwin run: interrupted by signal {} after {} steps; {} holds complete "
-               "logs up to there\n",
-               InterruptGuard::signal_number(), result.steps, dir.string());
-    return kExitInterrupted;
-  }
-  fmt::print(err, "pettwin run: {} steps, {} samples in {:.3f} s; results in {}\n", result.steps,
-             result.samples, wall_time_s, dir.string());
-  return CompletedExit(result.fk, options.strict, err);
+  return RunSweepScenario(scenario, rig, dir, video, options.strict, out, err);
 }
 
 }  // namespace pettwin::app

@@ -64,6 +64,7 @@ set_tests_properties(DependencyRule.NoForbiddenInclude PROPERTIES LABELS unit)
 pettwin_add_test(experiments_tests unit
   SOURCES
     experiments/bench_test.cc
+    experiments/sweep_test.cc
     experiments/twin_setup_test.cc
   LIBS pettwin::experiments pettwin_test_support)
 

@@ -113,10 +113,11 @@ Scenario ResolveScenario(const RunOptions& options);
 // How the scenario's pictures look; throws ScenarioError for a camera on a string the rig lacks.
 sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator::RigGeometry& rig);
 
-// The scenario's axis grid (range_*, step_*), and the sweep kinds' config (axis_sweep,
-// offset_sweep, ideal_rig_sweep), the estimator warm-started.
+// The scenario's axis grid (range_*, step_*), and the sweep kinds' configs (axis_sweep and
+// offset_sweep; ideal_rig_sweep), the estimator warm-started.
 experiments::AxisGrid AxisGridFor(const Scenario& scenario);
 experiments::SweepConfig SweepConfigFor(const Scenario& scenario);
+experiments::IdealSweepConfig IdealSweepConfigFor(const Scenario& scenario);
 
 int SolveCommand(const SolveOptions& options, std::ostream& out, std::ostream& err);
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);

@@ -197,10 +197,10 @@ int RunSweepScenario(const Scenario& scenario, const estimator::RigGeometry& rig
 
   experiments::SweepResult result;
   try {
-    const experiments::SweepConfig config = SweepConfigFor(scenario);
-    result = twin ? experiments::RunTwinSweep(config, TwinDrawing(scenario, rig), rig, control,
-                                              callbacks)
-                  : experiments::RunIdealSweep(config, rig, control, callbacks);
+    result =
+        twin ? experiments::RunTwinSweep(SweepConfigFor(scenario), TwinDrawing(scenario, rig), rig,
+                                         control, callbacks)
+             : experiments::RunIdealSweep(IdealSweepConfigFor(scenario), rig, control, callbacks);
   } catch (const std::exception& e) {
     return ReportFailure(scenario, dir, e.what(), err, video ? ", no video" : "");
   }
@@ -260,6 +260,15 @@ experiments::SweepConfig SweepConfigFor(const Scenario& scenario) {
                                               scenario.offset_step_mm};
   }
   config.caption = fmt::format("{} '{}'", ToString(scenario.kind), scenario.name);
+  return config;
+}
+
+experiments::IdealSweepConfig IdealSweepConfigFor(const Scenario& scenario) {
+  experiments::IdealSweepConfig config;
+  config.estimator = TwinSetupFor(scenario, estimator::StartPolicy::kWarm).estimator;
+  config.grid = AxisGridFor(scenario);
+  config.counts_per_m = scenario.counts_per_mm * common::kMmPerM;
+  config.seed = scenario.seed;
   return config;
 }
 

@@ -41,15 +41,14 @@ void CountsAt(const estimator::RigGeometry& rig, const estimator::ChannelConvers
 
 }  // namespace
 
-SweepResult RunIdealSweep(const SweepConfig& config, const estimator::RigGeometry& rig,
+SweepResult RunIdealSweep(const IdealSweepConfig& config, const estimator::RigGeometry& rig,
                           const RunControl& control, const SweepCallbacks& callbacks) {
   std::string why;
   if (!config.Valid(&why)) throw std::invalid_argument("ideal sweep: " + why);
-  const estimator::ChannelConversions conversions =
-      ExactlyHomed(config.setup.twin.encoders.counts_per_m, config.setup.seed);
+  const estimator::ChannelConversions conversions = ExactlyHomed(config.counts_per_m, config.seed);
 
   // The counts are the exact lengths less the rig's own offsets: no constant string offset.
-  estimator::PoseEstimatorConfig estimator_config = config.setup.estimator;
+  estimator::PoseEstimatorConfig estimator_config = config.estimator;
   estimator_config.string_offset_m = 0;
   estimator::PoseEstimator estimator(rig, conversions, estimator_config);
   const std::vector<SweepPose> poses = AxisPoses(config.grid);

@@ -25,6 +25,17 @@ bool SweepConfig::Valid(std::string* why) const {
   return true;
 }
 
+bool IdealSweepConfig::Valid(std::string* why) const {
+  std::string part_why;
+  if (!Prefixed("estimator", estimator.Valid(&part_why), part_why, why)) return false;
+  if (!Prefixed("grid", grid.Valid(&part_why), part_why, why)) return false;
+  if (!(std::isfinite(counts_per_m) && counts_per_m > 0)) {
+    if (why != nullptr) *why = "counts_per_m: must be positive";
+    return false;
+  }
+  return true;
+}
+
 void SweepResult::AddStep(const StepResult& step) {
   ++steps;
   if (!step.fk.converged()) return;

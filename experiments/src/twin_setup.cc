@@ -97,8 +97,8 @@ estimator::ChannelConversions Home(const control::HomingConfig& config,
   ReadDelivered(bus, dt, time_s, &frame);
   const std::string implausible = homing.CheckPlausible(frame);
   if (!implausible.empty()) throw std::runtime_error("index homing failed: " + implausible);
-  *report =
-      fmt::format("index: every string retracted to {:.0f} mm and back", common::MToMm(kHomingRetractM));
+  *report = fmt::format("index: every string retracted to {:.0f} mm and back",
+                        common::MToMm(kHomingRetractM));
   return homing.conversions();
 }
 

@@ -28,8 +28,10 @@ enum class Kind { kIdeal, kTwin };
 SweepResult RunSweep(Kind kind, const SweepConfig& config, const RunControl& control,
                      const SweepCallbacks& callbacks = {}) {
   const estimator::RigGeometry rig = testing::NominalRig();
-  return kind == Kind::kIdeal ? RunIdealSweep(config, rig, control, callbacks)
-                              : RunTwinSweep(config, rig, rig, control, callbacks);
+  if (kind == Kind::kTwin) return RunTwinSweep(config, rig, rig, control, callbacks);
+  const IdealSweepConfig ideal{config.setup.estimator, config.grid,
+                               config.setup.twin.encoders.counts_per_m, config.setup.seed};
+  return RunIdealSweep(ideal, rig, control, callbacks);
 }
 
 class SweepTest : public ::testing::TestWithParam<Kind> {};
@@ -166,15 +168,14 @@ struct InvalidCase {
 
 class InvalidSweepTest : public ::testing::TestWithParam<InvalidCase> {};
 
-// Each part's reason comes with the part's name; neither run starts with an invalid config.
-TEST_P(InvalidSweepTest, SaysWhatIsWrongAndNeitherRunStarts) {
+// Each part's reason comes with the part's name; the run does not start.
+TEST_P(InvalidSweepTest, SaysWhatIsWrongAndDoesNotStart) {
   SweepConfig config = SmallSweep();
   std::string why;
   EXPECT_TRUE(config.Valid(&why)) << why;
   GetParam().spoil(&config);
   EXPECT_FALSE(config.Valid(&why));
   EXPECT_EQ(why.rfind(GetParam().why, 0), 0u) << why;
-  EXPECT_THROW(RunSweep(Kind::kIdeal, config, {}), std::invalid_argument);
   EXPECT_THROW(RunSweep(Kind::kTwin, config, {}), std::invalid_argument);
 }
 
@@ -194,6 +195,24 @@ INSTANTIATE_TEST_SUITE_P(
         InvalidCase{"SampleRate", [](SweepConfig* c) { c->setup.sample_rate_hz = 50; },
                     "setup.sample_rate_hz: "}),
     [](const auto& param_info) { return std::string(param_info.param.name); });
+
+// The ideal sweep checks what it uses: the grid, the estimator and the resolution, not the twin.
+TEST(IdealSweep, ChecksItsGridAndResolutionOnly) {
+  IdealSweepConfig config;
+  config.grid = {2, 2, 2, 2};
+  config.counts_per_m = 6'000;  // too coarse for the twin's index train, not for the ideal rig
+  std::string why;
+  EXPECT_TRUE(config.Valid(&why)) << why;
+  EXPECT_EQ(RunIdealSweep(config, testing::NominalRig(), {}).steps, 18);
+  config.counts_per_m = 0;
+  EXPECT_FALSE(config.Valid(&why));
+  EXPECT_EQ(why.rfind("counts_per_m: ", 0), 0u) << why;
+  config.counts_per_m = 6'000;
+  config.grid.step_mm = 0;
+  EXPECT_FALSE(config.Valid(&why));
+  EXPECT_EQ(why.rfind("grid.step_mm: ", 0), 0u) << why;
+  EXPECT_THROW(RunIdealSweep(config, testing::NominalRig(), {}), std::invalid_argument);
+}
 
 }  // namespace
 }  // namespace pettwin::experiments

@@ -9,6 +9,7 @@
 
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose_error.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/pose_sets.h"
 #include "pettwin/experiments/run_control.h"
@@ -18,17 +19,27 @@
 
 namespace pettwin::experiments {
 
-// The published accuracy test, one axis at a time (kinds axis_sweep, offset_sweep and
-// ideal_rig_sweep).
+// The published accuracy test, one axis at a time, on the twin (kinds axis_sweep and
+// offset_sweep).
 struct SweepConfig {
-  TwinSetup setup;  // the ideal sweep uses its estimator, seed and encoder resolution only
+  TwinSetup setup;
   AxisGrid grid;
-  double step_duration_s = 0.2;  // twin sweeps: the move takes the first half, the hold the second
+  double step_duration_s = 0.2;  // the move takes the first half, the hold the second
   // Set: an offset sweep, the step frames solved again with each of these string offsets.
   std::optional<OffsetRange> offsets;
   std::string caption;  // what each video caption opens with: the kind and the run's name
 
   // False, with "part.field: what" in *why, for a sweep that cannot run.
+  bool Valid(std::string* why) const;
+};
+
+// The same grid on the ideal rig (kind ideal_rig_sweep): no twin, only the estimator.
+struct IdealSweepConfig {
+  estimator::PoseEstimatorConfig estimator;  // its string offset is not used: the rig has none
+  AxisGrid grid;
+  double counts_per_m = 60'000;  // the encoders' resolution
+  std::uint64_t seed = 1;        // draws each channel's counter phase
+
   bool Valid(std::string* why) const;
 };
 
@@ -86,7 +97,7 @@ struct SweepCallbacks {
 // kind ideal_rig_sweep: exact lengths of `rig`, quantized to whole counts with a seeded counter
 // phase per channel, converted back by the estimator's homed channel conversions. Progress
 // counts steps. Throws std::invalid_argument for an invalid config.
-SweepResult RunIdealSweep(const SweepConfig& config, const estimator::RigGeometry& rig,
+SweepResult RunIdealSweep(const IdealSweepConfig& config, const estimator::RigGeometry& rig,
                           const RunControl& control, const SweepCallbacks& callbacks = {});
 
 // kinds axis_sweep and offset_sweep: the MuJoCo twin built from `drawing` with guide channels

@@ -8,11 +8,14 @@ add_library(pettwin_experiments
   src/calibration_recording.cc
   src/calibration_scoring.cc
   src/hil_loopback.cc
+  src/ideal_sweep.cc
   src/pose_sets.cc
   src/seeds.cc
   src/study.cc
   src/study_monte_carlo.cc
+  src/sweep.cc
   src/twin_setup.cc
+  src/twin_sweep.cc
   src/walk.cc
   src/walk_backends.cc
 )

@@ -67,6 +67,7 @@ pettwin_add_test(experiments_tests unit
     experiments/bench_test.cc
     experiments/calibration_procedure_test.cc
     experiments/study_test.cc
+    experiments/sweep_test.cc
     experiments/twin_setup_test.cc
     experiments/walk_test.cc
   LIBS pettwin::experiments pettwin_test_support)

@@ -61,18 +61,18 @@ void CsvLog::Line(const std::string& line) {
   out_.flush();
 }
 
-nlohmann::ordered_json FkJson(const SolveStats& fk) {
+nlohmann::ordered_json FkJson(const experiments::SolveStats& fk) {
   return {{"iterations_mean", fk.iterations_mean()},
           {"iterations_max", fk.iterations_max},
           {"failures", fk.failures}};
 }
 
-void PrintSolves(std::ostream& out, const SolveStats& fk) {
+void PrintSolves(std::ostream& out, const experiments::SolveStats& fk) {
   fmt::print(out, "FK: {} solves, {:.2f} iterations mean, {} max, {} failures\n", fk.solves,
              fk.iterations_mean(), fk.iterations_max, fk.failures);
 }
 
-int CompletedExit(const SolveStats& fk, bool strict, std::ostream& err) {
+int CompletedExit(const experiments::SolveStats& fk, bool strict, std::ostream& err) {
   if (fk.failures == 0) return kExitOk;
   fmt::print(err,
              "pettwin run: completed, with {} of {} solves unsolved (summary.json: unsolved){}\n",

@@ -9,7 +9,7 @@
 #include <nlohmann/json.hpp>
 
 #include "pettwin/app/scenario.h"
-#include "pettwin/app/sweep.h"
+#include "pettwin/experiments/pose_sets.h"
 #include "pettwin/sim/video_recorder.h"
 
 namespace pettwin::app {
@@ -45,12 +45,12 @@ class CsvLog {
   std::ofstream out_;
 };
 
-nlohmann::ordered_json FkJson(const SolveStats& fk);
-void PrintSolves(std::ostream& out, const SolveStats& fk);
+nlohmann::ordered_json FkJson(const experiments::SolveStats& fk);
+void PrintSolves(std::ostream& out, const experiments::SolveStats& fk);
 
 // The exit code of a run that completed: a solve that did not converge is said on `err` (and in
 // summary.json's `unsolved`) and exits 0, or kExitNotConverged with --strict.
-int CompletedExit(const SolveStats& fk, bool strict, std::ostream& err);
+int CompletedExit(const experiments::SolveStats& fk, bool strict, std::ostream& err);
 
 // summary.json's `video` entry, and the line that reports the MP4 on stderr.
 nlohmann::ordered_json VideoJson(const Scenario& scenario, const sim::VideoRecorder& video);

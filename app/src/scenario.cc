@@ -13,6 +13,8 @@
 #include "pettwin/experiments/pose_sets.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
+#include "src/calibration_scenario.h"
+#include "src/commands.h"
 #include "src/hil_loopback.h"
 #include "src/parse_number.h"
 #include "src/study_command.h"
@@ -115,16 +117,17 @@ Field Choice(std::string key, std::string Scenario::*member, std::vector<std::st
           [member](const Scenario& s) { return s.*member; }};
 }
 
-Field Count(std::string key, int Scenario::*member, int min, int max) {
+// A count whose limits the component holds (the field of the same name): only its form here.
+Field Count(std::string key, int Scenario::*member) {
   return {key,
-          [member, min, max](Scenario& s, const std::string& text, const Origin& o) {
-            const bool digits = std::regex_match(text, std::regex("[0-9]{1,6}"));
-            if (!digits || std::stoi(text) < min || std::stoi(text) > max) {
-              Fail(o, fmt::format("expected a count from {} to {}, got '{}'", min, max, text));
+          [member](Scenario& s, const std::string& text, const Origin& o) {
+            if (!std::regex_match(text, std::regex("[0-9]{1,6}"))) {
+              Fail(o, "expected a count, got '" + text + "'");
             }
             s.*member = std::stoi(text);
           },
-          [member](const Scenario& s) { return std::to_string(s.*member); }};
+          [member](const Scenario& s) { return std::to_string(s.*member); },
+          {key}};
 }
 
 const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
@@ -181,25 +184,22 @@ const std::vector<Field>& Fields() {
          return std::filesystem::absolute(TwinRigPath(s)).lexically_normal().string();
        }},
       Choice("solver", &Scenario::solver, {"production", "published"}),
-      Number("range_mm", &Scenario::range_mm, {"grid.range_mm", "accuracy.range_mm"}),
+      Number("range_mm", &Scenario::range_mm, {"grid.range_mm", "accuracy.range_mm", "range.range_mm"}),
       Number("step_mm", &Scenario::step_mm, {"grid.step_mm", "accuracy.step_mm"}),
-      Number("range_deg", &Scenario::range_deg, {"grid.range_deg", "accuracy.range_deg"}),
+      Number("range_deg", &Scenario::range_deg, {"grid.range_deg", "accuracy.range_deg", "range.range_deg"}),
       Number("step_deg", &Scenario::step_deg, {"grid.step_deg", "accuracy.step_deg"}),
-      Number("string_offset_mm", &Scenario::string_offset_mm,
-             {"setup.estimator.string_offset_m", "setup.homing.string_offset_m",
-              "study.string_offset_mm"}),
+      Number("string_offset_mm", &Scenario::string_offset_mm, {"string_offset_m", "string_offset_mm"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),
       Number("offset_step_mm", &Scenario::offset_step_mm, {"offsets.step_mm"}),
       Number("sample_rate_hz", &Scenario::sample_rate_hz, {"setup.sample_rate_hz"}),
-      Number("step_duration_s", &Scenario::step_duration_s, {"bench.step_duration_s"}),
+      Number("step_duration_s", &Scenario::step_duration_s, {"step_duration_s"}),
       Number("timestamp_jitter_us", &Scenario::timestamp_jitter_us,
              {"setup.twin.sampling.timestamp_jitter_s"}),
       Number("drop_probability", &Scenario::drop_probability,
              {"setup.twin.sampling.drop_probability"}),
-      Number("counts_per_mm", &Scenario::counts_per_mm,
-             {"setup.twin.encoders.counts_per_m", "setup.homing.counts_per_m"}),
+      Number("counts_per_mm", &Scenario::counts_per_mm, {"counts_per_m"}),
       Number("first_index_min_mm", &Scenario::first_index_min_mm,
              {"setup.twin.encoders.first_index_min_m"}),
       Number("first_index_max_mm", &Scenario::first_index_max_mm,
@@ -244,11 +244,11 @@ const std::vector<Field>& Fields() {
              {"bench.ur3.tcp_offset_error_m"}),
       Number("ur3_repeatability_mm", &Scenario::ur3_repeatability_mm,
              {"bench.ur3.repeatability_m"}),
-      Count("calibration_poses", &Scenario::calibration_poses, 8, 2000),
-      Count("calibration_candidates", &Scenario::calibration_candidates, 8, 20000),
-      Count("holdout_poses", &Scenario::holdout_poses, 1, 2000),
+      Count("calibration_poses", &Scenario::calibration_poses),
+      Count("calibration_candidates", &Scenario::calibration_candidates),
+      Count("holdout_poses", &Scenario::holdout_poses),
       Choice("calibration_loss", &Scenario::calibration_loss, {"none", "huber", "cauchy"}),
-      Number("calibration_loss_scale_mm", &Scenario::calibration_loss_scale_mm, Check::kPositive),
+      Number("calibration_loss_scale_mm", &Scenario::calibration_loss_scale_mm, {"loss_scale_m"}),
       {"motion", [](Scenario& s, const std::string& v, const Origin&) { s.motion = v; },
        [](const Scenario& s) {
          return IsSyntheticMotion(s)
@@ -351,36 +351,24 @@ struct ComponentCheck {
   std::function<bool(const Scenario&, std::string*)> valid;
 };
 
-bool IsSweep(ScenarioKind kind) {
-  return kind == ScenarioKind::kAxisSweep || kind == ScenarioKind::kOffsetSweep ||
-         kind == ScenarioKind::kIdealRigSweep;
-}
-
 const std::vector<ComponentCheck>& ComponentChecks() {
   using estimator::StartPolicy;
   static const std::vector<ComponentCheck> checks = {
-      {"setup",
-       [](ScenarioKind k) {
-         return k == ScenarioKind::kAxisSweep || k == ScenarioKind::kOffsetSweep;
-       },
-       [](const Scenario& s, std::string* why) {
-         return TwinSetupFor(s, StartPolicy::kWarm).Valid(why);
-       }},
-      {"grid", IsSweep,
-       [](const Scenario& s, std::string* why) {
-         return experiments::AxisGrid{s.range_mm, s.step_mm, s.range_deg, s.step_deg}.Valid(why);
-       }},
-      {"offsets", [](ScenarioKind k) { return k == ScenarioKind::kOffsetSweep; },
-       [](const Scenario& s, std::string* why) {
-         return experiments::OffsetRange{s.offset_min_mm, s.offset_max_mm, s.offset_step_mm}.Valid(
-             why);
-       }},
+      {"sweep",
+       [](ScenarioKind k) { return k == ScenarioKind::kAxisSweep || k == ScenarioKind::kOffsetSweep; },
+       [](const Scenario& s, std::string* why) { return SweepConfigFor(s).Valid(why); }},
+      {"ideal", [](ScenarioKind k) { return k == ScenarioKind::kIdealRigSweep; },
+       [](const Scenario& s, std::string* why) { return IdealSweepConfigFor(s).Valid(why); }},
       {"study", IsStudy,
        [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
       {"walk", [](ScenarioKind k) { return k == ScenarioKind::kWalk; },
        [](const Scenario& s, std::string* why) { return WalkConfigFor(s).Valid(why); }},
       {"hil", [](ScenarioKind k) { return k == ScenarioKind::kHilLoopback; },
        [](const Scenario& s, std::string* why) { return HilLoopbackConfigFor(s).Valid(why); }},
+      {"calibration", [](ScenarioKind k) { return k == ScenarioKind::kCalibration; },
+       [](const Scenario& s, std::string* why) {
+         return CalibrationProcedureConfigFor(s).Valid(why);
+       }},
   };
   return checks;
 }

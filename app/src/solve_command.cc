@@ -8,7 +8,6 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/app/scenario.h"
-#include "pettwin/app/sweep.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "src/commands.h"

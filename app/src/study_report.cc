@@ -57,7 +57,7 @@ std::string Num(double v, int digits = 4) { return fmt::format("{:.{}f}", v, dig
 
 void WriteOffsetTable(const std::filesystem::path& dir, const StudyResult& r) {
   Table offsets({"offset_mm", "rms_mm", "max_mm", "failures", "chosen"});
-  for (const OffsetResult& o : r.offset_sweep) {
+  for (const experiments::OffsetResult& o : r.offset_sweep) {
     offsets.Row({Num(o.offset_mm, 3), Num(o.rms_mm), Num(o.max_mm), std::to_string(o.failures),
                  o.offset_mm == r.best_offset_mm ? "yes" : ""});
   }

@@ -67,19 +67,4 @@ estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::Ri
   return drawing;
 }
 
-ScenarioTwin::ScenarioTwin(const Scenario& scenario, const estimator::RigGeometry& rig)
-    : sim::TwinRig(TwinSetupFor(scenario, estimator::StartPolicy::kWarm).twin,
-                   TwinDrawing(scenario, rig), rig, experiments::TwinSeedsFor(scenario.seed)) {}
-
-estimator::ChannelConversions HomeScenario(const Scenario& scenario,
-                                           const estimator::RigGeometry& rig, hw::EncoderBus* bus,
-                                           sim::TwinRig* twin, double* time_s,
-                                           std::string* report) {
-  const experiments::TwinSetup setup = TwinSetupFor(scenario, estimator::StartPolicy::kWarm);
-  const auto records = experiments::IndexRecords(setup.twin.encoders.Draw(
-      rig.string_count(), experiments::TwinSeedsFor(scenario.seed).encoders));
-  return experiments::Home(setup.homing, rig, records, setup.sample_rate_hz, bus, twin, time_s,
-                           report);
-}
-
 }  // namespace pettwin::app

@@ -25,16 +25,4 @@ experiments::BenchConfig BenchConfigFor(const Scenario& scenario, estimator::Sta
 // twin. Throws ScenarioError when its strings or channels differ from the estimator's rig.
 estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::RigGeometry& rig);
 
-// The twin a scenario builds: the twin's drawing with the seed's deviations, its encoders, and
-// the bus the estimator reads them through (`rig` is the estimator's).
-struct ScenarioTwin : sim::TwinRig {
-  ScenarioTwin(const Scenario& scenario, const estimator::RigGeometry& rig);
-};
-
-// Homing as the scenario names it (experiments::Home), with the index records of the scenario's
-// encoder draw: the twin's, and the board's that `pettwin emulate fpga` serves.
-estimator::ChannelConversions HomeScenario(const Scenario& scenario,
-                                           const estimator::RigGeometry& rig, hw::EncoderBus* bus,
-                                           sim::TwinRig* twin, double* time_s, std::string* report);
-
 }  // namespace pettwin::app

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pettwin/common/valid.h"
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/experiments/seeds.h"
@@ -28,18 +29,10 @@ const BenchConfig& Checked(const BenchConfig& config) {
 }  // namespace
 
 bool BenchConfig::Valid(std::string* why) const {
-  std::string part_why;
-  if (!setup.Valid(&part_why)) {
-    if (why != nullptr) *why = "setup." + part_why;
-    return false;
-  }
-  if (!ur3.Valid(&part_why)) {
-    if (why != nullptr) *why = "ur3." + part_why;
-    return false;
-  }
+  if (!common::PartValid("setup", setup, why)) return false;
+  if (!common::PartValid("ur3", ur3, why)) return false;
   if (!(std::isfinite(step_duration_s) && step_duration_s * setup.sample_rate_hz >= 2)) {
-    if (why != nullptr) *why = "step_duration_s: must hold at least two samples";
-    return false;
+    return common::Invalid(why, "step_duration_s: must hold at least two samples");
   }
   return true;
 }

@@ -8,6 +8,7 @@
 #include "pettwin/calibration/calibrated_rig.h"
 #include "pettwin/calibration/pose_design.h"
 #include "pettwin/calibration/rig_model.h"
+#include "pettwin/common/valid.h"
 #include "pettwin/experiments/seeds.h"
 
 namespace pettwin::experiments {
@@ -16,15 +17,10 @@ namespace {
 using calibration::CalibrationOptions;
 using calibration::CalibrationResult;
 
-bool Fail(std::string* why, const std::string& what) {
-  if (why != nullptr) *why = what;
-  return false;
-}
-
 bool CountIn(int value, int min, int max, const char* field, std::string* why) {
   if (value >= min && value <= max) return true;
-  return Fail(why, std::string(field) + ": must be from " + std::to_string(min) + " to " +
-                       std::to_string(max));
+  return common::Invalid(why, std::string(field) + ": must be from " + std::to_string(min) +
+                                  " to " + std::to_string(max));
 }
 
 CalibrationOptions OptionsFor(const CalibrationProcedureConfig& config,
@@ -232,16 +228,16 @@ std::vector<std::optional<double>> ParameterTruth(const CalibrationProcedureResu
 }  // namespace
 
 bool CalibrationProcedureConfig::Valid(std::string* why) const {
-  std::string part_why;
-  if (!bench.Valid(&part_why)) return Fail(why, "bench." + part_why);
-  if (!range.Valid(&part_why)) return Fail(why, "range." + part_why);
+  if (!common::PartValid("bench", bench, why)) return false;
+  if (!common::PartValid("range", range, why)) return false;
   if (!CountIn(calibration_poses, 8, 2000, "calibration_poses", why)) return false;
   if (!CountIn(calibration_candidates, 8, 20000, "calibration_candidates", why)) return false;
   if (!CountIn(holdout_poses, 1, 2000, "holdout_poses", why)) return false;
   if (!(std::isfinite(loss_scale_m) && loss_scale_m > 0)) {
-    return Fail(why, "loss_scale_m: must be positive");
+    return common::Invalid(why, "loss_scale_m: must be positive");
   }
-  if (!std::isfinite(string_offset_m)) return Fail(why, "string_offset_m: must be finite");
+  if (!std::isfinite(string_offset_m))
+    return common::Invalid(why, "string_offset_m: must be finite");
   return true;
 }
 

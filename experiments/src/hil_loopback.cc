@@ -4,6 +4,7 @@
 #include <stdexcept>
 #include <vector>
 
+#include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose_error.h"
 #include "pettwin/experiments/walk_backends.h"
 
@@ -45,15 +46,8 @@ std::vector<Eigen::Isometry3d> ReferenceEstimates(const HilLoopbackConfig& confi
 }  // namespace
 
 bool HilLoopbackConfig::Valid(std::string* why) const {
-  std::string part_why;
-  if (!walk.Valid(&part_why)) {
-    if (why != nullptr) *why = "walk." + part_why;
-    return false;
-  }
-  if (!faults.Valid(&part_why)) {
-    if (why != nullptr) *why = "faults." + part_why;
-    return false;
-  }
+  if (!common::PartValid("walk", walk, why)) return false;
+  if (!common::PartValid("faults", faults, why)) return false;
   return true;
 }
 

@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include "pettwin/common/units.h"
+#include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::experiments {
@@ -44,25 +45,23 @@ Eigen::Isometry3d PoseAlong(estimator::Axis axis, double displacement) {
   return estimator::ToIsometry(pose);
 }
 
-bool Fail(std::string* why, const char* what) {
-  if (why != nullptr) *why = what;
-  return false;
-}
-
 bool Finite(double v) { return std::isfinite(v); }
 
 }  // namespace
 
 bool AxisGrid::Valid(std::string* why) const {
-  if (!(Finite(range_mm) && range_mm >= 0)) return Fail(why, "range_mm: must not be negative");
-  if (!(Finite(step_mm) && step_mm > 0)) return Fail(why, "step_mm: must be positive");
-  if (!(Finite(range_deg) && range_deg >= 0)) return Fail(why, "range_deg: must not be negative");
-  if (!(Finite(step_deg) && step_deg > 0)) return Fail(why, "step_deg: must be positive");
+  if (!(Finite(range_mm) && range_mm >= 0))
+    return common::Invalid(why, "range_mm: must not be negative");
+  if (!(Finite(step_mm) && step_mm > 0)) return common::Invalid(why, "step_mm: must be positive");
+  if (!(Finite(range_deg) && range_deg >= 0))
+    return common::Invalid(why, "range_deg: must not be negative");
+  if (!(Finite(step_deg) && step_deg > 0))
+    return common::Invalid(why, "step_deg: must be positive");
   if (range_mm / step_mm > kMaxStepsPerAxis) {
-    return Fail(why, "step_mm: gives more than 10000 steps per axis");
+    return common::Invalid(why, "step_mm: gives more than 10000 steps per axis");
   }
   if (range_deg / step_deg > kMaxStepsPerAxis) {
-    return Fail(why, "step_deg: gives more than 10000 steps per axis");
+    return common::Invalid(why, "step_deg: gives more than 10000 steps per axis");
   }
   return true;
 }
@@ -81,11 +80,12 @@ std::vector<SweepPose> AxisPoses(const AxisGrid& grid) {
 }
 
 bool OffsetRange::Valid(std::string* why) const {
-  if (!Finite(min_mm)) return Fail(why, "min_mm: must be finite");
-  if (!Finite(max_mm) || max_mm < min_mm) return Fail(why, "max_mm: must not be below min_mm");
-  if (!(Finite(step_mm) && step_mm > 0)) return Fail(why, "step_mm: must be positive");
+  if (!Finite(min_mm)) return common::Invalid(why, "min_mm: must be finite");
+  if (!Finite(max_mm) || max_mm < min_mm)
+    return common::Invalid(why, "max_mm: must not be below min_mm");
+  if (!(Finite(step_mm) && step_mm > 0)) return common::Invalid(why, "step_mm: must be positive");
   if ((max_mm - min_mm) / step_mm > kMaxStepsPerAxis) {
-    return Fail(why, "step_mm: gives more than 10000 offsets");
+    return common::Invalid(why, "step_mm: gives more than 10000 offsets");
   }
   return true;
 }

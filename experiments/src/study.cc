@@ -9,6 +9,7 @@
 #include <stdexcept>
 
 #include "pettwin/common/units.h"
+#include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/registration.h"
@@ -69,16 +70,6 @@ class StringEstimator {
  private:
   estimator::PoseEstimator estimator_;
 };
-
-bool Fail(std::string* why, const std::string& what) {
-  if (why != nullptr) *why = what;
-  return false;
-}
-
-// A part's Valid(), its message prefixed with the part's name.
-bool PartValid(const char* part, bool valid, const std::string& part_why, std::string* why) {
-  return valid || Fail(why, std::string(part) + "." + part_why);
-}
 
 const StudyConfig& Checked(const StudyConfig& config) {
   std::string why;
@@ -340,34 +331,33 @@ std::string_view ToString(StudyPart part) {
 }
 
 bool MonteCarloConfig::Valid(std::string* why) const {
-  if (draws < 0) return Fail(why, "draws: must not be negative");
-  if (threads < 0) return Fail(why, "threads: must not be negative (0: every core)");
+  if (draws < 0) return common::Invalid(why, "draws: must not be negative");
+  if (threads < 0) return common::Invalid(why, "threads: must not be negative (0: every core)");
   // The largest draw must be a TCP offset error the UR3 model takes.
   sim::Ur3ErrorParams largest;
   largest.tcp_offset_error_m = common::MmToM(tcp_offset_error_mm);
   std::string ur3_why;
-  if (!largest.Valid(&ur3_why)) return Fail(why, "tcp_offset_error_mm: the draws' " + ur3_why);
+  if (!largest.Valid(&ur3_why))
+    return common::Invalid(why, "tcp_offset_error_mm: the draws' " + ur3_why);
   return true;
 }
 
 bool StudyConfig::Valid(std::string* why) const {
-  std::string part_why;
-  if (!PartValid("bench", bench.Valid(&part_why), part_why, why)) return false;
-  if ((parts.accuracy || parts.combined) &&
-      !PartValid("accuracy", accuracy.Valid(&part_why), part_why, why)) {
+  if (!common::PartValid("bench", bench, why)) return false;
+  if ((parts.accuracy || parts.combined) && !common::PartValid("accuracy", accuracy, why)) {
     return false;
   }
-  if (parts.calibration &&
-      !(PartValid("calibration", calibration.Valid(&part_why), part_why, why) &&
-        PartValid("offsets", offsets.Valid(&part_why), part_why, why))) {
+  if (parts.calibration && !(common::PartValid("calibration", calibration, why) &&
+                             common::PartValid("offsets", offsets, why))) {
     return false;
   }
   if (registration_readings < 1) {
-    return Fail(why, "registration_readings: the registration needs at least one");
+    return common::Invalid(why, "registration_readings: the registration needs at least one");
   }
-  if (combined_poses < 0) return Fail(why, "combined_poses: must not be negative");
-  if (!std::isfinite(string_offset_mm)) return Fail(why, "string_offset_mm: must be finite");
-  return PartValid("monte_carlo", monte_carlo.Valid(&part_why), part_why, why);
+  if (combined_poses < 0) return common::Invalid(why, "combined_poses: must not be negative");
+  if (!std::isfinite(string_offset_mm))
+    return common::Invalid(why, "string_offset_mm: must be finite");
+  return common::PartValid("monte_carlo", monte_carlo, why);
 }
 
 std::vector<Eigen::Isometry3d> CombinedPoses(const StudyConfig& config) {

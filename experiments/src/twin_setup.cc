@@ -6,6 +6,7 @@
 #include <stdexcept>
 
 #include "pettwin/common/units.h"
+#include "pettwin/common/valid.h"
 
 namespace pettwin::experiments {
 namespace {
@@ -25,22 +26,15 @@ void ReadDelivered(hw::EncoderBus* bus, double dt, double* time_s, hw::EncoderFr
   throw std::runtime_error("homing: the encoder bus delivered no frame in 1 s of reads");
 }
 
-bool Prefixed(const char* part, bool valid, const std::string& part_why, std::string* why) {
-  if (!valid && why != nullptr) *why = std::string(part) + "." + part_why;
-  return valid;
-}
-
 }  // namespace
 
 bool TwinSetup::Valid(std::string* why) const {
-  std::string part_why;
-  if (!Prefixed("twin", twin.Valid(&part_why), part_why, why)) return false;
-  if (!Prefixed("homing", homing.Valid(&part_why), part_why, why)) return false;
-  if (!Prefixed("estimator", estimator.Valid(&part_why), part_why, why)) return false;
+  if (!common::PartValid("twin", twin, why)) return false;
+  if (!common::PartValid("homing", homing, why)) return false;
+  if (!common::PartValid("estimator", estimator, why)) return false;
   // Below 100 Hz a 1 s homing sees too few frames and the loop's servo steps grow coarse.
   if (!(std::isfinite(sample_rate_hz) && sample_rate_hz >= 100)) {
-    if (why != nullptr) *why = "sample_rate_hz: must be at least 100 Hz";
-    return false;
+    return common::Invalid(why, "sample_rate_hz: must be at least 100 Hz");
   }
   return true;
 }

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "pettwin/common/units.h"
+#include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/experiments/seeds.h"
 
@@ -32,17 +33,7 @@ Eigen::Isometry3d FadeIn(const Eigen::Isometry3d& start, const Eigen::Isometry3d
   return faded;
 }
 
-bool Prefixed(const char* part, bool valid, const std::string& part_why, std::string* why) {
-  if (!valid && why != nullptr) *why = std::string(part) + "." + part_why;
-  return valid;
-}
-
 // Fails with "field: what".
-bool Fail(const char* what, std::string* why) {
-  if (why != nullptr) *why = what;
-  return false;
-}
-
 // The 1 kHz cycle of docs/architecture.md, one method per step: the twin moves (head motion in,
 // ring where the robot has it), the bus is read and the estimator turns counts into a pose, the
 // controller commands the robot, the ground truth scores the estimate, the twin is filmed, the
@@ -264,22 +255,22 @@ const WalkConfig& Checked(const WalkConfig& config) {
 }  // namespace
 
 bool WalkConfig::Valid(std::string* why) const {
-  std::string part_why;
-  if (!Prefixed("setup", setup.Valid(&part_why), part_why, why)) return false;
-  if (!Prefixed("predictor", predictor.Valid(&part_why), part_why, why)) return false;
-  if (!Prefixed("safety", safety.Valid(&part_why), part_why, why)) return false;
-  if (!Prefixed("servo", servo.Valid(&part_why), part_why, why)) return false;
+  if (!common::PartValid("setup", setup, why)) return false;
+  if (!common::PartValid("predictor", predictor, why)) return false;
+  if (!common::PartValid("safety", safety, why)) return false;
+  if (!common::PartValid("servo", servo, why)) return false;
   // The predictor and the servo model advance once per cycle.
   const double sample_period_s = 1.0 / setup.sample_rate_hz;
   if (predictor.sample_period_s != sample_period_s) {
-    return Fail("predictor.sample_period_s: must be the sample period", why);
+    return common::Invalid(why, "predictor.sample_period_s: must be the sample period");
   }
-  if (servo.step_s != sample_period_s) return Fail("servo.step_s: must be the sample period", why);
+  if (servo.step_s != sample_period_s)
+    return common::Invalid(why, "servo.step_s: must be the sample period");
   if (!(std::isfinite(duration_s) && duration_s >= 0)) {
-    return Fail("duration_s: must be finite and not negative", why);
+    return common::Invalid(why, "duration_s: must be finite and not negative");
   }
   if (!(std::isfinite(fade_in_s) && fade_in_s >= 0)) {
-    return Fail("fade_in_s: must be finite and not negative", why);
+    return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
   return true;
 }

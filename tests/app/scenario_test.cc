@@ -15,6 +15,7 @@ using testing::TempDir;
 using testing::WriteText;
 
 const std::string kHeader = "format: pettwin-scenario\nversion: 1\nkind: axis_sweep\n";
+const std::string kOffsets = "format: pettwin-scenario\nversion: 1\nkind: offset_sweep\n";
 const std::string kWalk = "format: pettwin-scenario\nversion: 1\nkind: walk\n";
 const std::string kStudy = "format: pettwin-scenario\nversion: 1\nkind: paper_study\n";
 
@@ -49,14 +50,14 @@ TEST(LoadScenario, ReadsTypedValuesAndResolvesTheRigBesideTheFile) {
 TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf(kHeader + "stepmm: 1\n"), "stepmm: unknown key");
   EXPECT_EQ(ErrorOf(kHeader + "step_mm: fast\n"), "step_mm: expected a number, got 'fast'");
-  EXPECT_EQ(ErrorOf(kHeader + "step_mm: -1\n"), "step_mm: must be positive (grid.step_mm)");
+  EXPECT_EQ(ErrorOf(kHeader + "step_mm: -1\n"), "step_mm: must be positive (sweep.grid.step_mm)");
   EXPECT_EQ(ErrorOf(kHeader + "range_deg: .nan\n"), "range_deg: expected a number, got '.nan'");
   EXPECT_EQ(ErrorOf(kHeader + "seed: 1.5\n"), "seed: expected a non-negative integer, got '1.5'");
   EXPECT_EQ(ErrorOf(kHeader + "name: a/b\n"),
             "name: must be letters, digits, '_', '-' or '.', got 'a/b'");
   EXPECT_EQ(ErrorOf(kHeader + "range_mm: [1, 2]\n"), "range_mm: expected a single value");
   EXPECT_EQ(ErrorOf(kHeader + "step_mm: 0.0001\n"),
-            "step_mm: gives more than 10000 steps per axis (grid.step_mm)");
+            "step_mm: gives more than 10000 steps per axis (sweep.grid.step_mm)");
   EXPECT_EQ(ErrorOf("version: 1\nkind: axis_sweep\n"), "format: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 1\n"), "kind: missing");
   EXPECT_EQ(ErrorOf("format: pettwin-scenario\nversion: 3\nkind: axis_sweep\n"),
@@ -77,21 +78,22 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf(kHeader, {{"solver", "fast"}}),
             "--set solver=fast: expected one of 'production', 'published', got 'fast'");
   EXPECT_EQ(ErrorOf(kHeader + "drop_probability: 1\n"),
-            "drop_probability: must lie in [0, 1) (setup.twin.sampling.drop_probability)");
+            "drop_probability: must lie in [0, 1) (sweep.setup.twin.sampling.drop_probability)");
   EXPECT_EQ(ErrorOf(kHeader + "bore_diameter_mm: 0.8\n"),
             "bore_diameter_mm: must exceed the string diameter by twice the bore tolerance: the "
-            "string must fit (setup.twin.channel.bore_diameter_m)");
-  EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"),
-            "offset_max_mm: must not be below min_mm (offsets.max_mm)");
+            "string must fit (sweep.setup.twin.channel.bore_diameter_m)");
+  EXPECT_EQ(ErrorOf(kOffsets + "offset_min_mm: 7\n"),
+            "offset_max_mm: must not be below min_mm (sweep.offsets.max_mm)");
+  EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"), "") << "an axis sweep tries no offsets";
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
   EXPECT_EQ(ErrorOf(kStudy + "ur3_scale_error: 0.7\n"),
             "ur3_scale_error: must be finite and within +-0.5 (study.bench.ur3.scale_error)");
   EXPECT_EQ(ErrorOf(kHeader + "sample_rate_hz: 50\n"),
-            "sample_rate_hz: must be at least 100 Hz (setup.sample_rate_hz)");
+            "sample_rate_hz: must be at least 100 Hz (sweep.setup.sample_rate_hz)");
   EXPECT_EQ(ErrorOf(kHeader + "first_index_min_mm: 13\n"),
             "first_index_max_mm: must not be below first_index_min_m "
-            "(setup.twin.encoders.first_index_max_m)");
+            "(sweep.setup.twin.encoders.first_index_max_m)");
   for (const auto& [key, value] :
        std::vector<std::pair<std::string, std::string>>{{"ur3_scale_error", "0.7"},
                                                         {"ur3_repeatability_mm", "-1"},

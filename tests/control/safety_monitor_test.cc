@@ -192,7 +192,7 @@ TEST(SafetyParams, RejectsAHelmetThatDoesNotFit) {
   params.geometry.ring_bore_m = 0.25;
   std::string why;
   EXPECT_FALSE(params.Valid(&why));
-  EXPECT_NE(why.find("does not fit"), std::string::npos);
+  EXPECT_EQ(why, "geometry.ring_bore_m: must exceed the helmet's largest dimension");
   EXPECT_THROW(SafetyMonitor(testing::NominalRig(), params), std::invalid_argument);
 }
 

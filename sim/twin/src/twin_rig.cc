@@ -5,14 +5,10 @@
 #include <stdexcept>
 
 #include "pettwin/common/units.h"
+#include "pettwin/common/valid.h"
 
 namespace pettwin::sim {
 namespace {
-
-bool Fail(std::string* why, const std::string& field, const std::string& what) {
-  if (why != nullptr) *why = field + ": " + what;
-  return false;
-}
 
 bool NonNegative(double v) { return std::isfinite(v) && v >= 0; }
 bool Positive(double v) { return std::isfinite(v) && v > 0; }
@@ -34,17 +30,20 @@ const estimator::RigGeometry& Checked(const TwinConfig& config,
 }  // namespace
 
 bool EncoderDraw::Valid(std::string* why) const {
-  if (!Positive(counts_per_m)) return Fail(why, "counts_per_m", "must be finite and positive");
+  if (!Positive(counts_per_m))
+    return common::Invalid(why, "counts_per_m: must be finite and positive");
   if (!NonNegative(first_index_min_m)) {
-    return Fail(why, "first_index_min_m", "must be finite and not negative");
+    return common::Invalid(why, "first_index_min_m: must be finite and not negative");
   }
   if (!NonNegative(first_index_max_m) || first_index_max_m < first_index_min_m) {
-    return Fail(why, "first_index_max_m", "must not be below first_index_min_m");
+    return common::Invalid(why, "first_index_max_m: must not be below first_index_min_m");
   }
-  if (!NonNegative(eccentricity_m)) return Fail(why, "eccentricity_m", "must not be negative");
-  if (!NonNegative(stretch_m_per_n)) return Fail(why, "stretch_m_per_n", "must not be negative");
+  if (!NonNegative(eccentricity_m))
+    return common::Invalid(why, "eccentricity_m: must not be negative");
+  if (!NonNegative(stretch_m_per_n))
+    return common::Invalid(why, "stretch_m_per_n: must not be negative");
   if (reversal_hysteresis_counts < 0) {
-    return Fail(why, "reversal_hysteresis_counts", "must not be negative");
+    return common::Invalid(why, "reversal_hysteresis_counts: must not be negative");
   }
   // Every encoder drawn must be one the model takes: the band's two ends stand for them all.
   for (double first_index_m : {first_index_min_m, first_index_max_m}) {
@@ -74,52 +73,51 @@ std::vector<EncoderModelParams> EncoderDraw::Draw(int strings, std::uint64_t see
 
 bool TwinConfig::Valid(std::string* why) const {
   const ChannelParams& c = channel;
-  if (!Positive(c.bore_diameter_m)) return Fail(why, "channel.bore_diameter_m", "must be positive");
+  if (!Positive(c.bore_diameter_m))
+    return common::Invalid(why, "channel.bore_diameter_m: must be positive");
   if (!Positive(c.string_diameter_m)) {
-    return Fail(why, "channel.string_diameter_m", "must be positive");
+    return common::Invalid(why, "channel.string_diameter_m: must be positive");
   }
   if (!Positive(c.plate_thickness_m)) {
-    return Fail(why, "channel.plate_thickness_m", "must be positive");
+    return common::Invalid(why, "channel.plate_thickness_m: must be positive");
   }
   if (!Positive(c.spool_distance_m)) {
-    return Fail(why, "channel.spool_distance_m", "must be positive");
+    return common::Invalid(why, "channel.spool_distance_m: must be positive");
   }
   if (!std::isfinite(c.encoder_tilt_rad)) {
-    return Fail(why, "channel.encoder_tilt_rad", "must be finite");
+    return common::Invalid(why, "channel.encoder_tilt_rad: must be finite");
   }
   if (!NonNegative(c.helmet_clearance_m)) {
-    return Fail(why, "channel.helmet_clearance_m", "must not be negative");
+    return common::Invalid(why, "channel.helmet_clearance_m: must not be negative");
   }
   if (!(c.friction >= 0 && c.friction < 1)) {
-    return Fail(why, "channel.friction", "must lie in [0, 1)");
+    return common::Invalid(why, "channel.friction: must lie in [0, 1)");
   }
   const AsBuiltTolerances& t = tolerances;
   if (!NonNegative(t.base_point_m))
-    return Fail(why, "tolerances.base_point_m", "must not be negative");
+    return common::Invalid(why, "tolerances.base_point_m: must not be negative");
   if (!NonNegative(t.helmet_point_m)) {
-    return Fail(why, "tolerances.helmet_point_m", "must not be negative");
+    return common::Invalid(why, "tolerances.helmet_point_m: must not be negative");
   }
   if (!NonNegative(t.mount_angle_rad)) {
-    return Fail(why, "tolerances.mount_angle_rad", "must not be negative");
+    return common::Invalid(why, "tolerances.mount_angle_rad: must not be negative");
   }
   if (!NonNegative(t.bore_diameter_m)) {
-    return Fail(why, "tolerances.bore_diameter_m", "must not be negative");
+    return common::Invalid(why, "tolerances.bore_diameter_m: must not be negative");
   }
   if (c.bore_diameter_m - 2 * t.bore_diameter_m < c.string_diameter_m) {
-    return Fail(why, "channel.bore_diameter_m",
-                "must exceed the string diameter by twice the bore tolerance: the string must fit");
+    return common::Invalid(why,
+                           "channel.bore_diameter_m: must exceed the string diameter by twice the "
+                           "bore tolerance: the string must fit");
   }
-  std::string encoder_why;
-  if (!encoders.Valid(&encoder_why)) {
-    if (why != nullptr) *why = "encoders." + encoder_why;
-    return false;
-  }
-  if (!Positive(string_tension_n)) return Fail(why, "string_tension_n", "must be positive");
+  if (!common::PartValid("encoders", encoders, why)) return false;
+  if (!Positive(string_tension_n))
+    return common::Invalid(why, "string_tension_n: must be positive");
   if (!NonNegative(sampling.timestamp_jitter_s)) {
-    return Fail(why, "sampling.timestamp_jitter_s", "must not be negative");
+    return common::Invalid(why, "sampling.timestamp_jitter_s: must not be negative");
   }
   if (!(sampling.drop_probability >= 0 && sampling.drop_probability < 1)) {
-    return Fail(why, "sampling.drop_probability", "must lie in [0, 1)");
+    return common::Invalid(why, "sampling.drop_probability: must lie in [0, 1)");
   }
   return true;
 }

@@ -10,16 +10,10 @@
 #include <sstream>
 #include <vector>
 
-#include "pettwin/experiments/pose_sets.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
-#include "src/calibration_scenario.h"
-#include "src/commands.h"
-#include "src/hil_loopback.h"
 #include "src/parse_number.h"
-#include "src/study_command.h"
-#include "src/twin_setup.h"
-#include "src/walk_command.h"
+#include "src/scenario_checks.h"
 
 namespace pettwin::app {
 namespace {
@@ -184,11 +178,14 @@ const std::vector<Field>& Fields() {
          return std::filesystem::absolute(TwinRigPath(s)).lexically_normal().string();
        }},
       Choice("solver", &Scenario::solver, {"production", "published"}),
-      Number("range_mm", &Scenario::range_mm, {"grid.range_mm", "accuracy.range_mm", "range.range_mm"}),
+      Number("range_mm", &Scenario::range_mm,
+             {"grid.range_mm", "accuracy.range_mm", "range.range_mm"}),
       Number("step_mm", &Scenario::step_mm, {"grid.step_mm", "accuracy.step_mm"}),
-      Number("range_deg", &Scenario::range_deg, {"grid.range_deg", "accuracy.range_deg", "range.range_deg"}),
+      Number("range_deg", &Scenario::range_deg,
+             {"grid.range_deg", "accuracy.range_deg", "range.range_deg"}),
       Number("step_deg", &Scenario::step_deg, {"grid.step_deg", "accuracy.step_deg"}),
-      Number("string_offset_mm", &Scenario::string_offset_mm, {"string_offset_m", "string_offset_mm"}),
+      Number("string_offset_mm", &Scenario::string_offset_mm,
+             {"string_offset_m", "string_offset_mm"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),
@@ -342,47 +339,6 @@ const Field* FindField(const std::string& key) {
   return nullptr;
 }
 
-// What the scenario maps to, checked by the components themselves: each names the config field
-// ("part.field: what") that the key table leads back to its key. Only the configs of the kind
-// that runs are checked: a key the kind does not use cannot stop it.
-struct ComponentCheck {
-  const char* part;
-  std::function<bool(ScenarioKind)> applies;
-  std::function<bool(const Scenario&, std::string*)> valid;
-};
-
-const std::vector<ComponentCheck>& ComponentChecks() {
-  using estimator::StartPolicy;
-  static const std::vector<ComponentCheck> checks = {
-      {"sweep",
-       [](ScenarioKind k) { return k == ScenarioKind::kAxisSweep || k == ScenarioKind::kOffsetSweep; },
-       [](const Scenario& s, std::string* why) { return SweepConfigFor(s).Valid(why); }},
-      {"ideal", [](ScenarioKind k) { return k == ScenarioKind::kIdealRigSweep; },
-       [](const Scenario& s, std::string* why) { return IdealSweepConfigFor(s).Valid(why); }},
-      {"study", IsStudy,
-       [](const Scenario& s, std::string* why) { return StudyConfigFor(s).Valid(why); }},
-      {"walk", [](ScenarioKind k) { return k == ScenarioKind::kWalk; },
-       [](const Scenario& s, std::string* why) { return WalkConfigFor(s).Valid(why); }},
-      {"hil", [](ScenarioKind k) { return k == ScenarioKind::kHilLoopback; },
-       [](const Scenario& s, std::string* why) { return HilLoopbackConfigFor(s).Valid(why); }},
-      {"calibration", [](ScenarioKind k) { return k == ScenarioKind::kCalibration; },
-       [](const Scenario& s, std::string* why) {
-         return CalibrationProcedureConfigFor(s).Valid(why);
-       }},
-  };
-  return checks;
-}
-
-// Whether `path` ends in the config field `field` at a part boundary ("study.bench.setup.x"
-// holds "setup.x").
-bool Holds(const std::string& path, const std::string& field) {
-  for (std::size_t at = path.find(field); at != std::string::npos; at = path.find(field, at + 1)) {
-    const std::size_t end = at + field.size();
-    if ((at == 0 || path[at - 1] == '.') && (end == path.size() || path[end] == '.')) return true;
-  }
-  return false;
-}
-
 // The key whose config fields hold `config_field` (the longest match), or null.
 const Field* KeyOf(const std::string& config_field) {
   const Field* best = nullptr;
@@ -398,25 +354,19 @@ const Field* KeyOf(const std::string& config_field) {
   return best;
 }
 
+// The components' verdict on what the scenario maps to, led back to the key (and --set) that
+// set the field.
 void CheckComponents(const Scenario& s, const std::string& source,
                      const ScenarioOverrides& overrides) {
-  for (const ComponentCheck& check : ComponentChecks()) {
-    std::string why;
-    if (!check.applies(s.kind) || check.valid(s, &why)) continue;
-    // "field: what" or "field what": the field is the leading name.
-    const std::size_t end =
-        why.find_first_not_of("abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789_.");
-    const std::string config_field = std::string(check.part) + "." + why.substr(0, end);
-    std::string what = end == std::string::npos ? "" : why.substr(end);
-    what.erase(0, what.find_first_not_of(": "));
-    const Field* field = KeyOf(config_field);
-    if (field == nullptr) Fail({source, check.part}, why);
-    const auto set = overrides.find(field->key);
-    const Origin origin = set == overrides.end()
-                              ? Origin{source, field->key}
-                              : Origin{source, field->key + "=" + set->second, true};
-    Fail(origin, what + " (" + config_field + ")");
-  }
+  const std::optional<ComponentFailure> failure = app::CheckComponents(s);
+  if (!failure) return;
+  const Field* field = KeyOf(failure->config_field);
+  if (field == nullptr) Fail({source, failure->config_field}, failure->what);
+  const auto set = overrides.find(field->key);
+  const Origin origin = set == overrides.end()
+                            ? Origin{source, field->key}
+                            : Origin{source, field->key + "=" + set->second, true};
+  Fail(origin, failure->what + " (" + failure->config_field + ")");
 }
 
 // The one rule across keys that no component checks: the head motion is low-passed when it is

@@ -70,12 +70,12 @@ HardwareSpec ParseHardware(const std::string& backend, const std::string& robot)
   return spec;
 }
 
-WalkBackends::WalkBackends(const HardwareSpec& spec, const Scenario& scenario,
-                           const estimator::RigGeometry& rig)
+ScenarioBackends::ScenarioBackends(const HardwareSpec& spec, const Scenario& scenario,
+                                   const estimator::RigGeometry& rig)
     : experiments::WalkBackends(spec, WalkConfigFor(scenario), TwinDrawing(scenario, rig), rig,
                                 ReplayLog(spec)) {}
 
-void WalkBackends::Record(const std::filesystem::path& path) {
+void ScenarioBackends::Record(const std::filesystem::path& path) {
   writer_ = std::make_unique<hw::RawLogWriter>(path);
   experiments::WalkBackends::Record(writer_.get());
 }

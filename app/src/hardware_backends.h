@@ -19,11 +19,11 @@ HardwareSpec ParseHardware(const std::string& backend, const std::string& robot)
 
 // A walk's backends as the scenario and the command line name them, with the files they read
 // and write: the replay's log is read here, and the raw stream recorder writes here.
-class WalkBackends : public experiments::WalkBackends {
+class ScenarioBackends : public experiments::WalkBackends {
  public:
   // Throws std::runtime_error (hw::RawLogError for a bad log).
-  WalkBackends(const HardwareSpec& spec, const Scenario& scenario,
-               const estimator::RigGeometry& rig);
+  ScenarioBackends(const HardwareSpec& spec, const Scenario& scenario,
+                   const estimator::RigGeometry& rig);
   // From now on every call across the seam is logged to `path`. Throws std::runtime_error.
   void Record(const std::filesystem::path& path);
 

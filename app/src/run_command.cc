@@ -303,7 +303,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   if (scenario.kind == ScenarioKind::kHilLoopback && !spec.sim()) {
     throw ScenarioError("--backend, --robot: kind hil_loopback chooses its own backends");
   }
-  std::optional<WalkBackends> backends;
+  std::optional<ScenarioBackends> backends;
   if (scenario.kind == ScenarioKind::kWalk) backends.emplace(spec, scenario, rig);
   if (options.video && !spec.sim()) {
     throw ScenarioError("--video: only the twin can be filmed (--backend sim)");

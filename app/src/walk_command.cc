@@ -334,7 +334,7 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
 }
 
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                    const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
+                    const HeadMotion& motion, ScenarioBackends& backends, const HardwareSpec& spec,
                     const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
                     std::ostream& out, std::ostream& err) {
   hw::RawLogWriter* const recorder = backends.recorder();

@@ -69,7 +69,7 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
 // the video when there is one, and the report. A replay also compares each estimate with the
 // logged one. Returns the exit code.
 int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                    const HeadMotion& motion, WalkBackends& backends, const HardwareSpec& spec,
+                    const HeadMotion& motion, ScenarioBackends& backends, const HardwareSpec& spec,
                     const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
                     std::ostream& out, std::ostream& err);
 

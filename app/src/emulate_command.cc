@@ -7,6 +7,7 @@
 #include <thread>
 
 #include "pettwin/app/cli.h"
+#include "pettwin/experiments/seeds.h"
 #include "pettwin/hw/ur_kinematics.h"
 #include "pettwin/sim/ring_robot_model.h"
 #include "src/commands.h"

@@ -7,6 +7,7 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/common/units.h"
+#include "pettwin/experiments/seeds.h"
 #include "src/output_files.h"
 #include "src/twin_setup.h"
 

@@ -3,6 +3,8 @@
 #include <fmt/format.h>
 
 #include "pettwin/common/units.h"
+#include "pettwin/experiments/seeds.h"
+#include "pettwin/sim/twin_rig.h"
 
 namespace pettwin::app {
 experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy start) {

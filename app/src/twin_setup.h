@@ -6,9 +6,7 @@
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/bench.h"
-#include "pettwin/experiments/seeds.h"
 #include "pettwin/experiments/twin_setup.h"
-#include "pettwin/sim/twin_rig.h"
 
 namespace pettwin::app {
 

@@ -10,6 +10,7 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/common/units.h"
+#include "pettwin/experiments/seeds.h"
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"

@@ -35,18 +35,6 @@ bool PoseEstimatorConfig::Valid(std::string* why) const {
   return true;
 }
 
-std::string_view ToString(EstimateStatus status) {
-  switch (status) {
-    case EstimateStatus::kOk:
-      return "ok";
-    case EstimateStatus::kNotHomed:
-      return "not_homed";
-    case EstimateStatus::kNotConverged:
-      return "not_converged";
-  }
-  return "unknown";
-}
-
 PoseEstimator::PoseEstimator(const RigGeometry& rig, const ChannelConversions& conversions,
                              const PoseEstimatorConfig& config)
     : conversions_(conversions), config_(config) {

@@ -8,6 +8,7 @@
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
+#include "pettwin/experiments/seeds.h"
 #include "pettwin/experiments/walk_backends.h"
 #include "pettwin/hw/raw_log.h"
 #include "pettwin/sim/fpga_emulator.h"

@@ -48,8 +48,6 @@ enum class EstimateStatus {
   kNotConverged,  // the solve failed (fk.status says why): the estimate is the last good one
 };
 
-std::string_view ToString(EstimateStatus status);
-
 // What one frame gave.
 struct PoseEstimate {
   EstimateStatus status = EstimateStatus::kNotHomed;
@@ -84,7 +82,6 @@ class PoseEstimator {
   void set_string_offset_m(double offset_m) { config_.string_offset_m = offset_m; }
 
   const Eigen::Isometry3d& estimate() const { return estimate_; }
-  const PoseEstimatorConfig& config() const { return config_; }
   const RigGeometry& rig() const { return fk_->rig(); }
   const ChannelConversions& conversions() const { return conversions_; }
 

@@ -2,6 +2,7 @@
 # (private) for the rig geometry file, and never MuJoCo (checked by cmake/DependencyRule.cmake).
 add_library(pettwin_estimator
   src/encoder_conversion.cc
+  src/fault_detection.cc
   src/forward_kinematics.cc
   src/homing.cc
   src/inverse_kinematics.cc

@@ -19,6 +19,7 @@ target_link_libraries(pettwin_test_support INTERFACE pettwin::common)
 pettwin_add_test(estimator_tests unit
   SOURCES
     estimator/encoder_conversion_test.cc
+    estimator/estimate_trust_test.cc
     estimator/forward_kinematics_test.cc
     estimator/homing_test.cc
     estimator/inverse_kinematics_test.cc

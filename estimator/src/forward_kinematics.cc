@@ -106,18 +106,25 @@ FkStatus ForwardKinematics::CheckInput(const StringVector& lengths_m,
   return FkStatus::kConverged;
 }
 
-double ForwardKinematics::ConditionNumber(const InverseJacobian& jacobian) const {
+void ForwardKinematics::Conditioning(const InverseJacobian& jacobian, FkSummary* summary) const {
+  constexpr double kInfinity = std::numeric_limits<double>::infinity();
   InverseJacobian scaled = jacobian;
   scaled.rightCols<3>() /= mean_helmet_radius_m_;
   // kappa_F(J) = |J|_F |J^+|_F with |J^+|_F^2 = trace((J^T J)^-1) = |L^-1|_F^2 for the
   // Cholesky factor L: a few hundred flops instead of an SVD, so every sample can afford it.
+  // The position block of (J^T J)^-1 is the same scaled or not; its diagonal is the column
+  // sums of squares of L^-1.
   const Eigen::Matrix<double, 6, 6> JtJ = scaled.transpose() * scaled;
   const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(JtJ);
-  if (llt.info() != Eigen::Success) return std::numeric_limits<double>::infinity();
+  summary->condition_number = kInfinity;
+  summary->position_gain = kInfinity;
+  if (llt.info() != Eigen::Success) return;
   Eigen::Matrix<double, 6, 6> L_inverse = Eigen::Matrix<double, 6, 6>::Identity();
   llt.matrixL().solveInPlace(L_inverse);
   const double kappa = std::sqrt(JtJ.trace() * L_inverse.squaredNorm());
-  return std::isfinite(kappa) ? kappa : std::numeric_limits<double>::infinity();
+  const double gain = std::sqrt(L_inverse.leftCols<3>().squaredNorm());
+  if (std::isfinite(kappa)) summary->condition_number = kappa;
+  if (std::isfinite(gain)) summary->position_gain = gain;
 }
 
 ProductionFk::ProductionFk(RigGeometry rig, ProductionFkOptions options)
@@ -182,7 +189,7 @@ FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isomet
     residual = lengths_m - lengths;
     summary.residual_m = residual_try;
   }
-  summary.condition_number = ConditionNumber(J);
+  Conditioning(J, &summary);
   RejectIllConditioned(&summary);
   return summary;
 }
@@ -238,7 +245,7 @@ FkSummary PublishedFk::Solve(const StringVector& lengths_m, const Eigen::Isometr
     q += dq;
   }
   *X_ring_helmet = ToIsometry(FromVector(q));
-  summary.condition_number = ConditionNumber(J);
+  Conditioning(J, &summary);
   RejectIllConditioned(&summary);
   return summary;
 }

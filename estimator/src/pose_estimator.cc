@@ -1,7 +1,13 @@
 #include "pettwin/estimator/pose_estimator.h"
 
+#include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
+#include <utility>
+
+#include "pettwin/common/valid.h"
 
 namespace pettwin::estimator {
 
@@ -27,48 +33,300 @@ std::unique_ptr<ForwardKinematics> MakeForwardKinematics(FkKind kind, const RigG
   return std::make_unique<ProductionFk>(rig);
 }
 
-bool PoseEstimatorConfig::Valid(std::string* why) const {
-  if (!std::isfinite(string_offset_m)) {
-    *why = "the string offset must be finite";
-    return false;
+std::string_view ToString(EstimateStatus status) {
+  switch (status) {
+    case EstimateStatus::kOk:
+      return "ok";
+    case EstimateStatus::kNotHomed:
+      return "not_homed";
+    case EstimateStatus::kNotConverged:
+      return "not_converged";
+    case EstimateStatus::kTooFewStrings:
+      return "too_few_strings";
+  }
+  return "unknown";
+}
+
+std::string_view EstimateFlagName(int bit) {
+  static constexpr std::array<std::string_view, kEstimateFlagCount> kNames = {
+      "step", "ill_conditioned", "ambiguous", "fault", "unconfirmed"};
+  return bit >= 0 && bit < kEstimateFlagCount ? kNames[static_cast<std::size_t>(bit)] : "unknown";
+}
+
+bool TrustConfig::Valid(std::string* why) const {
+  const auto positive = [](double value) { return value > 0 && std::isfinite(value); };
+  const std::pair<double, const char*> positives[] = {
+      {max_speed_m_s, "max_speed_m_s"},
+      {max_rotation_rate_rad_s, "max_rotation_rate_rad_s"},
+      {max_acceleration_m_s2, "max_acceleration_m_s2"},
+      {noise_sigmas, "noise_sigmas"},
+      {max_position_sd_m, "max_position_sd_m"},
+      {branch_separation_m, "branch_separation_m"}};
+  for (const auto& [value, field] : positives) {
+    if (!positive(value)) return common::Invalid(why, std::string(field) + ": must be positive");
+  }
+  if (!(model_sd_m >= 0 && std::isfinite(model_sd_m))) {
+    return common::Invalid(why, "model_sd_m: must be zero or positive");
+  }
+  if (!(false_alarm_probability > 0 && false_alarm_probability < 0.5)) {
+    return common::Invalid(why, "false_alarm_probability: must lie in (0, 0.5)");
   }
   return true;
 }
 
-PoseEstimator::PoseEstimator(const RigGeometry& rig, const ChannelConversions& conversions,
-                             const PoseEstimatorConfig& config)
-    : conversions_(conversions), config_(config) {
-  std::string why;
-  if (!config_.Valid(&why)) throw std::invalid_argument("pose estimator: " + why);
-  fk_ = MakeForwardKinematics(config_.solver, rig);
+bool PoseEstimatorConfig::Valid(std::string* why) const {
+  if (!std::isfinite(string_offset_m)) {
+    return common::Invalid(why, "string_offset_m: must be finite");
+  }
+  return common::PartValid("trust", trust, why);
 }
 
-PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_channel) {
+PoseEstimator::PoseEstimator(const RigGeometry& rig, const ChannelConversions& conversions,
+                             const PoseEstimatorConfig& config)
+    : rig_(rig), conversions_(conversions), config_(config) {
+  std::string why;
+  if (!config_.Valid(&why)) throw std::invalid_argument("pose estimator: " + why);
+  BuildSolvers();
+}
+
+void PoseEstimator::BuildSolvers() {
+  std::vector<int> active;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    if ((excluded_ >> i & 1u) == 0) active.push_back(i);
+  }
+  active_count_ = static_cast<int>(active.size());
+  const auto subset_solver = [&](int left_out) {
+    RigGeometry subset = rig_;
+    subset.strings.clear();
+    subset.calibration.reset();  // its per-string records follow the whole rig
+    for (int k = 0; k < active_count_; ++k) {
+      if (k != left_out) subset.strings.push_back(rig_.strings[active[k]]);
+    }
+    return MakeForwardKinematics(config_.solver, subset);
+  };
+  fk_.reset();
+  leave_one_out_.clear();
+  leave_one_out_tests_.clear();
+  if (active_count_ < kMinStrings) return;
+  fk_ = active_count_ == rig_.string_count() ? MakeForwardKinematics(config_.solver, rig_)
+                                             : subset_solver(-1);
+  const double sd = ReadingSd();
+  const double p = config_.trust.false_alarm_probability;
+  if (active_count_ > kMinStrings) residual_test_ = ResidualTest(active_count_ - 6, sd, p);
+  // Isolation needs a residual left after one string is out: eight strings or more.
+  if (active_count_ > kMinStrings + 1) {
+    for (int k = 0; k < active_count_; ++k) {
+      leave_one_out_.push_back(subset_solver(k));
+      leave_one_out_tests_.emplace_back(active_count_ - 7, sd, p);
+    }
+  }
+}
+
+double PoseEstimator::ReadingSd() const {
+  double min_counts_per_m = std::numeric_limits<double>::infinity();
+  for (const auto& s : rig_.strings) {
+    min_counts_per_m = std::min(min_counts_per_m, conversions_[s.channel].counts_per_m);
+  }
+  const double quantum_m = 1 / min_counts_per_m;
+  return std::sqrt(quantum_m * quantum_m / 12 + config_.trust.model_sd_m * config_.trust.model_sd_m);
+}
+
+StringVector PoseEstimator::Active(const StringVector& lengths_m) const {
+  StringVector active(active_count_);
+  int k = 0;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    if ((excluded_ >> i & 1u) == 0) active[k++] = lengths_m[i];
+  }
+  return active;
+}
+
+namespace {
+
+constexpr double kRotationRadiusM = 0.1;  // rotations weigh as the motion of a point this far out
+constexpr double kMaxAccelerationGapS = 0.010;  // older velocities say nothing of this one
+
+double Separation(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
+  return (a.translation() - b.translation()).norm() +
+         kRotationRadiusM * Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
+}
+
+}  // namespace
+
+std::uint32_t PoseEstimator::StepFlags(const Eigen::Isometry3d& X, double time_s,
+                                       double position_sd_m) const {
+  if (!last_trusted_) return 0u;
+  const TrustConfig& t = config_.trust;
+  const double noise_m = t.noise_sigmas * std::sqrt(2.0) * position_sd_m;
+  const double dt = std::max(time_s - last_trusted_->time_s, 0.0);
+  const Eigen::Vector3d step = X.translation() - last_trusted_->X.translation();
+  const double turn =
+      Eigen::AngleAxisd(last_trusted_->X.linear().transpose() * X.linear()).angle();
+  if (step.norm() > t.max_speed_m_s * dt + noise_m ||
+      turn > t.max_rotation_rate_rad_s * dt + noise_m / kRotationRadiusM) {
+    return kFlagStep;
+  }
+  if (!before_last_trusted_ || dt <= 0 || dt > kMaxAccelerationGapS) return 0u;
+  const double dt0 = last_trusted_->time_s - before_last_trusted_->time_s;
+  if (dt0 <= 0 || dt0 > kMaxAccelerationGapS) return 0u;
+  const Eigen::Vector3d v0 =
+      (last_trusted_->X.translation() - before_last_trusted_->X.translation()) / dt0;
+  const double dv = (step / dt - v0).norm();
+  const double allowed = t.max_acceleration_m_s2 * 0.5 * (dt + dt0) + noise_m * (1 / dt + 1 / dt0);
+  return dv > allowed ? kFlagStep : 0u;
+}
+
+PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active_lengths,
+                                                      Eigen::Isometry3d* X, FkSummary* fk) const {
+  Eigen::Isometry3d X_cold;
+  const FkSummary cold = fk_->Solve(active_lengths, ForwardKinematics::NominalPose(), &X_cold);
+  if (!cold.converged()) return {};
+  if (Separation(X_cold, *X) <= config_.trust.branch_separation_m) return {.confirmed = true};
+  // Redundancy picks the branch the readings fit; six strings fit both, and the nominal pose's
+  // branch is the one the workspace lies on.
+  BranchCheck check;
+  if (active_count_ > kMinStrings) {
+    const bool warm_fits = residual_test_.Passes(fk->residual_m);
+    const bool cold_fits = residual_test_.Passes(cold.residual_m);
+    check.ambiguous = warm_fits && cold_fits;
+    check.confirmed = warm_fits != cold_fits;
+    if (warm_fits && !cold_fits) return check;
+    if (warm_fits == cold_fits && fk->residual_m <= cold.residual_m) return check;
+  } else {
+    check.ambiguous = true;
+  }
+  *X = X_cold;
+  *fk = cold;
+  return check;
+}
+
+bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
+  const StringVector active = Active(lengths_m);
+  int candidate = -1;
+  Eigen::Isometry3d X_candidate;
+  FkSummary fk_candidate;
+  for (int k = 0; k < active_count_; ++k) {
+    StringVector without(active_count_ - 1);
+    for (int j = 0, m = 0; j < active_count_; ++j) {
+      if (j != k) without[m++] = active[j];
+    }
+    Eigen::Isometry3d X;
+    const FkSummary fk = leave_one_out_[static_cast<std::size_t>(k)]->Solve(without, estimate_, &X);
+    if (!fk.converged() || !leave_one_out_tests_[static_cast<std::size_t>(k)].Passes(fk.residual_m)) {
+      continue;
+    }
+    if (candidate >= 0) return false;  // two strings explain it: which is faulty is not known
+    candidate = k;
+    X_candidate = X;
+    fk_candidate = fk;
+  }
+  if (candidate < 0) return false;
+  int string = -1;
+  for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
+    if ((excluded_ >> i & 1u) != 0) continue;
+    if (k++ == candidate) string = i;
+  }
+  excluded_ |= 1u << string;
+  BuildSolvers();
+  out->newly_excluded = string;
+  out->excluded = excluded_;
+  out->fk = fk_candidate;
+  out->X_ring_helmet_solved = X_candidate;
+  out->residual_statistic =
+      active_count_ > kMinStrings ? residual_test_.Statistic(fk_candidate.residual_m) : 0;
+  return true;
+}
+
+PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_channel,
+                                   std::optional<double> sample_time_s) {
   PoseEstimate out;
   out.X_ring_helmet = estimate_;
-  if (CountsToLengths(rig(), counts_by_channel, conversions_, config_.string_offset_m,
+  out.excluded = excluded_;
+  if (CountsToLengths(rig_, counts_by_channel, conversions_, config_.string_offset_m,
                       &out.lengths_m) != ConversionStatus::kOk) {
     out.status = EstimateStatus::kNotHomed;
     return out;
   }
+  if (active_count_ < kMinStrings) {
+    out.status = EstimateStatus::kTooFewStrings;
+    return out;
+  }
+  const bool tracking = config_.start == StartPolicy::kWarm && sample_time_s.has_value();
+  const double time_s = sample_time_s.value_or(0);
+  const StringVector active = Active(out.lengths_m);
   const Eigen::Isometry3d& start =
       config_.start == StartPolicy::kCold ? ForwardKinematics::NominalPose() : estimate_;
-  out.fk = fk_->Solve(out.lengths_m, start, &out.X_ring_helmet_solved);
+  out.fk = fk_->Solve(active, start, &out.X_ring_helmet_solved);
   // A warm start that failed far from the nominal pose may have started on the wrong side.
   if (!out.fk.converged() && config_.start == StartPolicy::kWarmThenCold &&
       !start.isApprox(ForwardKinematics::NominalPose())) {
-    out.fk = fk_->Solve(out.lengths_m, ForwardKinematics::NominalPose(), &out.X_ring_helmet_solved);
+    out.fk = fk_->Solve(active, ForwardKinematics::NominalPose(), &out.X_ring_helmet_solved);
   }
   if (!out.fk.converged()) {
     out.status = EstimateStatus::kNotConverged;
+    if (tracking) in_doubt_ = true;
     return out;
   }
   out.status = EstimateStatus::kOk;
+  const TrustConfig& trust = config_.trust;
+  const double sd = ReadingSd();
+  const bool redundant = active_count_ > kMinStrings;
+  const auto fits = [&] { return !redundant || residual_test_.Passes(out.fk.residual_m); };
+  const auto ill = [&] { return out.fk.position_gain * sd > trust.max_position_sd_m; };
+
+  // A second solve from the nominal pose whenever the branch is in question.
+  bool confirmed = false;
+  bool ambiguous = false;
+  if (tracking && (in_doubt_ || !fits() || ill() ||
+                   StepFlags(out.X_ring_helmet_solved, time_s, out.fk.position_gain * sd) != 0)) {
+    const BranchCheck check = CheckBranch(active, &out.X_ring_helmet_solved, &out.fk);
+    confirmed = check.confirmed;
+    ambiguous = check.ambiguous;
+  }
+  if (!fits() && !(active_count_ > kMinStrings + 1 && Isolate(out.lengths_m, &out))) {
+    out.flags |= kFlagFault;
+  }
+  if (redundant && out.newly_excluded < 0) {
+    out.residual_statistic = residual_test_.Statistic(out.fk.residual_m);
+  }
+  out.position_sd_m = out.fk.position_gain * sd;
+  if (out.position_sd_m > trust.max_position_sd_m) out.flags |= kFlagIllConditioned;
+  if (ambiguous) out.flags |= kFlagAmbiguous;
+  if (tracking) {
+    out.flags |= StepFlags(out.X_ring_helmet_solved, time_s, out.position_sd_m);
+    // Redundancy confirms a branch the readings fit.
+    if (active_count_ > kMinStrings && (out.flags & (kFlagFault | kFlagAmbiguous)) == 0) {
+      confirmed = true;
+    }
+    if (out.flags != 0) {
+      in_doubt_ = true;
+    } else if (in_doubt_ && !confirmed) {
+      out.flags |= kFlagUnconfirmed;
+    } else {
+      in_doubt_ = false;
+    }
+  }
   estimate_ = out.X_ring_helmet_solved;
   out.X_ring_helmet = estimate_;
+  if (out.trusted()) {
+    before_last_trusted_ = last_trusted_;
+    last_trusted_ = Trusted{estimate_, time_s};
+  }
   return out;
 }
 
-void PoseEstimator::Reset(const Eigen::Isometry3d& start) { estimate_ = start; }
+void PoseEstimator::Reset(const Eigen::Isometry3d& start) {
+  estimate_ = start;
+  last_trusted_.reset();
+  before_last_trusted_.reset();
+  // Only the nominal pose is known to lie on the workspace's branch.
+  in_doubt_ = !start.isApprox(ForwardKinematics::NominalPose());
+}
+
+void PoseEstimator::Rehome(const ChannelConversions& conversions) {
+  conversions_ = conversions;
+  excluded_ = 0;
+  BuildSolvers();
+  Reset(estimate_);
+}
 
 }  // namespace pettwin::estimator

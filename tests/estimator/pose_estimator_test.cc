@@ -57,7 +57,7 @@ TEST_P(PoseEstimatorTest, CountsGiveThePoseWithinAQuantum) {
   config.string_offset_m = 0.003;
   PoseEstimator estimator(rig, conversions, config);
   const Eigen::Isometry3d truth = Moved(4, 3);
-  const PoseEstimate estimate = estimator.Update(CountsAt(rig, truth, conversions, 0.003));
+  const PoseEstimate estimate = estimator.Update(CountsAt(rig, truth, conversions, 0.003), std::nullopt);
   ASSERT_TRUE(estimate.ok()) << ToString(estimate.fk.status);
   // A count is 1/60 mm; the pose follows within a few of them.
   EXPECT_LT(ComputePoseError(estimate.X_ring_helmet, truth).dP_norm_m, 1e-4);
@@ -73,12 +73,12 @@ TEST(PoseEstimator, AnUnhomedChannelSolvesNothingAndKeepsTheEstimate) {
   const RigGeometry rig = testing::NominalRig();
   ChannelConversions conversions = HomedAt(0.030);
   PoseEstimator estimator(rig, conversions, {});
-  ASSERT_TRUE(estimator.Update(CountsAt(rig, Moved(2, 0), conversions, 0)).ok());
+  ASSERT_TRUE(estimator.Update(CountsAt(rig, Moved(2, 0), conversions, 0), std::nullopt).ok());
   const Eigen::Isometry3d before = estimator.estimate();
   conversions[rig.strings[2].channel].homed = false;
   PoseEstimator unhomed(rig, conversions, {});
   unhomed.Reset(before);
-  const PoseEstimate estimate = unhomed.Update(CountsAt(rig, Moved(5, 0), conversions, 0));
+  const PoseEstimate estimate = unhomed.Update(CountsAt(rig, Moved(5, 0), conversions, 0), std::nullopt);
   EXPECT_EQ(estimate.status, EstimateStatus::kNotHomed);
   EXPECT_TRUE(estimate.X_ring_helmet.isApprox(before));
   EXPECT_TRUE(unhomed.estimate().isApprox(before));
@@ -95,7 +95,7 @@ TEST(PoseEstimator, AFailedWarmSolveIsRetriedColdOnlyWhenThePolicySaysSo) {
   warm.start = StartPolicy::kWarm;
   PoseEstimator tracking(rig, conversions, warm);
   tracking.Reset(lost);
-  const PoseEstimate failed = tracking.Update(counts);
+  const PoseEstimate failed = tracking.Update(counts, std::nullopt);
   EXPECT_EQ(failed.status, EstimateStatus::kNotConverged);
   EXPECT_EQ(failed.fk.status, FkStatus::kNonFiniteInput);
 
@@ -103,13 +103,13 @@ TEST(PoseEstimator, AFailedWarmSolveIsRetriedColdOnlyWhenThePolicySaysSo) {
   retry.start = StartPolicy::kWarmThenCold;
   PoseEstimator study(rig, conversions, retry);
   study.Reset(lost);
-  EXPECT_TRUE(study.Update(counts).ok());
+  EXPECT_TRUE(study.Update(counts, std::nullopt).ok());
 
   PoseEstimatorConfig cold = warm;
   cold.start = StartPolicy::kCold;
   PoseEstimator independent(rig, conversions, cold);
   independent.Reset(lost);
-  EXPECT_TRUE(independent.Update(counts).ok());
+  EXPECT_TRUE(independent.Update(counts, std::nullopt).ok());
 }
 
 TEST(PoseEstimator, TheStringOffsetShiftsEveryLength) {
@@ -117,9 +117,9 @@ TEST(PoseEstimator, TheStringOffsetShiftsEveryLength) {
   const ChannelConversions conversions = HomedAt(0.030);
   PoseEstimator estimator(rig, conversions, {});
   const std::vector<std::int32_t> counts = CountsAt(rig, Moved(0, 0), conversions, 0);
-  const StringVector without = estimator.Update(counts).lengths_m;
+  const StringVector without = estimator.Update(counts, std::nullopt).lengths_m;
   estimator.set_string_offset_m(0.002);
-  const StringVector with = estimator.Update(counts).lengths_m;
+  const StringVector with = estimator.Update(counts, std::nullopt).lengths_m;
   for (int i = 0; i < rig.string_count(); ++i) EXPECT_NEAR(with[i] - without[i], 0.002, 1e-15);
 }
 

@@ -29,6 +29,10 @@ struct FkSummary {
   // column in m/m). It bounds the spectral condition number from above, within a factor of six.
   // Infinite when J lost rank, 0 when the input was rejected before any iteration.
   double condition_number = 0;
+  // How far the position moves per unit of length error, as an RMS over the three axes when
+  // every string errs independently: sqrt(trace of the position block of (J^T J)^-1) [m/m]. The
+  // estimate's position SD is this times the readings' SD. Infinite when J lost rank.
+  double position_gain = 0;
 
   bool converged() const { return status == FkStatus::kConverged; }
 };
@@ -56,9 +60,9 @@ class ForwardKinematics {
   // kConverged when the input can be solved, otherwise why not.
   FkStatus CheckInput(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess) const;
 
-  // Condition number as FkSummary documents it, of an inverse Jacobian whose last three columns
-  // are angular.
-  double ConditionNumber(const InverseJacobian& jacobian) const;
+  // The condition number and position gain as FkSummary documents them, of an inverse Jacobian
+  // whose last three columns are angular.
+  void Conditioning(const InverseJacobian& jacobian, FkSummary* summary) const;
 
   double mean_helmet_radius_m() const { return mean_helmet_radius_m_; }
 

@@ -1,0 +1,247 @@
+// The pose estimator's trust checks (docs/trust.md): what it flags, and what it
+// does with redundant strings.
+#include <gtest/gtest.h>
+
+#include <cmath>
+#include <cstdint>
+#include <random>
+#include <vector>
+
+#include "pettwin/estimator/fault_detection.h"
+#include "pettwin/estimator/inverse_kinematics.h"
+#include "pettwin/estimator/pose_error.h"
+#include "pettwin/estimator/pose_estimator.h"
+#include "test_rig.h"
+
+namespace pettwin::estimator {
+namespace {
+
+constexpr double kCountsPerM = 60'000.0;
+constexpr double kPeriodS = 1e-3;
+
+ChannelConversions Homed() {
+  ChannelConversions conversions;
+  for (auto& c : conversions) {
+    c.counts_per_m = kCountsPerM;
+    c.homing_offset_m = 0.030;
+    c.homed = true;
+  }
+  return conversions;
+}
+
+// The published rig with `extra` more strings (7 or 8), out of the plane of the others so that
+// they add what the six cannot see.
+RigGeometry RigWith(int extra) {
+  RigGeometry rig = testing::NominalRig();
+  const Eigen::Vector3d B[] = {{0.060, 0.120, 0.020}, {-0.060, -0.120, 0.020}};
+  const Eigen::Vector3d H[] = {{0.040, 0.090, -0.010}, {-0.040, -0.090, -0.010}};
+  for (int k = 0; k < extra; ++k) {
+    StringAttachment s = rig.strings[0];
+    s.id = 7 + k;
+    s.channel = 6 + k;
+    s.p_ring_B = B[k];
+    s.p_helmet_H = H[k];
+    rig.strings.push_back(s);
+  }
+  return rig;
+}
+
+// The counts each channel reads with the helmet at `X`, and `slip_counts` more on `string`.
+std::vector<std::int32_t> CountsAt(const RigGeometry& rig, const Eigen::Isometry3d& X,
+                                   int string = -1, int slip_counts = 0) {
+  const ChannelConversions conversions = Homed();
+  StringVector lengths;
+  StringLengths(rig, X, &lengths);
+  std::vector<std::int32_t> counts(kMaxStrings, 0);
+  for (int i = 0; i < rig.string_count(); ++i) {
+    const auto& conversion = conversions[rig.strings[i].channel];
+    counts[rig.strings[i].channel] = static_cast<std::int32_t>(std::lround(
+        (lengths[i] - rig.strings[i].length_offset_m - conversion.homing_offset_m) *
+        conversion.counts_per_m)) + (i == string ? slip_counts : 0);
+  }
+  return counts;
+}
+
+// A head moving 10 mm and 5 deg at gait frequencies.
+Eigen::Isometry3d Head(double t) {
+  PoseXyzZyx p;
+  p.p = Eigen::Vector3d(0.004 * std::sin(2 * common::kPi * 1.7 * t),
+                        0.010 * std::sin(2 * common::kPi * 0.85 * t),
+                        0.006 * std::sin(2 * common::kPi * 1.7 * t + 1));
+  p.roll = testing::Degrees(5) * std::sin(2 * common::kPi * 0.85 * t + 0.5);
+  p.pitch = testing::Degrees(3) * std::sin(2 * common::kPi * 1.7 * t);
+  return ToIsometry(p);
+}
+
+double ErrorM(const PoseEstimate& e, const Eigen::Isometry3d& truth) {
+  return ComputePoseError(e.X_ring_helmet, truth).dP_norm_m;
+}
+
+TEST(ChiSquareUpperQuantile, MatchesTheTables) {
+  EXPECT_NEAR(ChiSquareUpperQuantile(1, 0.05), 3.841, 1e-3);
+  EXPECT_NEAR(ChiSquareUpperQuantile(2, 0.05), 5.991, 1e-3);
+  EXPECT_NEAR(ChiSquareUpperQuantile(3, 0.01), 11.345, 1e-3);
+  EXPECT_NEAR(ChiSquareUpperQuantile(2, 1e-9), -2 * std::log(1e-9), 1e-6);
+}
+
+TEST(EstimateTrust, ASmoothHeadIsTrustedThroughout) {
+  for (int extra : {0, 2}) {
+    const RigGeometry rig = RigWith(extra);
+    PoseEstimator estimator(rig, Homed(), {});
+    for (int k = 0; k < 3000; ++k) {
+      const double t = k * kPeriodS;
+      const PoseEstimate e = estimator.Update(CountsAt(rig, Head(t)), t);
+      ASSERT_TRUE(e.trusted()) << rig.string_count() << " strings, sample " << k << ", flags "
+                               << e.flags;
+      ASSERT_LT(ErrorM(e, Head(t)), 1e-4);
+    }
+  }
+}
+
+TEST(EstimateTrust, AStepNoHeadMakesIsFlaggedUntilTheBoundsAdmitIt) {
+  const RigGeometry rig = RigWith(0);
+  PoseEstimator estimator(rig, Homed(), {});
+  for (int k = 0; k < 10; ++k) {
+    ASSERT_TRUE(estimator.Update(CountsAt(rig, Head(0)), k * kPeriodS).trusted());
+  }
+  // 5 mm in one millisecond: flagged.
+  Eigen::Isometry3d moved = Head(0);
+  moved.translation().x() += 0.005;
+  const PoseEstimate jump = estimator.Update(CountsAt(rig, moved), 10 * kPeriodS);
+  EXPECT_TRUE(jump.ok());
+  EXPECT_NE(jump.flags & kFlagStep, 0u);
+  EXPECT_FALSE(jump.trusted());
+  // The helmet stays there. The bounds grow with the time since the last trusted sample: 2 m/s
+  // admits 5 mm after 2.5 ms, 100 m/s^2 from rest after about 9.5 ms.
+  int flagged = 1;
+  int k = 11;
+  for (; k < 30 && !estimator.Update(CountsAt(rig, moved), k * kPeriodS).trusted(); ++k) {
+    ++flagged;
+  }
+  EXPECT_GE(flagged, 8);
+  EXPECT_LE(flagged, 11);
+  EXPECT_TRUE(estimator.Update(CountsAt(rig, moved), (k + 1) * kPeriodS).trusted());
+}
+
+// Another pose with the same six lengths as `X`, from cold starts all over.
+std::optional<Eigen::Isometry3d> SecondSolution(const RigGeometry& rig, const Eigen::Isometry3d& X) {
+  StringVector lengths;
+  StringLengths(rig, X, &lengths);
+  const ProductionFk fk(rig);
+  std::mt19937_64 rng(7);
+  for (int k = 0; k < 2000; ++k) {
+    Eigen::Isometry3d start = testing::RandomPose(rng, 0.08, testing::Degrees(60));
+    Eigen::Isometry3d found;
+    if (fk.Solve(lengths, start, &found).converged() &&
+        ComputePoseError(found, X).dP_norm_m > 0.005) {
+      return found;
+    }
+  }
+  return std::nullopt;
+}
+
+TEST(EstimateTrust, SixStringsFlagASecondBranchAndGoBackToTheNominalOne) {
+  const RigGeometry rig = RigWith(0);
+  const Eigen::Isometry3d truth = Head(0.3);
+  const std::optional<Eigen::Isometry3d> other = SecondSolution(rig, truth);
+  ASSERT_TRUE(other.has_value());
+  PoseEstimator estimator(rig, Homed(), {});
+  estimator.Reset(*other);  // tracking that started on the other branch
+  const PoseEstimate e = estimator.Update(CountsAt(rig, truth), 0);
+  EXPECT_NE(e.flags & kFlagAmbiguous, 0u);
+  EXPECT_LT(ErrorM(e, truth), 1e-4);
+  // The nominal branch is confirmed by the next sample.
+  EXPECT_TRUE(estimator.Update(CountsAt(rig, truth), kPeriodS).trusted());
+}
+
+TEST(EstimateTrust, EightStringsPickTheBranchTheReadingsFit) {
+  const RigGeometry six = RigWith(0);
+  const RigGeometry eight = RigWith(2);
+  const Eigen::Isometry3d truth = Head(0.3);
+  const std::optional<Eigen::Isometry3d> other = SecondSolution(six, truth);
+  ASSERT_TRUE(other.has_value());
+  PoseEstimator estimator(eight, Homed(), {});
+  estimator.Reset(*other);
+  const PoseEstimate e = estimator.Update(CountsAt(eight, truth), 0);
+  EXPECT_TRUE(e.trusted()) << e.flags;
+  EXPECT_LT(ErrorM(e, truth), 1e-4);
+}
+
+// Tracks the head for 100 samples, then with `string` slipped by 30 counts (0.5 mm) for 100
+// more; returns each slipped sample's estimate.
+std::vector<PoseEstimate> TrackASlip(PoseEstimator* estimator, int string) {
+  const RigGeometry& rig = estimator->rig();
+  for (int k = 0; k < 100; ++k) {
+    const PoseEstimate e = estimator->Update(CountsAt(rig, Head(k * kPeriodS)), k * kPeriodS);
+    EXPECT_TRUE(e.trusted()) << "sample " << k;
+  }
+  std::vector<PoseEstimate> slipped;
+  for (int k = 100; k < 200; ++k) {
+    const double t = k * kPeriodS;
+    slipped.push_back(estimator->Update(CountsAt(rig, Head(t), string, 30), t));
+  }
+  return slipped;
+}
+
+TEST(EstimateTrust, SevenStringsDetectASlip) {
+  PoseEstimator estimator(RigWith(1), Homed(), {});
+  for (const PoseEstimate& e : TrackASlip(&estimator, 3)) {
+    ASSERT_TRUE(e.ok());
+    EXPECT_NE(e.flags & kFlagFault, 0u);
+    EXPECT_EQ(e.excluded, 0u);
+  }
+}
+
+TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
+  const RigGeometry rig = RigWith(2);
+  PoseEstimator estimator(rig, Homed(), {});
+  const std::vector<PoseEstimate> slipped = TrackASlip(&estimator, 7);
+  for (std::size_t k = 0; k < slipped.size(); ++k) {
+    const PoseEstimate& e = slipped[k];
+    EXPECT_EQ(e.newly_excluded, k == 0 ? 7 : -1) << "sample " << k;
+    EXPECT_EQ(e.excluded, 1u << 7);
+    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
+    EXPECT_LT(ErrorM(e, Head(0.1 + k * kPeriodS)), 1e-4);
+  }
+  // Out until the next homing.
+  estimator.Rehome(Homed());
+  EXPECT_EQ(estimator.excluded(), 0u);
+  EXPECT_TRUE(estimator.Update(CountsAt(rig, Head(0.2)), 0.2).ok());
+}
+
+TEST(EstimateTrust, EightStringsDoNotGuessWhenTwoStringsExplainTheFault) {
+  // Strings 4 and 5 of this rig leave nearly the same trace in the two residual freedoms: either
+  // one left out explains a slip of the other.
+  PoseEstimator estimator(RigWith(2), Homed(), {});
+  for (const PoseEstimate& e : TrackASlip(&estimator, 3)) {
+    EXPECT_NE(e.flags & kFlagFault, 0u);
+    EXPECT_EQ(e.excluded, 0u);
+  }
+}
+
+TEST(EstimateTrust, AnEstimateTooUncertainIsIllConditioned) {
+  const RigGeometry rig = RigWith(0);
+  PoseEstimatorConfig strict;
+  strict.trust.max_position_sd_m = 1e-7;
+  PoseEstimator estimator(rig, Homed(), strict);
+  const PoseEstimate e = estimator.Update(CountsAt(rig, Head(0)), std::nullopt);
+  EXPECT_TRUE(e.ok());
+  EXPECT_NE(e.flags & kFlagIllConditioned, 0u);
+  EXPECT_GT(e.position_sd_m, 1e-7);
+  EXPECT_LT(e.position_sd_m, 1e-4);
+}
+
+TEST(TrustConfig, RefusesBoundsThatCannotHold) {
+  TrustConfig trust;
+  trust.max_speed_m_s = 0;
+  std::string why;
+  EXPECT_FALSE(trust.Valid(&why));
+  EXPECT_EQ(why, "max_speed_m_s: must be positive");
+  PoseEstimatorConfig config;
+  config.trust.false_alarm_probability = 1;
+  EXPECT_FALSE(config.Valid(&why));
+  EXPECT_EQ(why, "trust.false_alarm_probability: must lie in (0, 0.5)");
+}
+
+}  // namespace
+}  // namespace pettwin::estimator

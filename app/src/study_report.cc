@@ -227,6 +227,17 @@ nlohmann::ordered_json CombinedJson(const StudyResult& r) {
       {"rotation_max_deg", RadToDeg(r.combined_rotation_rad.max())}};
 }
 
+nlohmann::ordered_json TrackingJson(const std::string& rig, const experiments::TrackingStats& t) {
+  return {{"rig", rig},
+          {"samples", t.samples},
+          {"rms_mm", MToMm(t.translation_m.rms())},
+          {"max_mm", MToMm(t.translation_m.max())},
+          {"rotation_rms_deg", RadToDeg(t.rotation_rad.rms())},
+          {"failures", t.failures},
+          {"flagged_samples", t.flagged_samples},
+          {"silent_jumps", t.silent_jumps}};
+}
+
 void AddFilesJson(const std::vector<std::string>& tables,
                   const std::optional<FigureOutcome>& figures, nlohmann::ordered_json* summary) {
   nlohmann::ordered_json files = nlohmann::ordered_json::array();
@@ -299,6 +310,14 @@ void PrintStudy(std::ostream& out, const Scenario& s, const StudyResult& r) {
     }
   }
   if (r.combined_done) print_row("combined", r.combined_translation_m, r.combined_rotation_rad);
+  if (r.tracking) {
+    const experiments::TrackingStats& t = *r.tracking;
+    fmt::print(out,
+               "tracking: {} samples, {:.4f} mm RMS, {:.4f} mm max, {} failed, {} flagged, {} "
+               "silent over 1 mm\n",
+               t.samples, MToMm(t.translation_m.rms()), MToMm(t.translation_m.max()), t.failures,
+               t.flagged_samples, t.silent_jumps);
+  }
   PrintSolves(out, r.fk);
 }
 
@@ -381,6 +400,9 @@ nlohmann::ordered_json StudySummary(const Scenario& s, const experiments::StudyC
   }
   if (r.accuracy_done) AddAccuracyJson(r, &summary);
   if (r.combined_done) summary["combined"] = CombinedJson(r);
+  if (r.tracking) {
+    summary["tracking"] = TrackingJson(s.rig.empty() ? "nominal" : s.rig.string(), *r.tracking);
+  }
   AddFilesJson(tables, figures, &summary);
   if (mc) AddMonteCarloJson(*mc, &summary);
   return summary;

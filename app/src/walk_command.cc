@@ -117,6 +117,21 @@ nlohmann::ordered_json HardwareJson(const HardwareSpec& spec, bool recorded, con
           {"robot_faults", r.robot_faults}};
 }
 
+// How far the estimate could be trusted; the error above is scored only where it was.
+nlohmann::ordered_json EstimateJson(const WalkResult& r) {
+  nlohmann::ordered_json flagged;
+  for (int bit = 0; bit < estimator::kEstimateFlagCount; ++bit) {
+    flagged[std::string(estimator::EstimateFlagName(bit))] =
+        r.flagged_samples[static_cast<std::size_t>(bit)];
+  }
+  return {{"lost_s", r.lost_s},
+          {"lost_episodes", r.lost_episodes},
+          {"flagged_samples", flagged},
+          {"silent_errors", r.scored ? nlohmann::ordered_json(r.silent_errors)
+                                     : nlohmann::ordered_json(nullptr)},
+          {"excluded_strings", r.excluded_strings}};
+}
+
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
                                const WalkResult& r, double wall_time_s,
                                const sim::VideoRecorder* video) {
@@ -154,6 +169,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
                         {"translation_max_mm", common::MToMm(r.translation_error_m.max())},
                         {"rotation_rms_deg", common::RadToDeg(r.rotation_error_rad.rms())},
                         {"rotation_max_deg", common::RadToDeg(r.rotation_error_rad.max())}})},
+      {"estimate", EstimateJson(r)},
       {"relative_motion",
        scored({{"max_translation_mm", common::MToMm(r.max_relative_translation_m)},
                {"max_rotation_deg", common::RadToDeg(r.max_relative_rotation_rad)}})},
@@ -176,12 +192,16 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
              scenario.loop_latency_ms, scenario.predictor, r.homing);
   if (r.scored) {
     fmt::print(
-        out, "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max\n",
+        out,
+        "estimate error      {:8.4f} mm RMS {:8.4f} mm max {:8.4f} deg RMS {:8.4f} deg max "
+        "(while trusted)\n",
         common::MToMm(r.translation_error_m.rms()), common::MToMm(r.translation_error_m.max()),
         common::RadToDeg(r.rotation_error_rad.rms()), common::RadToDeg(r.rotation_error_rad.max()));
     fmt::print(out, "relative motion     {:8.2f} mm max {:8.2f} deg max\n",
                common::MToMm(r.max_relative_translation_m),
                common::RadToDeg(r.max_relative_rotation_rad));
+    fmt::print(out, "estimate lost       {:8.3f} s in {} episode(s), {} silent error(s) over 1 mm\n",
+               r.lost_s, r.lost_episodes, r.silent_errors);
     fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n",
                common::MToMm(r.min_clearance_m), r.collisions);
   } else {
@@ -275,7 +295,7 @@ WalkLogs::WalkLogs(const std::filesystem::path& dir, const estimator::RigGeometr
     : samples_(dir / "samples.csv", "time_s,delivered" + CountsHeader(rig) + "," +
                                         PoseHeader("true") + "," + PoseHeader("est") + "," +
                                         PoseHeader("ring") + "," + PoseHeader("command") +
-                                        ",clearance_mm,fk_status,action,predicting"),
+                                        ",clearance_mm,fk_status,action,predicting,trusted,flags"),
       events_(dir / "events.csv", "time_s,condition,value,unit,action"),
       recorder_(recorder) {}
 
@@ -288,12 +308,18 @@ experiments::WalkCallbacks WalkLogs::Callbacks(std::function<void(const WalkSamp
     for (int i = 0; i < s.counts_by_string.size(); ++i) {
       counts += fmt::format(",{}", s.counts_by_string[i]);
     }
-    samples_.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{}", s.time_s,
+    std::string flags;
+    for (int bit = 0; bit < estimator::kEstimateFlagCount; ++bit) {
+      if ((s.trust.flags >> bit & 1u) == 0) continue;
+      flags += fmt::format("{}{}", flags.empty() ? "" : "+", estimator::EstimateFlagName(bit));
+    }
+    samples_.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{},{},{}", s.time_s,
                               s.delivered ? 1 : 0, counts, PoseColumns(s.X_ring_helmet_true),
                               PoseColumns(s.X_ring_helmet_est), PoseColumns(s.X_world_ring),
                               PoseColumns(s.X_world_ring_command), common::MToMm(s.clearance_m),
                               s.delivered ? estimator::ToString(s.fk.status) : "dropped",
-                              control::ToString(s.action), s.predicting ? 1 : 0));
+                              control::ToString(s.action), s.predicting ? 1 : 0,
+                              s.trusted ? 1 : 0, flags));
   };
   callbacks.on_event = [this](const control::SafetyEvent& e) {
     events_.Line(fmt::format("{:.6f},{},{:.4f},{},{}", e.time_s, control::ToString(e.condition),

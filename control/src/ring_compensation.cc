@@ -34,16 +34,18 @@ CompensationLoop::CompensationLoop(const estimator::RigGeometry& rig,
 
 CompensationCycle CompensationLoop::Cycle(double now_s, const Eigen::Isometry3d& X_ring_helmet_est,
                                           const estimator::StringVector& lengths_m,
-                                          bool estimate_valid, hw::RingRobot* robot,
+                                          const EstimateTrust& trust, hw::RingRobot* robot,
                                           std::vector<SafetyEvent>* events) {
   CompensationCycle cycle;
   cycle.robot = robot->Read(now_s, &cycle.X_world_ring);
-  cycle.action = monitor_.Check(now_s, X_ring_helmet_est, lengths_m, estimate_valid, events);
+  cycle.action = monitor_.Check(now_s, X_ring_helmet_est, lengths_m, trust, events);
   if (cycle.robot != hw::RobotStatus::kOk) return cycle;
   // The predictor sees every cycle, so its history stays evenly spaced through holds; an
   // estimate the monitor distrusts counts as no estimate.
-  cycle.X_world_ring_command = compensator_.Update(cycle.X_world_ring, X_ring_helmet_est,
-                                                   estimate_valid && monitor_.estimate_trusted());
+  const bool trusted = monitor_.estimate_trusted();
+  cycle.X_world_ring_command = compensator_.Update(cycle.X_world_ring, X_ring_helmet_est, trusted);
+  // Nor does it move the ring, whatever the safety action.
+  if (!trusted && cycle.action == SafetyAction::kWarn) cycle.action = SafetyAction::kHold;
   if (cycle.action == SafetyAction::kStop && !stopped_) {
     robot->Stop(now_s);
     stopped_ = true;

@@ -5,6 +5,7 @@
 #include <stdexcept>
 
 #include "pettwin/common/units.h"
+#include "pettwin/estimator/pose_estimator.h"
 
 namespace pettwin::control {
 namespace {
@@ -46,6 +47,14 @@ std::string_view ToString(SafetyCondition condition) {
       return "implausible_jump";
     case SafetyCondition::kEstimateInvalid:
       return "estimate_invalid";
+    case SafetyCondition::kIllConditioned:
+      return "ill_conditioned";
+    case SafetyCondition::kAmbiguousBranch:
+      return "ambiguous_branch";
+    case SafetyCondition::kStringFault:
+      return "string_fault";
+    case SafetyCondition::kStringExcluded:
+      return "string_excluded";
   }
   return "unknown";
 }
@@ -55,7 +64,11 @@ std::string_view SafetyEventUnit(SafetyCondition condition) {
     case SafetyCondition::kStringOnBody:
       return "deg";
     case SafetyCondition::kEstimateInvalid:
+    case SafetyCondition::kAmbiguousBranch:
+    case SafetyCondition::kStringFault:
       return "";
+    case SafetyCondition::kStringExcluded:
+      return "string";
     default:
       return "mm";
   }
@@ -102,8 +115,6 @@ bool SafetyParams::Valid(std::string* why) const {
   if (!(accurate_translation_m > 0 && accurate_rotation_rad > 0)) {
     return fail("accurate_translation_m: the accurate region must be positive");
   }
-  if (!(jump_translation_m > 0 && jump_rotation_rad > 0))
-    return fail("jump_translation_m: the jump limits must be positive");
   return true;
 }
 
@@ -174,8 +185,10 @@ SafetyMonitor::SafetyMonitor(const estimator::RigGeometry& rig, const SafetyPara
 }
 
 bool SafetyMonitor::estimate_trusted() const {
-  for (SafetyCondition c : {SafetyCondition::kEstimateInvalid, SafetyCondition::kImplausibleJump,
-                            SafetyCondition::kStringRange}) {
+  for (SafetyCondition c :
+       {SafetyCondition::kEstimateInvalid, SafetyCondition::kImplausibleJump,
+        SafetyCondition::kIllConditioned, SafetyCondition::kAmbiguousBranch,
+        SafetyCondition::kStringFault, SafetyCondition::kStringRange}) {
     if (active_[static_cast<std::size_t>(c)]) return false;
   }
   return true;
@@ -192,16 +205,32 @@ void SafetyMonitor::Raise(SafetyCondition condition, bool active, double value, 
   const auto i = static_cast<std::size_t>(condition);
   if (active && !active_[i]) {
     ++counts_[i];
-    const bool acts = condition != SafetyCondition::kAccurateRegion;
+    const bool acts = condition != SafetyCondition::kAccurateRegion &&
+                      condition != SafetyCondition::kStringExcluded;
     events->push_back({time_s, condition, value, acts ? params_.action : SafetyAction::kWarn});
   }
   active_[i] = active;
 }
 
 SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
-                                  const estimator::StringVector& lengths_m, bool estimate_valid,
-                                  std::vector<SafetyEvent>* events) {
+                                  const estimator::StringVector& lengths_m,
+                                  const EstimateTrust& trust, std::vector<SafetyEvent>* events) {
+  const bool estimate_valid = trust.fresh;
   Raise(SafetyCondition::kEstimateInvalid, !estimate_valid, 0, time_s, events);
+  const auto flagged = [&](std::uint32_t flags) { return estimate_valid && (trust.flags & flags); };
+  const double moved_mm =
+      have_previous_ ? common::MToMm((X.translation() - previous_.translation()).norm()) : 0;
+  Raise(SafetyCondition::kImplausibleJump, flagged(estimator::kFlagStep), moved_mm, time_s,
+        events);
+  Raise(SafetyCondition::kIllConditioned, flagged(estimator::kFlagIllConditioned),
+        common::MToMm(trust.position_sd_m), time_s, events);
+  Raise(SafetyCondition::kAmbiguousBranch,
+        flagged(estimator::kFlagAmbiguous | estimator::kFlagUnconfirmed), 0, time_s, events);
+  Raise(SafetyCondition::kStringFault, flagged(estimator::kFlagFault), 0, time_s, events);
+  Raise(SafetyCondition::kStringExcluded, trust.newly_excluded >= 0,
+        trust.newly_excluded >= 0 ? rig_.strings[static_cast<std::size_t>(trust.newly_excluded)].id
+                                  : 0,
+        time_s, events);
 
   const int n = rig_.string_count();
   double shortest = std::numeric_limits<double>::infinity();
@@ -249,13 +278,6 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
         offset > params_.accurate_translation_m || tilt > params_.accurate_rotation_rad;
     Raise(SafetyCondition::kAccurateRegion, outside, offset * 1e3, time_s, events);
 
-    if (have_previous_) {
-      const double moved = (X.translation() - previous_.translation()).norm();
-      const double turned = Eigen::AngleAxisd(previous_.linear().transpose() * X.linear()).angle();
-      Raise(SafetyCondition::kImplausibleJump,
-            moved > params_.jump_translation_m || turned > params_.jump_rotation_rad, moved * 1e3,
-            time_s, events);
-    }
     previous_ = X;
     have_previous_ = true;
   }

@@ -64,13 +64,15 @@ Bench::Reading TwinBench::MoveTo(const Eigen::Isometry3d& X_base_tcp_commanded,
       std::max(2, static_cast<int>(std::lround(step_duration_s_ * sample_rate_hz_)));
   hw::EncoderFrame frame;
   for (int j = 0; j < samples; ++j) {
-    // Move in the first half, hold in the second.
-    const double alpha = std::min(1.0, (j + 1.0) / (0.5 * samples));
+    // Move in the first half, hold in the second; the move starts and ends at rest, as a
+    // robot's does.
+    const double u = std::min(1.0, (j + 1.0) / (0.5 * samples));
+    const double alpha = u * u * (3 - 2 * u);
     X_ring_helmet_now_ = estimator::Interpolate(start, reading.X_ring_helmet_true, alpha);
     rig_.twin.SetPoses(Eigen::Isometry3d::Identity(), X_ring_helmet_now_);
     const bool delivered = rig_.bus.Read(time_s_, &frame) == hw::BusStatus::kOk;
     if (delivered) last_frame_ = frame;
-    if (on_sample) on_sample(time_s_, frame, delivered);
+    if (on_sample) on_sample(time_s_, frame, delivered, X_ring_helmet_now_);
     reading.delivered = delivered;
     time_s_ += dt;
   }

@@ -111,7 +111,7 @@ Estimates Estimate(const estimator::RigGeometry& rig, double common_offset_m,
   config.string_offset_m = common_offset_m;
   estimator::PoseEstimator estimator(rig, conversions, config);
   for (const auto& frame : frames) {
-    const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+    const estimator::PoseEstimate estimate = estimator.Update(frame.counts, std::nullopt);
     estimates.push_back(estimate.ok() ? std::optional(estimate.X_ring_helmet) : std::nullopt);
   }
   return estimates;

@@ -64,7 +64,7 @@ SweepResult RunIdealSweep(const IdealSweepConfig& config, const estimator::RigGe
     // Each axis starts again from the nominal pose.
     if (k > 0 && poses[k].axis != poses[k - 1].axis) estimator.Reset();
     CountsAt(rig, conversions, step.pose.X_ring_helmet, &counts);
-    const estimator::PoseEstimate estimate = estimator.Update(counts);
+    const estimator::PoseEstimate estimate = estimator.Update(counts, std::nullopt);
     step.fk = estimate.fk;
     step.X_ring_helmet_est = estimate.X_ring_helmet_solved;
     step.error = estimator::ComputePoseError(step.X_ring_helmet_est, step.pose.X_ring_helmet);

@@ -42,7 +42,7 @@ class StringEstimator {
                              Eigen::Isometry3d* guess) {
     estimator_.set_string_offset_m(common::MmToM(offset_mm));
     estimator_.Reset(*guess);
-    const estimator::PoseEstimate estimate = estimator_.Update(frame.counts);
+    const estimator::PoseEstimate estimate = estimator_.Update(frame.counts, std::nullopt);
     *guess = estimate.X_ring_helmet;
     return estimate.fk;
   }
@@ -89,6 +89,7 @@ class StudyRun {
         control_(control),
         callbacks_(callbacks),
         strings_(rig, bench.conversions(), config.bench.setup.estimator),
+        rig_(rig),
         total_(StudyReadingCount(config)) {
     result_.homing = bench.homing_report();
     result_.X_ring_base_true = bench.X_ring_base_true();
@@ -130,18 +131,54 @@ class StudyRun {
   // the estimate of the reading's frame and *tracked_fk as its solve.
   RawReading Read(const SweepPose& pose, Eigen::Isometry3d* tracking = nullptr,
                   estimator::FkSummary* tracked_fk = nullptr) {
-    const Bench::Reading reading =
-        bench_.MoveTo(bench_.CommandFor(pose.X_ring_helmet),
-                      [&](double, const hw::EncoderFrame& frame, bool delivered) {
-                        ++result_.samples;
-                        if (tracking == nullptr || !delivered) return;
-                        *tracked_fk = strings_.Solve(frame, result_.applied_offset_mm, tracking);
-                        result_.fk.Add(*tracked_fk);
-                      });
+    const Bench::Reading reading = bench_.MoveTo(
+        bench_.CommandFor(pose.X_ring_helmet),
+        [&](double time_s, const hw::EncoderFrame& frame, bool delivered,
+            const Eigen::Isometry3d& X_ring_helmet_true) {
+          ++result_.samples;
+          if (tracking == nullptr || !delivered) return;
+          const estimator::PoseEstimate estimate = Tracker().Update(frame.counts, time_s);
+          *tracked_fk = estimate.fk;
+          *tracking = estimate.X_ring_helmet;
+          result_.fk.Add(*tracked_fk);
+          Track(estimate, X_ring_helmet_true);
+        });
     ++result_.readings;
     control_.Progress(result_.readings, total_);
     return RawReading{pose, reading.X_base_tcp_reported, reading.X_ring_helmet_true, reading.frame,
                       reading.delivered};
+  }
+
+  // The tracker, from the first move after the registration: warm-started sample after sample
+  // with the applied offset, as on the rig.
+  estimator::PoseEstimator& Tracker() {
+    if (!tracker_) {
+      estimator::PoseEstimatorConfig config = config_.bench.setup.estimator;
+      config.start = estimator::StartPolicy::kWarm;
+      config.string_offset_m = common::MmToM(result_.applied_offset_mm);
+      tracker_.emplace(rig_, bench_.conversions(), config);
+      tracker_->Reset(estimate_);
+      result_.tracking.emplace();
+    }
+    return *tracker_;
+  }
+
+  void Track(const estimator::PoseEstimate& estimate, const Eigen::Isometry3d& X_ring_helmet_true) {
+    TrackingStats& t = *result_.tracking;
+    ++t.samples;
+    if (!estimate.ok()) {
+      ++t.failures;
+      return;
+    }
+    if (!estimate.trusted()) ++t.flagged_samples;
+    if (!result_.X_ring_base_true) return;
+    // As the readings are scored, through the registration, but against where the helmet
+    // truly is rather than where the robot says it is: the strings' error alone.
+    const estimator::PoseError error = registration_->Compare(
+        estimate.X_ring_helmet, result_.X_ring_base_true->inverse() * X_ring_helmet_true);
+    t.translation_m.Add(error.dP_norm_m);
+    t.rotation_rad.Add(error.rotation_rad);
+    if (estimate.trusted() && error.dP_norm_m > kSilentErrorM) ++t.silent_jumps;
   }
 
   // A reading against the robot's report, with the applied registration.
@@ -305,6 +342,8 @@ class StudyRun {
   const RunControl& control_;
   const StudyCallbacks& callbacks_;
   StringEstimator strings_;
+  const estimator::RigGeometry& rig_;
+  std::optional<estimator::PoseEstimator> tracker_;  // with config.tracking
   int total_;
   StudyResult result_;
   std::vector<RawReading> registration_raw_;

@@ -111,7 +111,7 @@ void TwinSweep::Sample(int step, const SweepCallbacks& callbacks, sim::RenderOve
   sample.delivered = built_.bus.Read(time_s_, &frame_) == hw::BusStatus::kOk;
   if (sample.delivered) {
     last_frame_ = frame_;
-    last_fk_ = estimator_.Update(frame_.counts).fk;
+    last_fk_ = estimator_.Update(frame_.counts, std::nullopt).fk;
     result_.fk.Add(last_fk_);
     sample.fk = last_fk_;
     if (!first_ && last_fk_.converged()) {
@@ -157,7 +157,7 @@ void TwinSweep::SweepOffsets(const OffsetRange& offsets, const std::vector<Sweep
     estimator_.set_string_offset_m(common::MmToM(offset_mm));
     estimator_.Reset();
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      const estimator::PoseEstimate estimate = estimator_.Update(step_frames_[k].counts);
+      const estimator::PoseEstimate estimate = estimator_.Update(step_frames_[k].counts, std::nullopt);
       if (!estimate.ok()) {
         ++failures;
         continue;

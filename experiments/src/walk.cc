@@ -59,8 +59,8 @@ class WalkLoop {
  private:
   void Open();
   void MoveTwin(WalkSample* sample);
-  bool ReadAndEstimate(WalkSample* sample);
-  void Control(bool fresh, WalkSample* sample);
+  control::EstimateTrust ReadAndEstimate(WalkSample* sample);
+  void Control(const control::EstimateTrust& trust, WalkSample* sample);
   void Score(WalkSample* sample);
   void Film(const WalkSample& sample);
   void Log(WalkSample* sample, const RunControl& control);
@@ -89,6 +89,7 @@ class WalkLoop {
   hw::EncoderFrame last_frame_;
   std::vector<control::SafetyEvent> events_;
   bool touching_ = false;
+  bool trusted_ = true;  // the last cycle's estimate was trusted
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -133,26 +134,37 @@ void WalkLoop::MoveTwin(WalkSample* sample) {
   hardware_.twin->twin.SetPoses(X_world_ring, X_world_ring.inverse() * X_world_helmet);
 }
 
-// True when this cycle's counts gave a converged estimate.
-bool WalkLoop::ReadAndEstimate(WalkSample* sample) {
+// What the estimator said of this cycle's counts.
+control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
   sample->delivered = hardware_.bus->Read(now_s_, &frame_) == hw::BusStatus::kOk;
-  bool fresh = false;
+  control::EstimateTrust trust;
   if (sample->delivered) {
     last_frame_ = frame_;
-    const estimator::PoseEstimate solved = estimator_->Update(frame_.counts);
+    const estimator::PoseEstimate solved = estimator_->Update(frame_.counts, frame_.timestamp_s);
     lengths_ = solved.lengths_m;
     sample->fk = solved.fk;
     result_.fk.Add(sample->fk);
-    fresh = solved.ok();
+    trust.fresh = solved.ok();
+    trust.flags = solved.flags;
+    trust.position_sd_m = solved.position_sd_m;
+    trust.newly_excluded = solved.newly_excluded;
+    if (solved.newly_excluded >= 0) {
+      result_.excluded_strings.push_back(
+          rig_.strings[static_cast<std::size_t>(solved.newly_excluded)].id);
+    }
+    for (int bit = 0; bit < estimator::kEstimateFlagCount; ++bit) {
+      if ((solved.flags >> bit & 1u) != 0) ++result_.flagged_samples[static_cast<std::size_t>(bit)];
+    }
   }
   sample->X_ring_helmet_est = estimator_->estimate();
-  return fresh;
+  sample->trust = trust;
+  return trust;
 }
 
-void WalkLoop::Control(bool fresh, WalkSample* sample) {
+void WalkLoop::Control(const control::EstimateTrust& trust, WalkSample* sample) {
   events_.clear();
   const control::CompensationCycle cycle =
-      loop_->Cycle(now_s_, sample->X_ring_helmet_est, lengths_, fresh, hardware_.robot, &events_);
+      loop_->Cycle(now_s_, sample->X_ring_helmet_est, lengths_, trust, hardware_.robot, &events_);
   if (hardware_.after_cycle) hardware_.after_cycle(now_s_);
   for (const auto& event : events_) {
     ++result_.safety_events[static_cast<std::size_t>(event.condition)];
@@ -164,6 +176,12 @@ void WalkLoop::Control(bool fresh, WalkSample* sample) {
   sample->X_world_ring_command = cycle.X_world_ring_command;
   sample->action = cycle.action;
   sample->predicting = loop_->compensator().predictor().locked();
+  sample->trusted = loop_->monitor().estimate_trusted();
+  if (!sample->trusted) {
+    result_.lost_s += dt_;
+    if (trusted_) ++result_.lost_episodes;
+  }
+  trusted_ = sample->trusted;
 }
 
 // Scoring against the truth, which nothing above has read.
@@ -173,9 +191,13 @@ void WalkLoop::Score(WalkSample* sample) {
     return;
   }
   const Eigen::Isometry3d& truth = sample->X_ring_helmet_true;
-  const estimator::PoseError error = estimator::ComputePoseError(sample->X_ring_helmet_est, truth);
-  result_.translation_error_m.Add(error.dP_norm_m);
-  result_.rotation_error_rad.Add(error.rotation_rad);
+  if (sample->trusted) {
+    const estimator::PoseError error =
+        estimator::ComputePoseError(sample->X_ring_helmet_est, truth);
+    result_.translation_error_m.Add(error.dP_norm_m);
+    result_.rotation_error_rad.Add(error.rotation_rad);
+    if (error.dP_norm_m > kSilentErrorM) ++result_.silent_errors;
+  }
   result_.max_relative_translation_m =
       std::max(result_.max_relative_translation_m, truth.translation().norm());
   result_.max_relative_rotation_rad =
@@ -207,7 +229,7 @@ void WalkLoop::Log(WalkSample* sample, const RunControl& control) {
 }
 
 void WalkLoop::Finish() {
-  if (result_.translation_error_m.count() == 0) result_.min_clearance_m = 0;  // none scored
+  if (std::isinf(result_.min_clearance_m)) result_.min_clearance_m = 0;  // none scored
   result_.gait_period_s = loop_->compensator().predictor().period_s();
   result_.bus_health = hardware_.bus->health();
   result_.dropped_samples = result_.bus_health.dropped;
@@ -235,8 +257,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     sample.time_s = t;
     sample.now_s = now_s_;
     MoveTwin(&sample);
-    const bool fresh = ReadAndEstimate(&sample);
-    Control(fresh, &sample);
+    Control(ReadAndEstimate(&sample), &sample);
     Score(&sample);
     Film(sample);
     Log(&sample, control);

@@ -1,9 +1,12 @@
 #include "pettwin/control/safety_monitor.h"
 
+#include "pettwin/estimator/pose_estimator.h"
+
 #include <gtest/gtest.h>
 
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "test_rig.h"
 
 namespace pettwin::control {
@@ -60,6 +63,8 @@ TEST(SegmentDistance, KnownCases) {
   EXPECT_NEAR(SegmentDistance(o, o, {0, 3, 4}, {0, 3, 4}), 5.0, 1e-12);
 }
 
+constexpr EstimateTrust kFresh{.fresh = true};
+
 class SafetyMonitorTest : public ::testing::Test {
  protected:
   estimator::RigGeometry rig_ = testing::NominalRig();
@@ -69,7 +74,7 @@ class SafetyMonitorTest : public ::testing::Test {
   SafetyMonitor Run(const std::vector<Eigen::Isometry3d>& poses, SafetyParams params = {}) {
     SafetyMonitor monitor(rig_, params);
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      monitor.Check(1e-3 * static_cast<double>(k), poses[k], LengthsAt(rig_, poses[k]), true,
+      monitor.Check(1e-3 * static_cast<double>(k), poses[k], LengthsAt(rig_, poses[k]), kFresh,
                     &events_);
     }
     return monitor;
@@ -106,22 +111,37 @@ TEST_F(SafetyMonitorTest, EachClearanceEntryIsOneEventWithItsTime) {
   EXPECT_NEAR(first->value, 2.5, 1e-3);
 }
 
-TEST_F(SafetyMonitorTest, JumpsInvalidEstimatesAndRangeAreDetected) {
+TEST_F(SafetyMonitorTest, TheEstimatorsFlagsInvalidEstimatesAndRangeAreDetected) {
   SafetyMonitor monitor(rig_, SafetyParams{});
   const Eigen::Isometry3d X0 = Eigen::Isometry3d::Identity();
-  monitor.Check(0, X0, LengthsAt(rig_, X0), true, &events_);
-  // 5 mm in one millisecond is not a head.
+  monitor.Check(0, X0, LengthsAt(rig_, X0), kFresh, &events_);
+  EXPECT_TRUE(monitor.estimate_trusted());
+  // The estimator saw a step no head makes: logged with how far the estimate moved.
   const Eigen::Isometry3d X1 = Translated(0.005, 0, 0);
-  monitor.Check(0.001, X1, LengthsAt(rig_, X1), true, &events_);
+  monitor.Check(0.001, X1, LengthsAt(rig_, X1), {.fresh = true, .flags = estimator::kFlagStep},
+                &events_);
   EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kImplausibleJump)], 1);
-  monitor.Check(0.002, X1, LengthsAt(rig_, X1), false, &events_);
+  EXPECT_NEAR(events_.back().value, 5, 1e-9);
+  EXPECT_FALSE(monitor.estimate_trusted());
+  monitor.Check(0.002, X1, LengthsAt(rig_, X1), {.fresh = true, .flags = estimator::kFlagUnconfirmed},
+                &events_);
+  EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kAmbiguousBranch)], 1);
+  EXPECT_FALSE(monitor.estimate_trusted());
+  monitor.Check(0.003, X1, LengthsAt(rig_, X1), EstimateTrust{}, &events_);
   EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kEstimateInvalid)], 1);
+  // An excluded string is logged with its id, and the estimate from the rest is trusted.
+  monitor.Check(0.004, X1, LengthsAt(rig_, X1), {.fresh = true, .newly_excluded = 2}, &events_);
+  EXPECT_EQ(events_.back().condition, SafetyCondition::kStringExcluded);
+  EXPECT_EQ(events_.back().value, 3);
+  EXPECT_EQ(events_.back().action, SafetyAction::kWarn);
+  EXPECT_TRUE(monitor.estimate_trusted());
   estimator::StringVector too_long = LengthsAt(rig_, X1);
   too_long[2] = 0.25;
-  monitor.Check(0.003, X1, too_long, true, &events_);
+  monitor.Check(0.005, X1, too_long, kFresh, &events_);
   EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kStringRange)], 1);
   EXPECT_EQ(events_.back().condition, SafetyCondition::kStringRange);
   EXPECT_NEAR(events_.back().value, 250, 1e-9);
+  EXPECT_FALSE(monitor.estimate_trusted());
 }
 
 TEST_F(SafetyMonitorTest, AStringLyingOnTheHelmetIsDetected) {
@@ -134,7 +154,6 @@ TEST_F(SafetyMonitorTest, AStringLyingOnTheHelmetIsDetected) {
     poses.push_back(estimator::ToIsometry(p));
   }
   SafetyParams params;
-  params.jump_rotation_rad = 1;  // the 1 deg steps are not the subject here
   params.accurate_rotation_rad = 1;
   const SafetyMonitor monitor = Run(poses, params);
   EXPECT_EQ(Count(monitor, SafetyCondition::kStringOnBody), 1);
@@ -168,11 +187,10 @@ TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {
   SafetyMonitor monitor(rig_, params);
   const Eigen::Isometry3d near = Translated(0.017, 0, 0);
   EXPECT_EQ(monitor.Check(0, Eigen::Isometry3d::Identity(),
-                          LengthsAt(rig_, Eigen::Isometry3d::Identity()), true, &events_),
+                          LengthsAt(rig_, Eigen::Isometry3d::Identity()), kFresh, &events_),
             SafetyAction::kWarn);
-  params.jump_translation_m = 1;
   SafetyMonitor slow(rig_, params);
-  EXPECT_EQ(slow.Check(0, near, LengthsAt(rig_, near), true, &events_), SafetyAction::kHold);
+  EXPECT_EQ(slow.Check(0, near, LengthsAt(rig_, near), kFresh, &events_), SafetyAction::kHold);
   for (const SafetyEvent& e : events_) {
     // Leaving the accurate region is logged but asks for nothing.
     EXPECT_EQ(e.action, e.condition == SafetyCondition::kAccurateRegion ? SafetyAction::kWarn
@@ -181,7 +199,7 @@ TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {
   }
   SafetyMonitor outside(rig_, params);
   const Eigen::Isometry3d off = Translated(0, 0, 0.012);
-  EXPECT_EQ(outside.Check(0, off, LengthsAt(rig_, off), true, &events_), SafetyAction::kWarn);
+  EXPECT_EQ(outside.Check(0, off, LengthsAt(rig_, off), kFresh, &events_), SafetyAction::kWarn);
   EXPECT_EQ(outside.counts()[static_cast<std::size_t>(SafetyCondition::kAccurateRegion)], 1);
   EXPECT_EQ(ParseSafetyAction("stop"), SafetyAction::kStop);
   EXPECT_THROW(ParseSafetyAction("panic"), std::invalid_argument);

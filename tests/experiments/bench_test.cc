@@ -39,7 +39,7 @@ TEST(TwinBench, StringsSeeWhereTheErrorModelPutsTheHelmet) {
 
   estimator::PoseEstimator estimator(rig, bench.conversions(), config.setup.estimator);
   estimator.Reset(moved_helmet);
-  const estimator::PoseEstimate estimate = estimator.Update(moved.frame.counts);
+  const estimator::PoseEstimate estimate = estimator.Update(moved.frame.counts, std::nullopt);
   ASSERT_TRUE(estimate.ok());
   // With the twin's best offset the strings measure the true helmet, 0.5 mm above the report.
   const double to_truth =
@@ -54,9 +54,17 @@ TEST(TwinBench, SamplesAtTheSampleRateThroughTheHold) {
   TwinBench bench(config, rig, rig);
   const double start_s = bench.time_s();
   int reads = 0;
-  bench.MoveTo(bench.CommandFor(estimator::ForwardKinematics::NominalPose()),
-               [&](double, const hw::EncoderFrame&, bool) { ++reads; });
+  Eigen::Isometry3d last_truth;
+  Eigen::Isometry3d X = estimator::ForwardKinematics::NominalPose();
+  X.translation().x() = 0.004;
+  const Bench::Reading reading = bench.MoveTo(
+      bench.CommandFor(X), [&](double, const hw::EncoderFrame&, bool, const Eigen::Isometry3d& truth) {
+        ++reads;
+        last_truth = truth;
+      });
   EXPECT_EQ(reads, 50);
+  // The samples see the helmet where it is, at the end where the robot put it.
+  EXPECT_TRUE(last_truth.isApprox(reading.X_ring_helmet_true));
   EXPECT_NEAR(bench.time_s() - start_s, 0.05, 1e-9);
 }
 

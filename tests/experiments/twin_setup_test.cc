@@ -36,7 +36,7 @@ TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
   hw::EncoderFrame frame;
   ASSERT_EQ(twin.bus.Read(time_s, &frame), hw::BusStatus::kOk);
   estimator::PoseEstimator estimator(rig, conversions, setup.estimator);
-  const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+  const estimator::PoseEstimate estimate = estimator.Update(frame.counts, std::nullopt);
   ASSERT_TRUE(estimate.ok());
   // A string through a channel runs a little longer than centre to centre; with the clearances
   // closed the twin is the drawing, within the path's bend at the channel faces.

@@ -138,7 +138,7 @@ double WorstOffset(control::PredictorKind kind, control::SafetyAction action,
     const Eigen::Isometry3d X_ring_helmet = X_world_ring.inverse() * X_world_helmet;
     estimator::StringVector lengths;
     estimator::StringLengths(rig, X_ring_helmet, &lengths);
-    loop.Cycle(t, X_ring_helmet, lengths, true, &robot, &events);
+    loop.Cycle(t, X_ring_helmet, lengths, {.fresh = true}, &robot, &events);
     if (t > 10) worst = std::max(worst, X_ring_helmet.translation().head<2>().norm());
   }
   if (stopped != nullptr) *stopped = robot.stopped();

@@ -43,18 +43,18 @@ struct CompensationCycle {
 };
 
 // One cycle of the closed loop after the estimator: safety check, prediction, robot command.
-// An estimate the monitor distrusts is not followed, whatever the safety action: the helmet is
-// taken to be where it was last seen. Backend-agnostic, so the twin and the real UR5 run this
+// An estimate the monitor distrusts never moves the ring, whatever the safety action: the robot
+// holds (or stays stopped) until the estimate is trusted again. Backend-agnostic, so the twin and the real UR5 run this
 // same code.
 class CompensationLoop {
  public:
   CompensationLoop(const estimator::RigGeometry& rig, const PredictorParams& predictor,
                    const SafetyParams& safety);
 
-  // `estimate_valid`: the estimator gave a converged estimate this cycle (else
-  // `X_ring_helmet_est` is the last one, kept).
+  // `trust`: what the estimator said of `X_ring_helmet_est` (when not fresh it is the last
+  // estimate, kept).
   CompensationCycle Cycle(double now_s, const Eigen::Isometry3d& X_ring_helmet_est,
-                          const estimator::StringVector& lengths_m, bool estimate_valid,
+                          const estimator::StringVector& lengths_m, const EstimateTrust& trust,
                           hw::RingRobot* robot, std::vector<SafetyEvent>* events);
 
   const SafetyMonitor& monitor() const { return monitor_; }

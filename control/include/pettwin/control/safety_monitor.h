@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <cstdint>
 #include <string>
 #include <string_view>
 #include <vector>
@@ -39,10 +40,15 @@ enum class SafetyCondition {
   kStringOnBody,     // a string lying along or into the helmet at its attachment
   kStringRange,      // a measured length outside the encoder's range
   kAccurateRegion,   // the pose outside the region the estimator is accurate in
-  kImplausibleJump,  // the estimate moved further in one cycle than a head can
-  kEstimateInvalid,  // no estimate this cycle (the solver did not converge)
+  kImplausibleJump,  // the estimate moved further than a head can (estimator: kFlagStep)
+  kEstimateInvalid,  // no estimate this cycle (no frame, or the solver did not converge)
+  kIllConditioned,   // the estimate's predicted position SD is too large (kFlagIllConditioned)
+  kAmbiguousBranch,  // a second solution fits, or the branch is not yet confirmed again
+                     // (kFlagAmbiguous, kFlagUnconfirmed)
+  kStringFault,      // the readings do not fit one pose and no string could be excluded
+  kStringExcluded,   // fault detection excluded a string: the estimate goes on without it
 };
-inline constexpr int kSafetyConditionCount = 7;
+inline constexpr int kSafetyConditionCount = 11;
 
 std::string_view ToString(SafetyCondition condition);
 
@@ -63,8 +69,6 @@ struct SafetyParams {
   double string_range_m = 0.200;
   double accurate_translation_m = 0.010;
   double accurate_rotation_rad = 10 * common::kPi / 180;
-  double jump_translation_m = 0.002;  // per cycle: 2 m/s at 1 kHz
-  double jump_rotation_rad = 0.01;    // per cycle: 573 deg/s at 1 kHz
   SafetyAction action = SafetyAction::kWarn;
 
   bool Valid(std::string* why) const;
@@ -79,8 +83,16 @@ struct SafetyEvent {
 
 std::string_view SafetyEventUnit(SafetyCondition condition);
 
+// What the estimator said of this cycle (estimator::PoseEstimate).
+struct EstimateTrust {
+  bool fresh = false;         // a frame arrived and solved: X_ring_helmet is this cycle's
+  std::uint32_t flags = 0;    // estimator::PoseEstimate::flags
+  double position_sd_m = 0;   // predicted
+  int newly_excluded = -1;    // the string (rig order) fault detection excluded now, or -1
+};
+
 // Checks each cycle's estimate against the limits. It reads only what the estimator gives (the
-// pose estimate and the measured lengths), so it runs unchanged on the real rig.
+// pose estimate, its flags and the measured lengths), so it runs unchanged on the real rig.
 class SafetyMonitor {
  public:
   SafetyMonitor(const estimator::RigGeometry& rig, const SafetyParams& params);
@@ -88,11 +100,11 @@ class SafetyMonitor {
   // Returns the action to take this cycle: the configured one while any condition but
   // kAccurateRegion lasts, else kWarn. New onsets are appended to `events`.
   SafetyAction Check(double time_s, const Eigen::Isometry3d& X_ring_helmet_est,
-                     const estimator::StringVector& lengths_m, bool estimate_valid,
+                     const estimator::StringVector& lengths_m, const EstimateTrust& trust,
                      std::vector<SafetyEvent>* events);
 
-  // False while a condition says the estimate itself is wrong (no estimate, an implausible
-  // jump, a string out of range): a controller must not follow it.
+  // False while a condition says the estimate itself is wrong or in doubt (no estimate, a flag
+  // of the estimator's, a string out of range): the ring must not move on it.
   bool estimate_trusted() const;
 
   // Onsets so far, by condition.
@@ -108,7 +120,7 @@ class SafetyMonitor {
   std::array<bool, kSafetyConditionCount> active_{};
   std::array<int, kSafetyConditionCount> counts_{};
   bool have_previous_ = false;
-  Eigen::Isometry3d previous_ = Eigen::Isometry3d::Identity();
+  Eigen::Isometry3d previous_ = Eigen::Isometry3d::Identity();  // the last fresh estimate
 };
 
 // The shortest distance between segments [p0, p1] and [q0, q1].

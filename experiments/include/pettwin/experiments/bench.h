@@ -27,8 +27,10 @@ class Bench {
     // Scoring only: where the helmet really is (the twin's truth; identity on a real bench).
     Eigen::Isometry3d X_ring_helmet_true = Eigen::Isometry3d::Identity();
   };
-  using SampleCallback =
-      std::function<void(double time_s, const hw::EncoderFrame& frame, bool delivered)>;
+  // `X_ring_helmet_true`: scoring only, the helmet at the sample (identity on a real bench).
+  using SampleCallback = std::function<void(double time_s, const hw::EncoderFrame& frame,
+                                            bool delivered,
+                                            const Eigen::Isometry3d& X_ring_helmet_true)>;
 
   virtual ~Bench() = default;
 

@@ -49,6 +49,9 @@ struct OffsetResult {
   int failures = 0;  // poses the estimator could not solve with this offset
 };
 
+// An error this large in a trusted estimate is one that no flag caught.
+inline constexpr double kSilentErrorM = 1e-3;
+
 // How the estimator's solves went over a run.
 struct SolveStats {
   int solves = 0;

@@ -82,6 +82,18 @@ struct StudyReading {
                                // earlier one of the hold was used
 };
 
+// With `tracking`: every sample of every move after the registration, solved as the tracker on
+// the rig solves it and scored as the readings are, through the registration, against where the
+// helmet truly is (only where the bench knows its robot base, the twin).
+struct TrackingStats {
+  int samples = 0;
+  estimator::ErrorStats translation_m;  // every solved sample, trusted or not
+  estimator::ErrorStats rotation_rad;
+  int failures = 0;         // samples that did not solve
+  int flagged_samples = 0;  // solved, but flagged (PoseEstimate::flags)
+  int silent_jumps = 0;     // trusted, yet more than kSilentErrorM from the truth
+};
+
 struct StudyResult {
   bool interrupted = false;
   int readings = 0;  // robot poses read, the registration's included
@@ -115,6 +127,8 @@ struct StudyResult {
   estimator::ErrorStats combined_translation_m;
   estimator::ErrorStats combined_rotation_rad;
   std::vector<StudyReading> combined;
+
+  std::optional<TrackingStats> tracking;  // with config.tracking, once the tracking began
 };
 
 struct StudyCallbacks {

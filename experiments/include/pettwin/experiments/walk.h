@@ -4,11 +4,13 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "pettwin/control/motion_predictor.h"
 #include "pettwin/control/ring_compensation.h"
 #include "pettwin/control/safety_monitor.h"
 #include "pettwin/estimator/pose_error.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/pose_sets.h"
 #include "pettwin/experiments/run_control.h"
@@ -64,6 +66,8 @@ struct WalkSample {
   Eigen::Isometry3d X_world_ring_command;  // where the controller wants it
   double clearance_m = 0;                  // true helmet-to-bore clearance
   estimator::FkSummary fk;
+  control::EstimateTrust trust;  // what the estimator said of this cycle's estimate
+  bool trusted = false;          // the safety monitor trusted the estimate: it may move the ring
   control::SafetyAction action = control::SafetyAction::kWarn;
   bool predicting = false;  // the gait-phase prediction was in use
 };
@@ -75,8 +79,18 @@ struct WalkResult {
   double motion_duration_s = 0;  // of the motion replayed
   std::string homing;
   SolveStats fk;
-  estimator::ErrorStats translation_error_m;  // estimate against truth, ring frame
+  // Estimate against truth, ring frame, over the cycles the estimate was trusted.
+  estimator::ErrorStats translation_error_m;
   estimator::ErrorStats rotation_error_rad;
+  // Cycles the safety monitor did not trust the estimate: how long, how often it was lost, and
+  // by which of the estimator's flags (EstimateFlagName order).
+  double lost_s = 0;
+  int lost_episodes = 0;
+  std::array<int, estimator::kEstimateFlagCount> flagged_samples{};
+  // Trusted cycles whose estimate was more than kSilentErrorM from the truth: what no flag
+  // caught.
+  int silent_errors = 0;
+  std::vector<int> excluded_strings;  // ids, in the order fault detection excluded them
   double max_relative_translation_m = 0;  // the helmet's true offset from the ring centre
   double max_relative_rotation_rad = 0;
   double min_clearance_m = 0;

@@ -121,20 +121,44 @@ double ForwardKinematics::ConditionNumber(const InverseJacobian& jacobian) const
 }
 
 ProductionFk::ProductionFk(RigGeometry rig, ProductionFkOptions options)
-    : ForwardKinematics(std::move(rig)), options_(options) {}
+    : ForwardKinematics(std::move(rig)),
+      options_(options),
+      channels_(MakeStringChannels(this->rig())) {}
+
+void ProductionFk::Evaluate(const Eigen::Isometry3d& X_ring_helmet, FkWorkspace* workspace,
+                            StringVector* lengths, InverseJacobian* jacobian) const {
+  if (channels_.empty()) {
+    StringLengthsAndJacobian(rig(), X_ring_helmet, lengths, jacobian);
+  } else {
+    StringLengthsAndJacobian(channels_, rig(), X_ring_helmet, workspace->contacts_, lengths,
+                             jacobian);
+  }
+}
 
 FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
-                              Eigen::Isometry3d* X_ring_helmet) const {
+                              Eigen::Isometry3d* X_ring_helmet, FkWorkspace* workspace) const {
   FkSummary summary;
   *X_ring_helmet = initial_guess;
   summary.status = CheckInput(lengths_m, initial_guess);
   if (summary.status != FkStatus::kConverged) return summary;
 
+  FkWorkspace cold;
+  if (workspace == nullptr) workspace = &cold;
+  const bool ours = workspace->solver_ == this;
+  if (!ours) {
+    for (StringContacts& contacts : workspace->contacts_) contacts.valid = false;
+  }
   const bool square = rig().string_count() == 6;
   const double radius = mean_helmet_radius_m();
   StringVector lengths;
   InverseJacobian J;
-  StringLengthsAndJacobian(rig(), *X_ring_helmet, &lengths, &J);
+  // A track's solve starts where the last one ended: its evaluation is still there.
+  if (ours && workspace->X_ring_helmet_.matrix() == initial_guess.matrix()) {
+    lengths = workspace->lengths_m_;
+    J = workspace->jacobian_;
+  } else {
+    Evaluate(*X_ring_helmet, workspace, &lengths, &J);
+  }
   StringVector residual = lengths_m - lengths;
   summary.residual_m = residual.norm();
   double step_m = std::numeric_limits<double>::infinity();
@@ -172,7 +196,7 @@ FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isomet
     double residual_try = 0;
     for (int halving = 0; halving <= kMaxHalvings; ++halving) {
       X_try = ApplyTwist(*X_ring_helmet, twist);
-      StringLengthsAndJacobian(rig(), X_try, &lengths, &J);
+      Evaluate(X_try, workspace, &lengths, &J);
       residual_try = (lengths_m - lengths).norm();
       if (residual_try < summary.residual_m || halving == kMaxHalvings) break;
       twist *= 0.5;
@@ -182,6 +206,10 @@ FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isomet
     residual = lengths_m - lengths;
     summary.residual_m = residual_try;
   }
+  workspace->solver_ = this;
+  workspace->X_ring_helmet_ = *X_ring_helmet;
+  workspace->lengths_m_ = lengths;
+  workspace->jacobian_ = J;
   summary.condition_number = ConditionNumber(J);
   RejectIllConditioned(&summary);
   return summary;
@@ -191,7 +219,7 @@ PublishedFk::PublishedFk(RigGeometry rig, PublishedFkOptions options)
     : ForwardKinematics(std::move(rig)), options_(options) {}
 
 FkSummary PublishedFk::Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
-                             Eigen::Isometry3d* X_ring_helmet) const {
+                             Eigen::Isometry3d* X_ring_helmet, FkWorkspace* /*workspace*/) const {
   FkSummary summary;
   *X_ring_helmet = initial_guess;
   summary.status = CheckInput(lengths_m, initial_guess);

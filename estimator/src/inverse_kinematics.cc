@@ -1,8 +1,16 @@
 #include "pettwin/estimator/inverse_kinematics.h"
 
-#include "pettwin/estimator/string_path.h"
-
 namespace pettwin::estimator {
+namespace {
+
+void SetChannelRow(const Eigen::Matrix3d& R, const StringPath& path, InverseJacobian* jacobian,
+                   int i) {
+  // The real path: the measuring end where its play puts it (the envelope theorem).
+  jacobian->row(i).head<3>() = path.u.transpose();
+  jacobian->row(i).tail<3>() = (R * path.p_helmet_end).cross(path.u).transpose();
+}
+
+}  // namespace
 
 void StringLengths(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
                    StringVector* lengths) {
@@ -28,12 +36,10 @@ void StringLengthsAndJacobian(const RigGeometry& rig, const Eigen::Isometry3d& X
   for (int i = 0; i < n; ++i) {
     const auto& s = rig.strings[i];
     if (rig.channels) {
-      // The real path: the measuring end where its play puts it (the envelope theorem).
       const StringPath path = SolveStringPath(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H),
                                               s.p_helmet_H, X_ring_helmet, *rig.channels);
       (*lengths)[i] = path.reading_m;
-      jacobian->row(i).head<3>() = path.u.transpose();
-      jacobian->row(i).tail<3>() = (R * path.p_helmet_end).cross(path.u).transpose();
+      SetChannelRow(R, path, jacobian, i);
       continue;
     }
     const Eigen::Vector3d r = R * s.p_helmet_H;  // helmet point relative to the helmet origin
@@ -47,6 +53,32 @@ void StringLengthsAndJacobian(const RigGeometry& rig, const Eigen::Isometry3d& X
     const Eigen::Vector3d u = d / length;
     jacobian->row(i).head<3>() = u.transpose();
     jacobian->row(i).tail<3>() = r.cross(u).transpose();
+  }
+}
+
+std::vector<StringChannel> MakeStringChannels(const RigGeometry& rig) {
+  std::vector<StringChannel> channels;
+  if (!rig.channels) return channels;
+  for (const auto& s : rig.strings) {
+    channels.push_back(
+        MakeStringChannel(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H), *rig.channels));
+  }
+  return channels;
+}
+
+void StringLengthsAndJacobian(std::span<const StringChannel> channels, const RigGeometry& rig,
+                              const Eigen::Isometry3d& X_ring_helmet,
+                              std::span<StringContacts> contacts, StringVector* lengths,
+                              InverseJacobian* jacobian) {
+  const int n = rig.string_count();
+  lengths->resize(n);
+  jacobian->resize(n, 6);
+  const Eigen::Matrix3d& R = X_ring_helmet.linear();
+  for (int i = 0; i < n; ++i) {
+    const StringPath path =
+        SolveStringPath(channels[i], rig.strings[i].p_helmet_H, X_ring_helmet, &contacts[i]);
+    (*lengths)[i] = path.reading_m;
+    SetChannelRow(R, path, jacobian, i);
   }
 }
 

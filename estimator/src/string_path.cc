@@ -7,13 +7,10 @@
 namespace pettwin::estimator {
 namespace {
 
-using Vector6d = Eigen::Matrix<double, 6, 1>;
-using Matrix6d = Eigen::Matrix<double, 6, 6>;
 using Axes = Eigen::Matrix<double, 3, 2>;
-// The reduced Hessian: at most 6 x 6, on the stack (this runs at 1 kHz for every string).
-using ReducedMatrix = Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 6, 6>;
 
-// A point of the path that may move in a disc: centre + axes * w, |w| <= radius.
+// A point of the path that may move in a disc: centre + axes * w, |w| <= radius. The axes are
+// orthonormal, and the channel's two faces share theirs.
 struct Disc {
   Eigen::Vector3d centre;
   Axes axes;
@@ -34,43 +31,53 @@ constexpr double kRimTolerance = 1e-12;       // relative: |w| this close to the
 constexpr double kLengthRounding = 4e-16;      // relative
 constexpr double kDecrementTolerance = 1e-20;  // m
 
+// The Hessian by the offsets is block tridiagonal (each point couples only to its neighbours):
+// 2 x 2 blocks, kept as such so that a step costs a few dozen flops rather than a 6 x 6 solve.
 struct Evaluation {
   double length = 0;
-  Vector6d gradient = Vector6d::Zero();  // by the offsets w, disc after disc
-  Matrix6d hessian = Matrix6d::Zero();
+  std::array<Eigen::Vector2d, kDiscs> gradient;
+  std::array<Eigen::Matrix2d, kDiscs> diagonal;     // d2 L / d w_k^2
+  std::array<Eigen::Matrix2d, kDiscs - 1> coupling;  // d2 L / d w_k d w_(k+1)
   Eigen::Vector3d u_last = Eigen::Vector3d::Zero();
 };
 
+// (I - a a^T) / l: A^T (I - u u^T) A / l for orthonormal axes A and a = A^T u, what a segment
+// of length l and direction u adds to the Hessian.
+Eigen::Matrix2d Bend(const Eigen::Vector2d& a, double l) {
+  return (Eigen::Matrix2d::Identity() - a * a.transpose()) / l;
+}
+
 // Length of spool -> P0 -> P1 -> P2 with its gradient and Hessian by the offsets.
-Evaluation Evaluate(const Eigen::Vector3d& spool, const Discs& discs, const Offsets& w,
-                    bool with_hessian) {
+// `face_to_eyelet` is face_axes^T eyelet_axes.
+Evaluation Evaluate(const Eigen::Vector3d& spool, const Discs& discs,
+                    const Eigen::Matrix2d& face_to_eyelet, const Offsets& w) {
   std::array<Eigen::Vector3d, kDiscs + 1> points;
   points[0] = spool;
   for (int k = 0; k < kDiscs; ++k) points[k + 1] = discs[k].centre + discs[k].axes * w[k];
   std::array<Eigen::Vector3d, kDiscs> u;
-  std::array<Eigen::Matrix3d, kDiscs> M;  // d u / d (segment end): (I - u u^T) / l
+  std::array<double, kDiscs> l;
   Evaluation e;
   for (int j = 0; j < kDiscs; ++j) {
     const Eigen::Vector3d d = points[j + 1] - points[j];
-    const double l = d.norm();
-    e.length += l;
-    u[j] = d / l;
-    if (with_hessian) M[j] = (Eigen::Matrix3d::Identity() - u[j] * u[j].transpose()) / l;
+    l[j] = d.norm();
+    e.length += l[j];
+    u[j] = d / l[j];
   }
-  e.u_last = u[kDiscs - 1];
-  for (int k = 0; k < kDiscs; ++k) {
-    // Point k + 1 ends segment k and starts segment k + 1.
-    const Eigen::Vector3d dL = k + 1 < kDiscs ? Eigen::Vector3d(u[k] - u[k + 1]) : u[k];
-    e.gradient.segment<2>(2 * k) = discs[k].axes.transpose() * dL;
-    if (!with_hessian) continue;
-    const Eigen::Matrix3d Hkk = k + 1 < kDiscs ? Eigen::Matrix3d(M[k] + M[k + 1]) : M[k];
-    e.hessian.block<2, 2>(2 * k, 2 * k) = discs[k].axes.transpose() * Hkk * discs[k].axes;
-    if (k + 1 < kDiscs) {
-      const Eigen::Matrix2d off = -discs[k].axes.transpose() * M[k + 1] * discs[k + 1].axes;
-      e.hessian.block<2, 2>(2 * k, 2 * k + 2) = off;
-      e.hessian.block<2, 2>(2 * k + 2, 2 * k) = off.transpose();
-    }
-  }
+  e.u_last = u[2];
+  const Axes& face = discs[0].axes;
+  const Eigen::Vector2d a0 = face.transpose() * u[0];
+  const Eigen::Vector2d a1 = face.transpose() * u[1];
+  const Eigen::Vector2d a2 = face.transpose() * u[2];
+  const Eigen::Vector2d e2 = discs[2].axes.transpose() * u[2];
+  e.gradient[0] = a0 - a1;
+  e.gradient[1] = a1 - a2;
+  e.gradient[2] = e2;
+  const Eigen::Matrix2d bend1 = Bend(a1, l[1]);
+  e.diagonal[0] = Bend(a0, l[0]) + bend1;
+  e.diagonal[1] = bend1 + Bend(a2, l[2]);
+  e.diagonal[2] = Bend(e2, l[2]);
+  e.coupling[0] = -bend1;
+  e.coupling[1] = -(face_to_eyelet - a2 * e2.transpose()) / l[2];
   return e;
 }
 
@@ -101,6 +108,39 @@ Offsets InitialOffsets(const Eigen::Vector3d& spool, const Discs& discs) {
   return w;
 }
 
+// Inverse of a 2 x 2 block that must be positive definite; false if it is not.
+bool InvertPositive(const Eigen::Matrix2d& A, Eigen::Matrix2d* inverse) {
+  const double det = A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0);
+  if (!(A(0, 0) > 0 && det > 0)) return false;
+  *inverse << A(1, 1), -A(0, 1), -A(1, 0), A(0, 0);
+  *inverse /= det;
+  return true;
+}
+
+// Solves the symmetric block-tridiagonal system H x = b (diagonal blocks D, upper blocks C) by
+// block Cholesky; false where H is not positive definite.
+bool SolveTridiagonal(const std::array<Eigen::Matrix2d, kDiscs>& D,
+                      const std::array<Eigen::Matrix2d, kDiscs - 1>& C,
+                      const std::array<Eigen::Vector2d, kDiscs>& b,
+                      std::array<Eigen::Vector2d, kDiscs>* x) {
+  std::array<Eigen::Matrix2d, kDiscs> pivot_inverse;
+  std::array<Eigen::Vector2d, kDiscs> y;
+  Eigen::Matrix2d pivot = D[0];
+  y[0] = b[0];
+  for (int k = 0;; ++k) {
+    if (!InvertPositive(pivot, &pivot_inverse[k])) return false;
+    if (k + 1 == kDiscs) break;
+    const Eigen::Matrix2d L = C[k].transpose() * pivot_inverse[k];
+    pivot = D[k + 1] - L * C[k];
+    y[k + 1] = b[k + 1] - L * y[k];
+  }
+  (*x)[kDiscs - 1] = pivot_inverse[kDiscs - 1] * y[kDiscs - 1];
+  for (int k = kDiscs - 2; k >= 0; --k) {
+    (*x)[k] = pivot_inverse[k] * (y[k] - C[k] * (*x)[k + 1]);
+  }
+  return true;
+}
+
 }  // namespace
 
 Eigen::Matrix3d ChannelFrame(const Eigen::Vector3d& p_ring_B, const Eigen::Vector3d& p_helmet_H) {
@@ -113,42 +153,67 @@ Eigen::Matrix3d ChannelFrame(const Eigen::Vector3d& p_ring_B, const Eigen::Vecto
   return R;
 }
 
+StringChannel MakeStringChannel(const Eigen::Vector3d& p_ring_B,
+                                const Eigen::Matrix3d& R_ring_channel,
+                                const GuideChannels& channels) {
+  const double t = channels.plate_thickness_m;
+  const double d = channels.spool_distance_m;
+  StringChannel c;
+  c.p_ring_spool =
+      p_ring_B + R_ring_channel * Eigen::Vector3d(d * std::sin(channels.spool_tilt_rad), 0,
+                                                  t + d * std::cos(channels.spool_tilt_rad));
+  c.p_ring_inner = p_ring_B + t * R_ring_channel.col(2);
+  c.p_ring_B = p_ring_B;
+  c.face_axes = R_ring_channel.leftCols<2>();
+  c.bore_clearance_m = channels.bore_clearance_m;
+  c.eyelet_clearance_m = channels.eyelet_clearance_m;
+  c.centre_path_m = d + t;
+  return c;
+}
+
 StringPath SolveStringPath(const Eigen::Vector3d& p_ring_B, const Eigen::Matrix3d& R_ring_channel,
                            const Eigen::Vector3d& p_helmet_H,
                            const Eigen::Isometry3d& X_ring_helmet, const GuideChannels& channels) {
-  const double t = channels.plate_thickness_m;
-  const double d = channels.spool_distance_m;
-  const Eigen::Vector3d spool =
-      p_ring_B + R_ring_channel * Eigen::Vector3d(d * std::sin(channels.spool_tilt_rad), 0,
-                                                  t + d * std::cos(channels.spool_tilt_rad));
-  const Axes face = R_ring_channel.leftCols<2>();
+  StringContacts cold;
+  return SolveStringPath(MakeStringChannel(p_ring_B, R_ring_channel, channels), p_helmet_H,
+                         X_ring_helmet, &cold);
+}
+
+StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& p_helmet_H,
+                           const Eigen::Isometry3d& X_ring_helmet, StringContacts* contacts) {
+  const Eigen::Vector3d& spool = channel.p_ring_spool;
   const Axes eyelet_plane = X_ring_helmet.linear().leftCols<2>();
-  const Discs discs = {Disc{p_ring_B + t * R_ring_channel.col(2), face, channels.bore_clearance_m},
-                       Disc{p_ring_B, face, channels.bore_clearance_m},
-                       Disc{X_ring_helmet * p_helmet_H, eyelet_plane, channels.eyelet_clearance_m}};
+  const Discs discs = {Disc{channel.p_ring_inner, channel.face_axes, channel.bore_clearance_m},
+                       Disc{channel.p_ring_B, channel.face_axes, channel.bore_clearance_m},
+                       Disc{X_ring_helmet * p_helmet_H, eyelet_plane, channel.eyelet_clearance_m}};
+  const Eigen::Matrix2d face_to_eyelet = channel.face_axes.transpose() * eyelet_plane;
 
   // Projected Newton on the offsets: a disc whose point lies on its rim and is pulled outwards
-  // keeps one freedom, along the rim; the others two, or none where the radius is zero.
+  // keeps one freedom, along the rim; the others two, or none where the radius is zero. Each
+  // disc's step is in its own basis (along and across the rim, or the disc's axes), a frozen
+  // freedom a zero row and column with a unit diagonal.
   StringPath path;
-  Offsets w = InitialOffsets(spool, discs);
-  Evaluation e = Evaluate(spool, discs, w, true);
+  Offsets w = contacts->valid ? contacts->offsets_m : InitialOffsets(spool, discs);
+  Evaluation e = Evaluate(spool, discs, face_to_eyelet, w);
   for (; path.iterations < kMaxIterations; ++path.iterations) {
-    Matrix6d T = Matrix6d::Zero();  // reduced coordinates -> offsets
-    Vector6d curvature = Vector6d::Zero();
+    std::array<Eigen::Matrix2d, kDiscs> basis;  // reduced coordinates -> offsets
+    std::array<Eigen::Vector2d, kDiscs> freedom;  // 1 for a free coordinate, 0 for a frozen one
     std::array<bool, kDiscs> rim{};
     int m = 0;
     for (int k = 0; k < kDiscs; ++k) {
       const Disc& disc = discs[k];
-      if (disc.radius <= 0) continue;
-      const Eigen::Vector2d g = e.gradient.segment<2>(2 * k);
-      rim[k] = OnRim(disc, w[k]) && g.dot(w[k]) < 0;
+      basis[k].setIdentity();
+      freedom[k].setOnes();
+      if (disc.radius <= 0) {
+        freedom[k].setZero();
+        continue;
+      }
+      rim[k] = OnRim(disc, w[k]) && e.gradient[k].dot(w[k]) < 0;
       if (rim[k]) {
-        // Arc length along the rim; its second derivative gains -(g . w) / r^2.
-        T.block<2, 1>(2 * k, m) = Eigen::Vector2d(-w[k].y(), w[k].x()) / disc.radius;
-        curvature[m] = -g.dot(w[k]) / (disc.radius * disc.radius);
+        basis[k].col(0) = Eigen::Vector2d(-w[k].y(), w[k].x()) / disc.radius;
+        freedom[k].y() = 0;
         ++m;
       } else {
-        T.block<2, 2>(2 * k, m) = Eigen::Matrix2d::Identity();
         m += 2;
       }
     }
@@ -156,62 +221,81 @@ StringPath SolveStringPath(const Eigen::Vector3d& p_ring_B, const Eigen::Matrix3
       path.converged = true;
       break;
     }
-    // The m reduced coordinates first, the rest zero.
-    const Vector6d g = T.transpose() * e.gradient;
-    if (g.norm() < kGradientTolerance) {
+    std::array<Eigen::Vector2d, kDiscs> g;
+    std::array<Eigen::Matrix2d, kDiscs> D;
+    std::array<Eigen::Matrix2d, kDiscs - 1> C;
+    double g_squared = 0;
+    for (int k = 0; k < kDiscs; ++k) {
+      const Eigen::Matrix2d S = freedom[k].asDiagonal();
+      g[k] = S * basis[k].transpose() * e.gradient[k];
+      g_squared += g[k].squaredNorm();
+      D[k] = S * basis[k].transpose() * e.diagonal[k] * basis[k] * S;
+      D[k].diagonal() += Eigen::Vector2d::Ones() - freedom[k];
+      // Arc length along the rim; its second derivative gains -(g . w) / r^2.
+      if (rim[k]) D[k](0, 0) -= e.gradient[k].dot(w[k]) / (discs[k].radius * discs[k].radius);
+      if (k + 1 < kDiscs) {
+        C[k] = S * basis[k].transpose() * e.coupling[k] * basis[k + 1] *
+               freedom[k + 1].asDiagonal();
+      }
+    }
+    if (std::sqrt(g_squared) < kGradientTolerance) {
       path.converged = true;
       break;
     }
-    ReducedMatrix H = (T.transpose() * e.hessian * T).topLeftCorner(m, m);
-    H.diagonal() += curvature.head(m);
-    Vector6d step = Vector6d::Zero();
-    step.head(m) = -H.ldlt().solve(g.head(m));
-    if (!step.allFinite() || step.dot(g) >= 0) {
-      step = -g * 1e-3;  // not convex here: descend
-    } else if (-step.dot(g) < kDecrementTolerance) {
+    std::array<Eigen::Vector2d, kDiscs> minus_g;
+    for (int k = 0; k < kDiscs; ++k) minus_g[k] = -g[k];
+    std::array<Eigen::Vector2d, kDiscs> step;
+    double slope = 0;  // g . step
+    const bool newton = SolveTridiagonal(D, C, minus_g, &step);
+    for (int k = 0; newton && k < kDiscs; ++k) slope += g[k].dot(step[k]);
+    if (!newton || !std::isfinite(slope) || slope >= 0) {
+      for (int k = 0; k < kDiscs; ++k) step[k] = -g[k] * 1e-3;  // not convex here: descend
+      slope = -1e-3 * g_squared;
+    } else if (-slope < kDecrementTolerance) {
       path.converged = true;
       break;
     }
-    // Backtracking: the step applied along the rim as a rotation, elsewhere clamped to the disc.
+    // Backtracking: along the rim the step moves the point on the tangent and back onto the rim
+    // (a retraction: the same Newton step to second order), elsewhere it is clamped to the disc.
     double alpha = 1;
     Offsets trial;
     Evaluation next;
     bool accepted = false;
     for (int halving = 0; halving < 40 && !accepted; ++halving, alpha *= 0.5) {
-      int j = 0;
       for (int k = 0; k < kDiscs; ++k) {
-        trial[k] = w[k];
-        if (discs[k].radius <= 0) continue;
-        if (rim[k]) {
-          const double angle = alpha * step[j++] / discs[k].radius;
-          trial[k] = Eigen::Rotation2Dd(angle) * w[k];
+        const Eigen::Vector2d moved = w[k] + alpha * (basis[k] * step[k]);
+        if (discs[k].radius <= 0) {
+          trial[k] = w[k];
+        } else if (rim[k]) {
+          trial[k] = moved * (discs[k].radius / moved.norm());
         } else {
-          trial[k] = ClampToDisc(discs[k], w[k] + alpha * step.segment<2>(j));
-          j += 2;
+          trial[k] = ClampToDisc(discs[k], moved);
         }
       }
-      next = Evaluate(spool, discs, trial, false);
-      accepted = next.length <= e.length * (1 + kLengthRounding) + 1e-4 * alpha * g.dot(step);
+      next = Evaluate(spool, discs, face_to_eyelet, trial);
+      accepted = next.length <= e.length * (1 + kLengthRounding) + 1e-4 * alpha * slope;
     }
     if (!accepted) {
-      path.converged = g.norm() < 1e-9;  // at the limit of double precision
+      path.converged = std::sqrt(g_squared) < 1e-9;  // at the limit of double precision
       break;
     }
     w = trial;
-    e = Evaluate(spool, discs, w, true);
+    e = next;
   }
 
-  path.reading_m = e.length - (d + t);
+  path.reading_m = e.length - channel.centre_path_m;
   path.u = e.u_last;
   path.p_ring_exit = discs[1].centre + discs[1].axes * w[1];
   path.p_helmet_end = p_helmet_H + Eigen::Vector3d(w[2].x(), w[2].y(), 0);
   // Envelope theorem: a wider disc moves its rim point outwards along w.
   const auto widening = [&](int k) {
     if (!OnRim(discs[k], w[k])) return 0.0;
-    return std::min(0.0, e.gradient.segment<2>(2 * k).dot(w[k].normalized()));
+    return std::min(0.0, e.gradient[k].dot(w[k].normalized()));
   };
   path.d_bore_clearance = widening(0) + widening(1);
   path.d_eyelet_clearance = widening(2);
+  contacts->offsets_m = w;
+  contacts->valid = path.converged;
   return path;
 }
 

@@ -1,8 +1,11 @@
 #pragma once
 
+#include <array>
 #include <string_view>
+#include <vector>
 
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/estimator/string_path.h"
 #include "pettwin/estimator/types.h"
 
 namespace pettwin::estimator {
@@ -33,6 +36,38 @@ struct FkSummary {
   bool converged() const { return status == FkStatus::kConverged; }
 };
 
+class ForwardKinematics;
+
+// What one track of solves hands on from each solve to the next: the string paths' contact
+// points (rigs with channels) and the readings and inverse Jacobian at the last pose evaluated,
+// so that a solve starting where the previous one ended evaluates nothing twice. The caller
+// owns it, one per track (a PoseEstimator holds one), so the solvers stay const and usable from
+// several threads. A solve with it agrees with one without to the solver's tolerance, and the
+// same sequence of solves gives the same results. Fixed size: no allocation.
+class FkWorkspace {
+ public:
+  // Forgets the track: the next solve starts cold.
+  void Reset() { solver_ = nullptr; }
+
+  // Whether the solver `fk` evaluated the pose returned by its last solve with this workspace
+  // (true after every solve that got past the input check).
+  bool HoldsEvaluationOf(const ForwardKinematics& fk) const { return solver_ == &fk; }
+  // That pose, and the readings and inverse Jacobian there: what a residual test needs
+  // (residual = measured lengths - lengths_m()), without evaluating again.
+  const Eigen::Isometry3d& pose() const { return X_ring_helmet_; }
+  const StringVector& lengths_m() const { return lengths_m_; }
+  const InverseJacobian& jacobian() const { return jacobian_; }
+
+ private:
+  friend class ProductionFk;
+
+  const ForwardKinematics* solver_ = nullptr;  // whose evaluation this holds; null: none
+  Eigen::Isometry3d X_ring_helmet_ = Eigen::Isometry3d::Identity();
+  StringVector lengths_m_;
+  InverseJacobian jacobian_;
+  std::array<StringContacts, kMaxStrings> contacts_{};
+};
+
 // Forward kinematics: centre-to-centre string lengths -> X_ring_helmet. Six strings solve
 // exactly; more are combined in least squares (same code, same API).
 class ForwardKinematics {
@@ -42,8 +77,14 @@ class ForwardKinematics {
   // `initial_guess` is where the iteration starts: the previous sample's estimate (warm start)
   // or NominalPose() (cold start). On return *X_ring_helmet holds the solution, or the last
   // iterate when the status is not kConverged (the initial guess if the input was rejected).
+  // Without a workspace every solve starts cold.
+  FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
+                  Eigen::Isometry3d* X_ring_helmet) const {
+    return Solve(lengths_m, initial_guess, X_ring_helmet, nullptr);
+  }
+  // The same with the track's workspace (null: none); solvers that keep nothing ignore it.
   virtual FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
-                          Eigen::Isometry3d* X_ring_helmet) const = 0;
+                          Eigen::Isometry3d* X_ring_helmet, FkWorkspace* workspace) const = 0;
 
   const RigGeometry& rig() const { return rig_; }
 
@@ -81,11 +122,20 @@ struct ProductionFkOptions {
 class ProductionFk final : public ForwardKinematics {
  public:
   explicit ProductionFk(RigGeometry rig, ProductionFkOptions options = {});
+  using ForwardKinematics::Solve;
+  // With a workspace the string paths start where the last evaluation left them (the previous
+  // iterate, or the previous sample), and a solve that starts at the pose the last one returned
+  // takes that pose's readings and Jacobian from the workspace.
   FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
-                  Eigen::Isometry3d* X_ring_helmet) const override;
+                  Eigen::Isometry3d* X_ring_helmet, FkWorkspace* workspace) const override;
 
  private:
+  // Readings and Jacobian at X, the paths warm-started from the workspace's contacts.
+  void Evaluate(const Eigen::Isometry3d& X_ring_helmet, FkWorkspace* workspace,
+                StringVector* lengths, InverseJacobian* jacobian) const;
+
   ProductionFkOptions options_;
+  std::vector<StringChannel> channels_;  // MakeStringChannels(rig)
 };
 
 // The published method, kept as the reference baseline: Newton on the ZYX Euler pose with a
@@ -99,8 +149,10 @@ struct PublishedFkOptions {
 class PublishedFk final : public ForwardKinematics {
  public:
   explicit PublishedFk(RigGeometry rig, PublishedFkOptions options = {});
+  using ForwardKinematics::Solve;
+  // Keeps nothing between solves: the workspace is not used.
   FkSummary Solve(const StringVector& lengths_m, const Eigen::Isometry3d& initial_guess,
-                  Eigen::Isometry3d* X_ring_helmet) const override;
+                  Eigen::Isometry3d* X_ring_helmet, FkWorkspace* workspace) const override;
 
  private:
   PublishedFkOptions options_;

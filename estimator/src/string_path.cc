@@ -189,31 +189,32 @@ StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& 
   const Eigen::Matrix2d face_to_eyelet = channel.face_axes.transpose() * eyelet_plane;
 
   // Projected Newton on the offsets: a disc whose point lies on its rim and is pulled outwards
-  // keeps one freedom, along the rim; the others two, or none where the radius is zero. Each
-  // disc's step is in its own basis (along and across the rim, or the disc's axes), a frozen
-  // freedom a zero row and column with a unit diagonal.
+  // keeps one freedom, along the rim; the others two, or none where the radius is zero. A
+  // frozen freedom keeps its place in the system as a zero row and column with a unit diagonal.
   StringPath path;
   Offsets w = contacts->valid ? contacts->offsets_m : InitialOffsets(spool, discs);
   Evaluation e = Evaluate(spool, discs, face_to_eyelet, w);
   for (; path.iterations < kMaxIterations; ++path.iterations) {
-    std::array<Eigen::Matrix2d, kDiscs> basis;  // reduced coordinates -> offsets
-    std::array<Eigen::Vector2d, kDiscs> freedom;  // 1 for a free coordinate, 0 for a frozen one
+    // Reduced coordinates -> offsets, a frozen coordinate's column zero.
+    std::array<Eigen::Matrix2d, kDiscs> basis;
+    std::array<Eigen::Vector2d, kDiscs> frozen;  // 1 for a frozen coordinate
     std::array<bool, kDiscs> rim{};
     int m = 0;
     for (int k = 0; k < kDiscs; ++k) {
       const Disc& disc = discs[k];
-      basis[k].setIdentity();
-      freedom[k].setOnes();
       if (disc.radius <= 0) {
-        freedom[k].setZero();
+        basis[k].setZero();
+        frozen[k].setOnes();
         continue;
       }
       rim[k] = OnRim(disc, w[k]) && e.gradient[k].dot(w[k]) < 0;
       if (rim[k]) {
-        basis[k].col(0) = Eigen::Vector2d(-w[k].y(), w[k].x()) / disc.radius;
-        freedom[k].y() = 0;
+        basis[k] << -w[k].y() / disc.radius, 0, w[k].x() / disc.radius, 0;
+        frozen[k] << 0, 1;
         ++m;
       } else {
+        basis[k].setIdentity();
+        frozen[k].setZero();
         m += 2;
       }
     }
@@ -226,17 +227,13 @@ StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& 
     std::array<Eigen::Matrix2d, kDiscs - 1> C;
     double g_squared = 0;
     for (int k = 0; k < kDiscs; ++k) {
-      const Eigen::Matrix2d S = freedom[k].asDiagonal();
-      g[k] = S * basis[k].transpose() * e.gradient[k];
+      g[k].noalias() = basis[k].transpose() * e.gradient[k];
       g_squared += g[k].squaredNorm();
-      D[k] = S * basis[k].transpose() * e.diagonal[k] * basis[k] * S;
-      D[k].diagonal() += Eigen::Vector2d::Ones() - freedom[k];
+      D[k].noalias() = basis[k].transpose() * e.diagonal[k] * basis[k];
+      D[k].diagonal() += frozen[k];
       // Arc length along the rim; its second derivative gains -(g . w) / r^2.
       if (rim[k]) D[k](0, 0) -= e.gradient[k].dot(w[k]) / (discs[k].radius * discs[k].radius);
-      if (k + 1 < kDiscs) {
-        C[k] = S * basis[k].transpose() * e.coupling[k] * basis[k + 1] *
-               freedom[k + 1].asDiagonal();
-      }
+      if (k + 1 < kDiscs) C[k].noalias() = basis[k].transpose() * e.coupling[k] * basis[k + 1];
     }
     if (std::sqrt(g_squared) < kGradientTolerance) {
       path.converged = true;

@@ -108,6 +108,26 @@ Offsets InitialOffsets(const Eigen::Vector3d& spool, const Discs& discs) {
   return w;
 }
 
+// A disc's freedoms in one iteration: both axes inside the disc; on its rim with the point
+// pulled outwards, the tangent only (the second coordinate frozen); none for a zero radius.
+enum class Freedom { kFree, kRim, kFixed };
+
+// A 2 x 2 block of the Hessian (rows of one disc, columns of another) in those coordinates.
+Eigen::Matrix2d Reduce(const Eigen::Matrix2d& M, Freedom row, const Eigen::Vector2d& row_tangent,
+                       Freedom column, const Eigen::Vector2d& column_tangent) {
+  Eigen::Matrix2d R = Eigen::Matrix2d::Zero();
+  if (row == Freedom::kFixed || column == Freedom::kFixed) return R;
+  if (row == Freedom::kFree && column == Freedom::kFree) return M;
+  if (row == Freedom::kFree) {
+    R.col(0) = M * column_tangent;
+  } else if (column == Freedom::kFree) {
+    R.row(0) = row_tangent.transpose() * M;
+  } else {
+    R(0, 0) = row_tangent.dot(M * column_tangent);
+  }
+  return R;
+}
+
 // Inverse of a 2 x 2 block that must be positive definite; false if it is not.
 bool InvertPositive(const Eigen::Matrix2d& A, Eigen::Matrix2d* inverse) {
   const double det = A(0, 0) * A(1, 1) - A(0, 1) * A(1, 0);
@@ -190,31 +210,26 @@ StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& 
 
   // Projected Newton on the offsets: a disc whose point lies on its rim and is pulled outwards
   // keeps one freedom, along the rim; the others two, or none where the radius is zero. A
-  // frozen freedom keeps its place in the system as a zero row and column with a unit diagonal.
+  // frozen freedom keeps its place in the system as a zero row and column with a unit diagonal,
+  // so every step solves the same block-tridiagonal shape.
   StringPath path;
   Offsets w = contacts->valid ? contacts->offsets_m : InitialOffsets(spool, discs);
   Evaluation e = Evaluate(spool, discs, face_to_eyelet, w);
   for (; path.iterations < kMaxIterations; ++path.iterations) {
-    // Reduced coordinates -> offsets, a frozen coordinate's column zero.
-    std::array<Eigen::Matrix2d, kDiscs> basis;
-    std::array<Eigen::Vector2d, kDiscs> frozen;  // 1 for a frozen coordinate
-    std::array<bool, kDiscs> rim{};
+    std::array<Freedom, kDiscs> freedom;
+    std::array<Eigen::Vector2d, kDiscs> tangent;
     int m = 0;
     for (int k = 0; k < kDiscs; ++k) {
       const Disc& disc = discs[k];
+      tangent[k].setZero();
       if (disc.radius <= 0) {
-        basis[k].setZero();
-        frozen[k].setOnes();
-        continue;
-      }
-      rim[k] = OnRim(disc, w[k]) && e.gradient[k].dot(w[k]) < 0;
-      if (rim[k]) {
-        basis[k] << -w[k].y() / disc.radius, 0, w[k].x() / disc.radius, 0;
-        frozen[k] << 0, 1;
+        freedom[k] = Freedom::kFixed;
+      } else if (OnRim(disc, w[k]) && e.gradient[k].dot(w[k]) < 0) {
+        freedom[k] = Freedom::kRim;
+        tangent[k] = Eigen::Vector2d(-w[k].y(), w[k].x()) / disc.radius;
         ++m;
       } else {
-        basis[k].setIdentity();
-        frozen[k].setZero();
+        freedom[k] = Freedom::kFree;
         m += 2;
       }
     }
@@ -227,13 +242,21 @@ StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& 
     std::array<Eigen::Matrix2d, kDiscs - 1> C;
     double g_squared = 0;
     for (int k = 0; k < kDiscs; ++k) {
-      g[k].noalias() = basis[k].transpose() * e.gradient[k];
+      const Freedom f = freedom[k];
+      g[k] = f == Freedom::kFree  ? e.gradient[k]
+             : f == Freedom::kRim ? Eigen::Vector2d(tangent[k].dot(e.gradient[k]), 0)
+                                  : Eigen::Vector2d::Zero();
       g_squared += g[k].squaredNorm();
-      D[k].noalias() = basis[k].transpose() * e.diagonal[k] * basis[k];
-      D[k].diagonal() += frozen[k];
+      D[k] = Reduce(e.diagonal[k], f, tangent[k], f, tangent[k]);
+      if (f != Freedom::kFree) D[k](1, 1) = 1;
+      if (f == Freedom::kFixed) D[k](0, 0) = 1;
       // Arc length along the rim; its second derivative gains -(g . w) / r^2.
-      if (rim[k]) D[k](0, 0) -= e.gradient[k].dot(w[k]) / (discs[k].radius * discs[k].radius);
-      if (k + 1 < kDiscs) C[k].noalias() = basis[k].transpose() * e.coupling[k] * basis[k + 1];
+      if (f == Freedom::kRim) {
+        D[k](0, 0) -= e.gradient[k].dot(w[k]) / (discs[k].radius * discs[k].radius);
+      }
+      if (k + 1 < kDiscs) {
+        C[k] = Reduce(e.coupling[k], f, tangent[k], freedom[k + 1], tangent[k + 1]);
+      }
     }
     if (std::sqrt(g_squared) < kGradientTolerance) {
       path.converged = true;
@@ -260,13 +283,13 @@ StringPath SolveStringPath(const StringChannel& channel, const Eigen::Vector3d& 
     bool accepted = false;
     for (int halving = 0; halving < 40 && !accepted; ++halving, alpha *= 0.5) {
       for (int k = 0; k < kDiscs; ++k) {
-        const Eigen::Vector2d moved = w[k] + alpha * (basis[k] * step[k]);
-        if (discs[k].radius <= 0) {
+        if (freedom[k] == Freedom::kFixed) {
           trial[k] = w[k];
-        } else if (rim[k]) {
+        } else if (freedom[k] == Freedom::kRim) {
+          const Eigen::Vector2d moved = w[k] + alpha * step[k].x() * tangent[k];
           trial[k] = moved * (discs[k].radius / moved.norm());
         } else {
-          trial[k] = ClampToDisc(discs[k], moved);
+          trial[k] = ClampToDisc(discs[k], w[k] + alpha * step[k]);
         }
       }
       next = Evaluate(spool, discs, face_to_eyelet, trial);

@@ -4,9 +4,11 @@
 
 #include <Eigen/SVD>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
+#include <vector>
 
 #include "pettwin/common/units.h"
 #include "pettwin/estimator/inverse_kinematics.h"
@@ -262,6 +264,118 @@ TEST(ProductionFk, WarmStartFromThePreviousSampleNeedsFewerIterations) {
     previous = warm;
   }
   EXPECT_LT(warm_iterations / samples, 0.75 * cold_iterations / samples);
+}
+
+// The readings of a 1 kHz track like the one above, 500 samples.
+std::vector<StringVector> TrackReadings(const RigGeometry& rig) {
+  std::vector<StringVector> readings;
+  for (int k = 0; k < 500; ++k) {
+    const double t = k * 1e-3;
+    PoseXyzZyx pose;
+    pose.p = Eigen::Vector3d(0.010 * std::sin(2 * common::kPi * t),
+                             0.005 * std::sin(4 * common::kPi * t),
+                             0.004 * std::cos(4 * common::kPi * t));
+    pose.roll = Degrees(5) * std::sin(2 * common::kPi * t);
+    pose.yaw = Degrees(3) * std::cos(2 * common::kPi * t);
+    readings.push_back(LengthsAt(rig, ToIsometry(pose)));
+  }
+  return readings;
+}
+
+struct TrackedSolve {
+  FkSummary summary;
+  Eigen::Isometry3d X;
+};
+
+// Each sample solved from the one before, with `workspace` (or none).
+std::vector<TrackedSolve> SolveTrack(const ForwardKinematics& fk,
+                                     const std::vector<StringVector>& readings,
+                                     FkWorkspace* workspace) {
+  std::vector<TrackedSolve> solves;
+  Eigen::Isometry3d previous = ForwardKinematics::NominalPose();
+  for (const StringVector& lengths : readings) {
+    TrackedSolve solve;
+    solve.summary = fk.Solve(lengths, previous, &solve.X, workspace);
+    previous = solve.X;
+    solves.push_back(solve);
+  }
+  return solves;
+}
+
+// The workspace warm-starts the string paths from the last evaluation and keeps the readings at
+// the pose a solve returned: the track it gives is the track without it, to the tolerance.
+TEST(ProductionFk, AWorkspaceGivesTheSameTrackWithChannelsToTheTolerance) {
+  const ProductionFk fk(testing::NominalRigWithChannels());
+  const std::vector<StringVector> readings = TrackReadings(fk.rig());
+  FkWorkspace workspace;
+  const std::vector<TrackedSolve> tracked = SolveTrack(fk, readings, &workspace);
+  const std::vector<TrackedSolve> untracked = SolveTrack(fk, readings, nullptr);
+  double worst_m = 0;
+  for (std::size_t k = 0; k < readings.size(); ++k) {
+    ASSERT_TRUE(tracked[k].summary.converged()) << "sample " << k;
+    ASSERT_TRUE(untracked[k].summary.converged()) << "sample " << k;
+    EXPECT_LT(tracked[k].summary.residual_m, 1e-9);
+    EXPECT_EQ(tracked[k].summary.iterations, untracked[k].summary.iterations);
+    const PoseError error = ComputePoseError(tracked[k].X, untracked[k].X);
+    worst_m = std::max(worst_m, error.dP_norm_m);
+    EXPECT_LT(error.dP_norm_m, 1e-9) << "sample " << k;
+    EXPECT_LT(error.rotation_rad, 1e-8) << "sample " << k;
+    EXPECT_NEAR(tracked[k].summary.condition_number, untracked[k].summary.condition_number,
+                1e-6 * untracked[k].summary.condition_number);
+  }
+  RecordProperty("worst_position_difference_m", testing::Scientific(worst_m));
+  // What it holds is the evaluation at the returned pose: a residual test needs no other.
+  ASSERT_TRUE(workspace.HoldsEvaluationOf(fk));
+  EXPECT_EQ(workspace.pose().matrix(), tracked.back().X.matrix());
+  StringVector lengths;
+  InverseJacobian J;
+  StringLengthsAndJacobian(fk.rig(), tracked.back().X, &lengths, &J);
+  EXPECT_LT((workspace.lengths_m() - lengths).norm(), 1e-15);
+  EXPECT_LT((workspace.jacobian() - J).norm(), 1e-9);  // the contacts' tolerance (string_path)
+}
+
+// The same sequence of solves gives the same results, bit for bit; on a rig without channels
+// the workspace changes nothing at all.
+TEST(ProductionFk, AWorkspaceIsDeterministicAndChangesNothingWithoutChannels) {
+  const ProductionFk channels(testing::NominalRigWithChannels());
+  const std::vector<StringVector> channel_readings = TrackReadings(channels.rig());
+  FkWorkspace first;
+  FkWorkspace second;
+  const std::vector<TrackedSolve> a = SolveTrack(channels, channel_readings, &first);
+  const std::vector<TrackedSolve> b = SolveTrack(channels, channel_readings, &second);
+  const ProductionFk centres(NominalRig());
+  const std::vector<StringVector> readings = TrackReadings(centres.rig());
+  FkWorkspace workspace;
+  const std::vector<TrackedSolve> tracked = SolveTrack(centres, readings, &workspace);
+  const std::vector<TrackedSolve> untracked = SolveTrack(centres, readings, nullptr);
+  for (std::size_t k = 0; k < readings.size(); ++k) {
+    EXPECT_EQ(a[k].X.matrix(), b[k].X.matrix()) << "sample " << k;
+    EXPECT_EQ(a[k].summary.residual_m, b[k].summary.residual_m);
+    EXPECT_EQ(tracked[k].X.matrix(), untracked[k].X.matrix()) << "sample " << k;
+    EXPECT_EQ(tracked[k].summary.residual_m, untracked[k].summary.residual_m);
+    EXPECT_EQ(tracked[k].summary.condition_number, untracked[k].summary.condition_number);
+  }
+}
+
+// A workspace another solver filled, or one reset, starts cold: the same as no workspace.
+TEST(ProductionFk, AWorkspaceOfAnotherSolverOrResetStartsCold) {
+  const ProductionFk fk(testing::NominalRigWithChannels());
+  const ProductionFk other(testing::NominalRigWithChannels());
+  std::mt19937_64 rng(18);
+  const StringVector lengths = LengthsAt(fk.rig(), RandomPose(rng, 0.01, Degrees(5)));
+  Eigen::Isometry3d cold;
+  const FkSummary expected = fk.Solve(lengths, ForwardKinematics::NominalPose(), &cold);
+  for (const bool reset : {false, true}) {
+    FkWorkspace workspace;
+    Eigen::Isometry3d X;
+    ASSERT_TRUE(other.Solve(lengths, ForwardKinematics::NominalPose(), &X, &workspace).converged());
+    if (reset) workspace.Reset();
+    EXPECT_FALSE(workspace.HoldsEvaluationOf(fk));
+    const FkSummary summary = fk.Solve(lengths, ForwardKinematics::NominalPose(), &X, &workspace);
+    EXPECT_EQ(X.matrix(), cold.matrix());
+    EXPECT_EQ(summary.residual_m, expected.residual_m);
+    EXPECT_TRUE(workspace.HoldsEvaluationOf(fk));
+  }
 }
 
 // Two more strings than the Stewart platform needs: base and helmet points between neighbours.

@@ -198,6 +198,84 @@ TEST(SolveStringPath, EnvelopeDerivativesMatchFiniteDifferences) {
   RecordProperty("worst_relative_difference", Scientific(worst));
 }
 
+// The pose one 1 kHz sample away for a head at up to 0.2 m/s and 100 deg/s.
+Eigen::Isometry3d NextSample(const Eigen::Isometry3d& X, std::mt19937_64& rng) {
+  std::uniform_real_distribution<double> unit(-1.0, 1.0);
+  Vector6d twist;
+  for (int c = 0; c < 3; ++c) {
+    twist[c] = 0.2e-3 * unit(rng);
+    twist[3 + c] = Degrees(0.1) * unit(rng);
+  }
+  return ApplyTwist(X, twist);
+}
+
+// From the contact points of the sample before, the solve finds the path it finds from the
+// straight line: the same reading to rounding, the same contacts to the solver's tolerance.
+TEST(SolveStringPath, WarmStartFromThePreviousSampleGivesTheColdPathInFewerSteps) {
+  const RigGeometry rig = NominalRig();
+  const GuideChannels channels;
+  std::mt19937_64 rng(16);
+  int warm_steps = 0;
+  int cold_steps = 0;
+  int cases = 0;
+  double worst_reading_m = 0;
+  double worst_contact = 0;
+  for (int k = 0; k < 200; ++k) {
+    const Eigen::Isometry3d before = RandomPose(rng, 0.010, Degrees(10));
+    const Eigen::Isometry3d X = NextSample(before, rng);
+    for (const auto& s : rig.strings) {
+      const StringChannel channel =
+          MakeStringChannel(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H), channels);
+      StringContacts contacts;
+      ASSERT_TRUE(SolveStringPath(channel, s.p_helmet_H, before, &contacts).converged);
+      ASSERT_TRUE(contacts.valid);
+      const StringPath warm = SolveStringPath(channel, s.p_helmet_H, X, &contacts);
+      const StringPath cold = Solve(s, X, channels);
+      ASSERT_TRUE(warm.converged);
+      ASSERT_TRUE(cold.converged);
+      worst_reading_m = std::max(worst_reading_m, std::abs(warm.reading_m - cold.reading_m));
+      EXPECT_NEAR(warm.reading_m, cold.reading_m, 1e-15) << "pose " << k << ", string " << s.id;
+      // The length is stationary in the contacts: a decrement below 1e-20 m leaves them, and
+      // what follows from them, this far apart (1.5e-9 seen).
+      worst_contact = std::max({worst_contact, (warm.u - cold.u).norm(),
+                                (warm.p_ring_exit - cold.p_ring_exit).norm(),
+                                (warm.p_helmet_end - cold.p_helmet_end).norm(),
+                                std::abs(warm.d_bore_clearance - cold.d_bore_clearance),
+                                std::abs(warm.d_eyelet_clearance - cold.d_eyelet_clearance)});
+      EXPECT_LE(warm.iterations, cold.iterations) << "pose " << k << ", string " << s.id;
+      warm_steps += warm.iterations;
+      cold_steps += cold.iterations;
+      ++cases;
+    }
+  }
+  EXPECT_LT(worst_contact, 1e-8);
+  EXPECT_LT(warm_steps, 0.6 * cold_steps);
+  RecordProperty("mean_warm_steps", Scientific(static_cast<double>(warm_steps) / cases));
+  RecordProperty("mean_cold_steps", Scientific(static_cast<double>(cold_steps) / cases));
+  RecordProperty("worst_reading_difference_m", Scientific(worst_reading_m));
+  RecordProperty("worst_contact_difference", Scientific(worst_contact));
+}
+
+// Started from its own contact points a converged path stays where it is.
+TEST(SolveStringPath, WarmStartFromItsOwnContactsNeedsAtMostOneStep) {
+  const RigGeometry rig = NominalRig();
+  const GuideChannels channels;
+  std::mt19937_64 rng(17);
+  for (int k = 0; k < 50; ++k) {
+    const Eigen::Isometry3d X = RandomPose(rng, 0.010, Degrees(10));
+    for (const auto& s : rig.strings) {
+      const StringChannel channel =
+          MakeStringChannel(s.p_ring_B, ChannelFrame(s.p_ring_B, s.p_helmet_H), channels);
+      StringContacts contacts;
+      const StringPath first = SolveStringPath(channel, s.p_helmet_H, X, &contacts);
+      const StringPath again = SolveStringPath(channel, s.p_helmet_H, X, &contacts);
+      ASSERT_TRUE(again.converged);
+      EXPECT_LE(again.iterations, 1);
+      EXPECT_NEAR(again.reading_m, first.reading_m, 1e-15);
+    }
+  }
+}
+
 TEST(ProductionFk, RecoversPosesFromTheReadingsOfARigWithChannels) {
   const ProductionFk fk(NominalRigWithChannels());
   std::mt19937_64 rng(15);

@@ -105,6 +105,7 @@ void PoseEstimator::BuildSolvers() {
     return MakeForwardKinematics(config_.solver, subset);
   };
   fk_.reset();
+  workspace_.Reset();  // it holds the old solver's evaluation
   leave_one_out_.clear();
   leave_one_out_tests_.clear();
   if (active_count_ < kMinStrings) return;
@@ -255,11 +256,12 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   const StringVector active = Active(out.lengths_m);
   const Eigen::Isometry3d& start =
       config_.start == StartPolicy::kCold ? ForwardKinematics::NominalPose() : estimate_;
-  out.fk = fk_->Solve(active, start, &out.X_ring_helmet_solved);
+  out.fk = fk_->Solve(active, start, &out.X_ring_helmet_solved, &workspace_);
   // A warm start that failed far from the nominal pose may have started on the wrong side.
   if (!out.fk.converged() && config_.start == StartPolicy::kWarmThenCold &&
       !start.isApprox(ForwardKinematics::NominalPose())) {
-    out.fk = fk_->Solve(active, ForwardKinematics::NominalPose(), &out.X_ring_helmet_solved);
+    out.fk = fk_->Solve(active, ForwardKinematics::NominalPose(), &out.X_ring_helmet_solved,
+                        &workspace_);
   }
   if (!out.fk.converged()) {
     out.status = EstimateStatus::kNotConverged;

@@ -165,6 +165,7 @@ class PoseEstimator {
   ChannelConversions conversions_;
   PoseEstimatorConfig config_;
   std::unique_ptr<ForwardKinematics> fk_;  // the active strings
+  FkWorkspace workspace_;                  // fk_'s track: string paths from the last sample
   std::vector<std::unique_ptr<ForwardKinematics>> leave_one_out_;  // by active index
   ResidualTest residual_test_;            // the active strings' (when 7 or more)
   std::vector<ResidualTest> leave_one_out_tests_;

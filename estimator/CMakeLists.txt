@@ -9,6 +9,7 @@ add_library(pettwin_estimator
   src/pose_error.cc
   src/pose_estimator.cc
   src/registration.cc
+  src/rig_analysis.cc
   src/rig_geometry.cc
   src/string_path.cc
 )

@@ -26,6 +26,7 @@ pettwin_add_test(estimator_tests unit
     estimator/pose_estimator_test.cc
     estimator/pose_test.cc
     estimator/registration_test.cc
+    estimator/rig_analysis_test.cc
     estimator/rig_geometry_test.cc
     estimator/string_path_test.cc
   LIBS pettwin::estimator pettwin_test_support)

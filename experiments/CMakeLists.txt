@@ -7,6 +7,7 @@ add_library(pettwin_experiments
   src/calibration_procedure.cc
   src/calibration_recording.cc
   src/calibration_scoring.cc
+  src/geometry_design.cc
   src/hil_loopback.cc
   src/ideal_sweep.cc
   src/pose_sets.cc

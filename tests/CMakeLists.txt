@@ -67,6 +67,7 @@ pettwin_add_test(experiments_tests unit
   SOURCES
     experiments/bench_test.cc
     experiments/calibration_procedure_test.cc
+    experiments/geometry_design_test.cc
     experiments/study_test.cc
     experiments/sweep_test.cc
     experiments/twin_setup_test.cc

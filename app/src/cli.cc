@@ -79,6 +79,11 @@ struct CalibrateArgs {
   std::string rig;
 };
 
+struct DesignArgs {
+  CLI::App* command = nullptr;
+  DesignOptions options;
+};
+
 struct CliArgs {
   SolveArgs solve;
   RunArgs run;
@@ -88,6 +93,7 @@ struct CliArgs {
   RenderArgs render;
   EmulateArgs emulate;
   CalibrateArgs calibrate;
+  DesignArgs design;
 };
 
 // An empty string is an option not given: the scenario's value applies.
@@ -353,12 +359,26 @@ void AddCalibrateCommand(CLI::App& cli, CalibrateArgs& calibrate) {
                     "not fit the TCP transform)");
 }
 
+void AddDesignCommand(CLI::App& cli, DesignArgs& design) {
+  DesignOptions& options = design.options;
+  CLI::App* command = design.command = cli.add_subcommand(
+      "design",
+      "Geometry design: search the attachment points of 6-8 strings for a well-conditioned, "
+      "unique pose over a workspace box (docs/geometry-design.md); writes the rig file and a "
+      "report (summary.json, samples, figure)");
+  command->add_option("spec", options.spec, "Design spec (YAML)")->required();
+  command->add_option("--out", options.out, "Rig geometry file to write")->required();
+  command->add_option("--report", options.report,
+                      "Report folder (default: results/<spec name>/)");
+}
+
 // The help of the deepest parsed command: subcommand help ends parsing with a zero exit code.
 std::string HelpOfParsedCommand(const CLI::App& cli, const CliArgs& args) {
   const CLI::App* shown = &cli;
   for (const CLI::App* command :
        {args.solve.command, args.run.command, args.validate.command, args.model.command,
-        args.import.command, args.render.command, args.emulate.command, args.calibrate.command}) {
+        args.import.command, args.render.command, args.emulate.command, args.calibrate.command,
+        args.design.command}) {
     if (command->parsed()) shown = command;
   }
   return shown->help();
@@ -430,6 +450,7 @@ int DispatchCommand(CliArgs& args, std::ostream& out, std::ostream& err) {
     calibrate.options.rig = calibrate.rig;
     return CalibrateCommand(calibrate.options, out, err);
   }
+  if (args.design.command->parsed()) return DesignCommand(args.design.options, out, err);
   if (args.emulate.command->parsed()) return DispatchEmulate(args.emulate, out, err);
   return DispatchRun(args.run, out, err);
 }
@@ -452,6 +473,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   AddRenderCommand(cli, parsed.render);
   AddEmulateCommand(cli, parsed.emulate);
   AddCalibrateCommand(cli, parsed.calibrate);
+  AddDesignCommand(cli, parsed.design);
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {

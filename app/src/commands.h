@@ -106,6 +106,13 @@ struct CalibrateOptions {
   bool no_tcp = false;          // the helmet frame is the robot's TCP frame as set
 };
 
+// `pettwin design` (docs/geometry-design.md): a design spec to a rig file and a report.
+struct DesignOptions {
+  std::filesystem::path spec;    // the design spec (YAML)
+  std::filesystem::path out;     // the rig file to write
+  std::filesystem::path report;  // the report folder; empty: results/<spec name>/
+};
+
 // The scenario a run would use: the file or the built-in default, with --set and the video
 // flags applied.
 Scenario ResolveScenario(const RunOptions& options);
@@ -124,6 +131,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::ostream& err);
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
+int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err);
 int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);
 int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream& err);
 // The names --hardware takes: DQLA, QLA1, dRA1, TEST.

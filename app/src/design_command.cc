@@ -1,0 +1,427 @@
+// `pettwin design SPEC --out RIG` (docs/geometry-design.md): the spec file to a
+// GeometryDesignConfig, the search, the rig file and the report.
+#include <fmt/format.h>
+#include <fmt/ostream.h>
+#include <yaml-cpp/yaml.h>
+
+#include <chrono>
+#include <fstream>
+#include <nlohmann/json.hpp>
+#include <set>
+#include <sstream>
+
+#include "pettwin/app/cli.h"
+#include "pettwin/common/units.h"
+#include "pettwin/estimator/pose.h"
+#include "pettwin/experiments/geometry_design.h"
+#include "src/commands.h"
+#include "src/gnuplot.h"
+#include "src/output_files.h"
+#include "src/run_logs.h"
+
+namespace pettwin::app {
+namespace {
+
+using common::DegToRad;
+using common::RadToDeg;
+using experiments::GeometryDesignConfig;
+using experiments::RigFigures;
+
+constexpr const char* kSpecFormat = "pettwin-design-spec";
+constexpr int kSpecVersion = 1;
+
+class SpecError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+// Reads one section of the spec: each key once, none unknown, every number finite.
+class Section {
+ public:
+  Section(const YAML::Node& node, std::string name, const std::string& file)
+      : node_(node), name_(std::move(name)), file_(file) {
+    if (node_ && !node_.IsMap()) Fail(name_, "must be a map");
+  }
+  void Number(const char* key, double scale, double* value) {
+    if (const YAML::Node n = Take(key)) *value = ToNumber(n, Key(key)) * scale;
+  }
+  void Integer(const char* key, int* value) {
+    if (const YAML::Node n = Take(key)) {
+      const double v = ToNumber(n, Key(key));
+      if (v != std::floor(v) || std::abs(v) > 1e9) Fail(Key(key), "must be an integer");
+      *value = static_cast<int>(v);
+    }
+  }
+  void Range(const char* key, double scale, double* min, double* max) {
+    if (const YAML::Node n = Take(key)) {
+      if (!n.IsSequence() || n.size() != 2) Fail(Key(key), "must be [min, max]");
+      *min = ToNumber(n[0], Key(key) + "[0]") * scale;
+      *max = ToNumber(n[1], Key(key) + "[1]") * scale;
+    }
+  }
+  // A nested section's node, taken as a key of this one.
+  YAML::Node Child(const char* key) { return Take(key); }
+  void Text(const char* key, std::string* value) {
+    if (const YAML::Node n = Take(key)) {
+      if (!n.IsScalar()) Fail(Key(key), "must be a string");
+      *value = n.Scalar();
+    }
+  }
+  // After all keys are read: anything left is unknown.
+  void Finish() const {
+    if (!node_) return;
+    for (const auto& entry : node_) {
+      const std::string key = entry.first.as<std::string>();
+      if (!taken_.count(key)) Fail(Key(key.c_str()), "unknown key");
+    }
+  }
+
+  [[noreturn]] void Fail(const std::string& key, const std::string& what) const {
+    throw SpecError(fmt::format("{}: {}: {}", file_, key, what));
+  }
+
+ private:
+  std::string Key(const char* key) const { return name_.empty() ? key : name_ + "." + key; }
+  YAML::Node Take(const char* key) {
+    taken_.insert(key);
+    return node_ ? node_[key] : YAML::Node();
+  }
+  double ToNumber(const YAML::Node& n, const std::string& key) const {
+    double v = 0;
+    if (!n.IsScalar() || !YAML::convert<double>::decode(n, v) || !std::isfinite(v)) {
+      Fail(key, fmt::format("must be a finite number, got '{}'", n.IsScalar() ? n.Scalar() : "?"));
+    }
+    return v;
+  }
+
+  YAML::Node node_;
+  std::string name_;
+  const std::string& file_;
+  std::set<std::string> taken_;
+};
+
+struct Spec {
+  GeometryDesignConfig config;
+  std::optional<std::filesystem::path> baseline;  // resolved against the spec's folder
+};
+
+Spec LoadSpec(const std::filesystem::path& path) {
+  const std::string file = path.string();
+  std::ifstream in(path);
+  if (!in) throw SpecError(fmt::format("{}: cannot read the file", file));
+  std::stringstream text;
+  text << in.rdbuf();
+  YAML::Node root;
+  try {
+    root = YAML::Load(text.str());
+  } catch (const YAML::Exception& e) {
+    throw SpecError(fmt::format("{}: not YAML: {}", file, e.what()));
+  }
+  if (!root.IsMap()) throw SpecError(fmt::format("{}: must be a YAML map", file));
+  Spec spec;
+  GeometryDesignConfig& c = spec.config;
+  Section top(root, "", file);
+  std::string format, baseline;
+  int version = 0, seed = static_cast<int>(c.seed);
+  top.Text("format", &format);
+  if (format != kSpecFormat) top.Fail("format", fmt::format("must be '{}'", kSpecFormat));
+  top.Integer("version", &version);
+  if (version != kSpecVersion) top.Fail("version", fmt::format("must be {}", kSpecVersion));
+  top.Text("name", &c.name);
+  top.Integer("strings", &c.strings);
+  top.Integer("seed", &seed);
+  if (seed < 0) top.Fail("seed", "must be >= 0");
+  c.seed = static_cast<std::uint64_t>(seed);
+  top.Text("baseline", &baseline);
+  if (!baseline.empty()) spec.baseline = path.parent_path() / baseline;
+
+  const double mm = 1e-3, deg = common::kRadPerDeg;
+  for (auto [key, region] : {std::pair{"base", &c.base}, std::pair{"helmet", &c.helmet}}) {
+    Section s(top.Child(key), key, file);
+    s.Range("radius_mm", mm, &region->radius_min_m, &region->radius_max_m);
+    s.Range("z_mm", mm, &region->z_min_m, &region->z_max_m);
+    s.Finish();
+  }
+  Section w(top.Child("workspace"), "workspace", file);
+  w.Number("translation_mm", mm, &c.workspace.translation_m);
+  w.Number("rotation_deg", deg, &c.workspace.rotation_rad);
+  w.Number("margin_translation_mm", mm, &c.workspace.margin_translation_m);
+  w.Number("margin_rotation_deg", deg, &c.workspace.margin_rotation_rad);
+  w.Finish();
+  Section k(top.Child("constraints"), "constraints", file);
+  experiments::DesignConstraints& con = c.constraints;
+  k.Number("ring_bore_mm", mm, &con.geometry.ring_bore_m);
+  k.Number("helmet_sphere_mm", mm, &con.geometry.helmet_sphere_m);
+  k.Number("helmet_clearance_mm", mm, &con.helmet_clearance_m);
+  k.Number("string_separation_mm", mm, &con.string_separation_m);
+  k.Number("string_body_angle_deg", deg, &con.string_body_angle_rad);
+  k.Range("length_mm", mm, &con.length_min_m, &con.length_max_m);
+  k.Number("base_spacing_mm", mm, &con.base_spacing_m);
+  k.Number("helmet_spacing_mm", mm, &con.helmet_spacing_m);
+  k.Number("channel_tilt_deg", deg, &con.channel_tilt_rad);
+  k.Finish();
+  Section e(top.Child("errors"), "errors", file);
+  e.Number("base_sd_mm", mm, &c.errors.base_sd_m);
+  e.Number("helmet_sd_mm", mm, &c.errors.helmet_sd_m);
+  double counts_per_mm = mm / c.errors.count_m;
+  e.Number("counts_per_mm", 1, &counts_per_mm);
+  if (!(counts_per_mm > 0)) e.Fail("errors.counts_per_mm", "must be positive");
+  c.errors.count_m = mm / counts_per_mm;
+  e.Number("tcp_sd_mm", mm, &c.errors.tcp_sd_m);
+  e.Finish();
+  Section o(top.Child("objective"), "objective", file);
+  o.Number("condition_target", 1, &c.objective.condition_target);
+  o.Number("error_per_length_target", 1, &c.objective.error_per_length_target);
+  o.Finish();
+  Section f(top.Child("effort"), "effort", file);
+  experiments::DesignEffort& effort = c.effort;
+  f.Integer("restarts", &effort.restarts);
+  f.Integer("iterations", &effort.iterations);
+  f.Integer("search_poses", &effort.search_poses);
+  f.Integer("verify_poses", &effort.verify_poses);
+  f.Integer("uniqueness_poses", &effort.uniqueness_poses);
+  f.Integer("uniqueness_starts", &effort.uniqueness_starts);
+  f.Integer("mc_trials", &effort.mc_trials);
+  f.Integer("mc_poses", &effort.mc_poses);
+  f.Finish();
+  for (const char* section : {"base", "helmet"}) {
+    if (!root[section]) top.Fail(section, "missing: the region the points may take");
+  }
+  top.Finish();
+  std::string why;
+  if (!c.Valid(&why)) throw SpecError(fmt::format("{}: {}", file, why));
+  return spec;
+}
+
+nlohmann::ordered_json NullIfZero(double value_mm) {
+  return value_mm > 0 ? nlohmann::ordered_json(value_mm) : nlohmann::ordered_json(nullptr);
+}
+
+nlohmann::ordered_json FiguresJson(const RigFigures& f, const estimator::RigGeometry& rig,
+                                   const GeometryDesignConfig& c) {
+  const experiments::ConstraintMargins& m = f.margins;
+  nlohmann::ordered_json j;
+  j["rig"] = rig.name;
+  j["strings"] = rig.string_count();
+  j["poses"] = f.poses;
+  j["worst_condition"] = f.worst_condition;
+  j["mean_condition"] = f.mean_condition;
+  j["smallest_singular_value"] = f.smallest_singular_value;
+  j["max_position_error_per_length"] = f.max_position_error_per_length;
+  j["worst_pose"] = PoseJson(f.worst_pose);
+  j["uniqueness_poses"] = f.uniqueness_poses;
+  j["second_solutions"] = f.second_solutions;
+  j["second_solution_mm"] = NullIfZero(f.second_solution_m * 1e3);
+  for (const auto& s : f.samples) {
+    if (s.second_solution_m == f.second_solution_m && f.second_solutions > 0) {
+      j["second_solution_example"] = {{"pose", PoseJson(s.X_ring_helmet)},
+                                      {"other", PoseJson(s.second_solution)}};
+      break;
+    }
+  }
+  j["mc_rms_mm"] = f.mc_rms_m * 1e3;
+  j["mc_max_mm"] = f.mc_max_m * 1e3;
+  j["mc_failures"] = f.mc_failures;
+  j["margins"] = {{"helmet_clearance_nominal_mm", m.helmet_clearance_nominal_m * 1e3},
+                  {"helmet_clearance_min_mm", m.helmet_clearance_min_m * 1e3},
+                  {"string_separation_min_mm", m.string_separation_min_m * 1e3},
+                  {"string_body_angle_max_deg", RadToDeg(m.string_body_angle_max_rad)},
+                  {"length_min_mm", m.length_min_m * 1e3},
+                  {"length_max_mm", m.length_max_m * 1e3},
+                  {"base_spacing_min_mm", m.base_spacing_min_m * 1e3},
+                  {"helmet_spacing_min_mm", m.helmet_spacing_min_m * 1e3},
+                  {"channel_tilt_max_deg", RadToDeg(m.channel_tilt_max_rad)}};
+  j["violated"] = m.violated;
+  j["targets_met"] = {
+      {"condition", f.worst_condition <= c.objective.condition_target},
+      {"position_error_per_length",
+       f.max_position_error_per_length <= c.objective.error_per_length_target},
+      {"unique", f.second_solutions == 0}};
+  return j;
+}
+
+void WriteSamples(const std::filesystem::path& path, const RigFigures& f) {
+  std::string text = PoseHeader("pose") +
+                     ",condition,position_error_per_length,uniqueness_tested,second_solution_mm\n";
+  for (const auto& s : f.samples) {
+    text += fmt::format("{},{:.6g},{:.6g},{},{:.6g}\n", PoseColumns(s.X_ring_helmet),
+                        s.condition_number, s.position_error_per_length,
+                        s.uniqueness_tested ? 1 : 0, s.second_solution_m * 1e3);
+  }
+  WriteFileAtomically(path, text);
+}
+
+// Each rig's conditioning over the workspace, sorted (how much of it is how bad), and for the
+// baseline where it is bad: condition against lift and tilt, with the poses whose lengths fit
+// a second pose.
+std::string FigureScript(bool baseline, const GeometryDesignConfig& c) {
+  // gnuplot's stats gives the record counts for the fractions.
+  std::string script =
+      "set terminal pngcairo size 1400,600 font ',11' noenhanced\n"
+      "set datafile separator ','\n"
+      "stats 'samples_design.csv' skip 1 using 7 name 'D' nooutput\n";
+  if (baseline) script += "stats 'samples_baseline.csv' skip 1 using 7 name 'B' nooutput\n";
+  script +=
+      "set output 'conditioning.png.partial'\n"
+      "set multiplot layout 1,2\n"
+      "set logscale y\nset grid\n"
+      "set title 'condition number over the workspace, sorted'\n"
+      "set xlabel 'fraction of poses'\nset ylabel 'condition number (rotations at 100 mm)'\n";
+  script += fmt::format("set arrow 1 from graph 0, first {0} to graph 1, first {0} nohead dt 2\n",
+                        c.objective.condition_target);
+  script +=
+      "plot '< sort -t, -g -k7 samples_design.csv | grep -v x_' using ($0/D_records):7 with "
+      "lines lw 2 title 'designed'";
+  if (baseline) {
+    script +=
+        ", '< sort -t, -g -k7 samples_baseline.csv | grep -v x_' using ($0/B_records):7 with "
+        "lines lw 2 title 'baseline'";
+  }
+  script += "\nunset arrow 1\n";
+  const char* which = baseline ? "samples_baseline.csv" : "samples_design.csv";
+  // The published rig's bad region: lifted (z > 0) and tilted (pitch and yaw together).
+  script += fmt::format(
+      "set title '{0}: condition number by lift and tilt (circles: a second solution)'\n"
+      "unset logscale y\nset logscale cb\nset xlabel 'z [mm]'\n"
+      "set ylabel 'tilt sqrt(pitch^2 + yaw^2) [deg]'\n"
+      "set cblabel 'condition number'\nset palette rgb 33,13,10\n"
+      "plot '{1}' skip 1 using 3:(sqrt($5**2 + $6**2)):7 with points pt 7 ps 0.6 palette "
+      "notitle, \\\n"
+      "     '{1}' skip 1 using 3:($10 > 0 ? sqrt($5**2 + $6**2) : 1/0) with points pt 6 ps 1.4 "
+      "lc rgb 'black' title 'second solution'\n"
+      "unset multiplot\nunset output\n",
+      baseline ? "baseline" : "designed", which);
+  return script;
+}
+
+// Where a rig is badly conditioned or ambiguous: the poses binned by lift (z) and tilt (pitch and
+// yaw together), the published rig's bad directions.
+std::string RegionTable(const RigFigures& f, const GeometryDesignConfig& c) {
+  const double z_edge_mm = c.workspace.translation_m * 1e3 / 3;
+  const double tilt_edge_deg = RadToDeg(c.workspace.rotation_rad) / 2;
+  std::string table =
+      "| z [mm] | tilt [deg] | poses | worst condition | condition > 100 | uniqueness tested | "
+      "second solutions |\n|---|---|---|---|---|---|---|\n";
+  for (int zi = 0; zi < 3; ++zi) {
+    for (int ti = 0; ti < 3; ++ti) {
+      int poses = 0, bad = 0, tested = 0, second = 0;
+      double worst = 0;
+      for (const auto& sample : f.samples) {
+        const estimator::PoseXyzZyx p = estimator::ToXyzZyx(sample.X_ring_helmet);
+        const double z_mm = p.p.z() * 1e3;
+        const double tilt_deg = RadToDeg(std::hypot(p.pitch, p.yaw));
+        if ((z_mm < -z_edge_mm ? 0 : z_mm > z_edge_mm ? 2 : 1) != zi) continue;
+        if (std::min(2, static_cast<int>(tilt_deg / tilt_edge_deg)) != ti) continue;
+        ++poses;
+        worst = std::max(worst, sample.condition_number);
+        bad += sample.condition_number > 100;
+        tested += sample.uniqueness_tested;
+        second += sample.second_solution_m > 0;
+      }
+      const char* z_names[] = {"< -{0:.1f}", "-{0:.1f} .. {0:.1f}", "> {0:.1f}"};
+      const char* tilt_names[] = {"< {0:.0f}", "{0:.0f} .. {1:.0f}", ">= {1:.0f}"};
+      table += fmt::format("| {} | {} | {} | {:.1f} | {} | {} | {} |\n",
+                           fmt::format(fmt::runtime(z_names[zi]), z_edge_mm),
+                           fmt::format(fmt::runtime(tilt_names[ti]), tilt_edge_deg,
+                                       2 * tilt_edge_deg),
+                           poses, worst, bad, tested, second);
+    }
+  }
+  return table;
+}
+
+void PrintFigures(std::ostream& out, const char* which, const RigFigures& f) {
+  fmt::print(out,
+             "{:9} worst condition {:10.2f}  mean {:8.2f}  error/length {:8.3f}  second "
+             "solutions {:3}/{:3} (furthest {:.3f} mm)  MC rms {:.4f} mm (max {:.4f}, {} failed)\n",
+             which, f.worst_condition, f.mean_condition, f.max_position_error_per_length,
+             f.second_solutions, f.uniqueness_poses, f.second_solution_m * 1e3, f.mc_rms_m * 1e3,
+             f.mc_max_m * 1e3, f.mc_failures);
+  if (!f.margins.violated.empty()) {
+    std::string names;
+    for (const auto& name : f.margins.violated) names += (names.empty() ? "" : ", ") + name;
+    fmt::print(out, "{:9} breaks: {}\n", "", names);
+  }
+}
+
+}  // namespace
+
+int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err) {
+  Spec spec;
+  std::optional<estimator::RigGeometry> baseline;
+  std::filesystem::path report;
+  try {
+    spec = LoadSpec(options.spec);
+    if (spec.baseline) baseline = estimator::LoadRigGeometry(*spec.baseline);
+    report = options.report.empty() ? std::filesystem::path("results") / spec.config.name
+                                    : options.report;
+    const std::filesystem::path parent = std::filesystem::absolute(options.out).parent_path();
+    if (!std::filesystem::is_directory(parent)) {
+      throw SpecError(fmt::format("--out: no folder {}", parent.string()));
+    }
+  } catch (const SpecError& e) {
+    fmt::print(err, "pettwin design: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const estimator::RigGeometryError& e) {
+    fmt::print(err, "pettwin design: {}: baseline: {}\n", options.spec.string(), e.what());
+    return kExitBadInput;
+  }
+  const GeometryDesignConfig& config = spec.config;
+
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  experiments::RunControl control;
+  control.on_progress = [&](double done, double total) { progress.Update(done, total, "units"); };
+  control.stop_requested = [] { return InterruptGuard::requested(); };
+  const auto start = std::chrono::steady_clock::now();
+  const experiments::GeometryDesignResult result =
+      experiments::DesignGeometry(config, baseline, control);
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (result.interrupted) {
+    fmt::print(err, "pettwin design: interrupted by signal {}; nothing written\n",
+               InterruptGuard::signal_number());
+    return kExitInterrupted;
+  }
+
+  std::filesystem::create_directories(report);
+  WriteFileAtomically(options.out, estimator::FormatRigGeometry(result.rig));
+  WriteSamples(report / "samples_design.csv", result.design);
+  WriteFileAtomically(report / "regions_design.md", RegionTable(result.design, config));
+  if (result.baseline) {
+    WriteSamples(report / "samples_baseline.csv", *result.baseline);
+    WriteFileAtomically(report / "regions_baseline.md", RegionTable(*result.baseline, config));
+  }
+  nlohmann::ordered_json summary;
+  summary["spec"] = options.spec.string();
+  summary["rig_file"] = options.out.string();
+  summary["seed"] = config.seed;
+  summary["evaluations"] = result.evaluations;
+  summary["wall_time_s"] = wall_s;
+  summary["workspace"] = {
+      {"translation_mm", config.workspace.translation_m * 1e3},
+      {"rotation_deg", RadToDeg(config.workspace.rotation_rad)},
+      {"margin_translation_mm", config.workspace.margin_translation_m * 1e3},
+      {"margin_rotation_deg", RadToDeg(config.workspace.margin_rotation_rad)}};
+  summary["design"] = FiguresJson(result.design, result.rig, config);
+  if (result.baseline) {
+    summary["baseline"] = FiguresJson(*result.baseline, *baseline, config);
+    summary["baseline"]["file"] = spec.baseline->string();
+  }
+  const FigureOutcome figures =
+      RunGnuplot(report, FigureScript(result.baseline.has_value(), config), report / "figures.gp",
+                 report / "figures.log", {"conditioning.png"});
+  summary["figures"] = ToString(figures.status);
+  WriteFileAtomically(report / "summary.json", summary.dump(2) + "\n");
+  if (figures.status != FigureOutcome::Status::kWritten) {
+    fmt::print(err, "pettwin design: warning: figure {}: {}\n", ToString(figures.status),
+               figures.reason);
+  }
+  PrintFigures(out, "designed", result.design);
+  if (result.baseline) PrintFigures(out, "baseline", *result.baseline);
+  fmt::print(err, "pettwin design: {} evaluations in {:.1f} s; rig {}, report in {}\n",
+             result.evaluations, wall_s, options.out.string(), report.string());
+  return kExitOk;
+}
+
+}  // namespace pettwin::app

@@ -84,7 +84,8 @@ class Section {
   std::string Key(const char* key) const { return name_.empty() ? key : name_ + "." + key; }
   YAML::Node Take(const char* key) {
     taken_.insert(key);
-    return node_ ? node_[key] : YAML::Node();
+    // A missing section reads as a missing key (a default YAML::Node is a defined null).
+    return node_ ? node_[key] : YAML::Node(YAML::NodeType::Undefined);
   }
   double ToNumber(const YAML::Node& n, const std::string& key) const {
     double v = 0;
@@ -135,6 +136,9 @@ Spec LoadSpec(const std::filesystem::path& path) {
   top.Text("baseline", &baseline);
   if (!baseline.empty()) spec.baseline = path.parent_path() / baseline;
 
+  for (const char* section : {"base", "helmet"}) {
+    if (!root[section]) top.Fail(section, "missing: the region the points may take");
+  }
   const double mm = 1e-3, deg = common::kRadPerDeg;
   for (auto [key, region] : {std::pair{"base", &c.base}, std::pair{"helmet", &c.helmet}}) {
     Section s(top.Child(key), key, file);
@@ -184,9 +188,6 @@ Spec LoadSpec(const std::filesystem::path& path) {
   f.Integer("mc_trials", &effort.mc_trials);
   f.Integer("mc_poses", &effort.mc_poses);
   f.Finish();
-  for (const char* section : {"base", "helmet"}) {
-    if (!root[section]) top.Fail(section, "missing: the region the points may take");
-  }
   top.Finish();
   std::string why;
   if (!c.Valid(&why)) throw SpecError(fmt::format("{}: {}", file, why));
@@ -232,11 +233,10 @@ nlohmann::ordered_json FiguresJson(const RigFigures& f, const estimator::RigGeom
                   {"helmet_spacing_min_mm", m.helmet_spacing_min_m * 1e3},
                   {"channel_tilt_max_deg", RadToDeg(m.channel_tilt_max_rad)}};
   j["violated"] = m.violated;
-  j["targets_met"] = {
-      {"condition", f.worst_condition <= c.objective.condition_target},
-      {"position_error_per_length",
-       f.max_position_error_per_length <= c.objective.error_per_length_target},
-      {"unique", f.second_solutions == 0}};
+  j["targets_met"] = {{"condition", f.worst_condition <= c.objective.condition_target},
+                      {"position_error_per_length",
+                       f.max_position_error_per_length <= c.objective.error_per_length_target},
+                      {"unique", f.second_solutions == 0}};
   return j;
 }
 
@@ -320,11 +320,11 @@ std::string RegionTable(const RigFigures& f, const GeometryDesignConfig& c) {
       }
       const char* z_names[] = {"< -{0:.1f}", "-{0:.1f} .. {0:.1f}", "> {0:.1f}"};
       const char* tilt_names[] = {"< {0:.0f}", "{0:.0f} .. {1:.0f}", ">= {1:.0f}"};
-      table += fmt::format("| {} | {} | {} | {:.1f} | {} | {} | {} |\n",
-                           fmt::format(fmt::runtime(z_names[zi]), z_edge_mm),
-                           fmt::format(fmt::runtime(tilt_names[ti]), tilt_edge_deg,
-                                       2 * tilt_edge_deg),
-                           poses, worst, bad, tested, second);
+      table +=
+          fmt::format("| {} | {} | {} | {:.1f} | {} | {} | {} |\n",
+                      fmt::format(fmt::runtime(z_names[zi]), z_edge_mm),
+                      fmt::format(fmt::runtime(tilt_names[ti]), tilt_edge_deg, 2 * tilt_edge_deg),
+                      poses, worst, bad, tested, second);
     }
   }
   return table;
@@ -371,7 +371,7 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
   Progress progress(err);
   const InterruptGuard interrupts;
   experiments::RunControl control;
-  control.on_progress = [&](double done, double total) { progress.Update(done, total, "units"); };
+  control.on_progress = [&](double done, double total) { progress.Update(done, total, "steps"); };
   control.stop_requested = [] { return InterruptGuard::requested(); };
   const auto start = std::chrono::steady_clock::now();
   const experiments::GeometryDesignResult result =
@@ -398,11 +398,10 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
   summary["seed"] = config.seed;
   summary["evaluations"] = result.evaluations;
   summary["wall_time_s"] = wall_s;
-  summary["workspace"] = {
-      {"translation_mm", config.workspace.translation_m * 1e3},
-      {"rotation_deg", RadToDeg(config.workspace.rotation_rad)},
-      {"margin_translation_mm", config.workspace.margin_translation_m * 1e3},
-      {"margin_rotation_deg", RadToDeg(config.workspace.margin_rotation_rad)}};
+  summary["workspace"] = {{"translation_mm", config.workspace.translation_m * 1e3},
+                          {"rotation_deg", RadToDeg(config.workspace.rotation_rad)},
+                          {"margin_translation_mm", config.workspace.margin_translation_m * 1e3},
+                          {"margin_rotation_deg", RadToDeg(config.workspace.margin_rotation_rad)}};
   summary["design"] = FiguresJson(result.design, result.rig, config);
   if (result.baseline) {
     summary["baseline"] = FiguresJson(*result.baseline, *baseline, config);

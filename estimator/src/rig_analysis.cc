@@ -30,7 +30,8 @@ PoseConditioning AnalyzeConditioning(const RigGeometry& rig, const Eigen::Isomet
   // (scaling the angular columns scales only the angular rows of the inverse).
   const Eigen::MatrixXd position_rows =
       svd.matrixV().topRows<3>() * sigma.cwiseInverse().asDiagonal() * svd.matrixU().transpose();
-  result.position_error_per_length = Eigen::JacobiSVD<Eigen::MatrixXd>(position_rows).singularValues()[0];
+  result.position_error_per_length =
+      Eigen::JacobiSVD<Eigen::MatrixXd>(position_rows).singularValues()[0];
   return result;
 }
 

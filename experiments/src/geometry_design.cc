@@ -90,7 +90,8 @@ void StaticMargins(const RigGeometry& rig, const DesignConstraints& c, Constrain
     m->helmet_clearance_nominal_m =
         std::min(m->helmet_clearance_nominal_m, s[i].p_ring_B.norm() - HelmetRadius(c));
     for (std::size_t j = i + 1; j < s.size(); ++j) {
-      m->base_spacing_min_m = std::min(m->base_spacing_min_m, (s[i].p_ring_B - s[j].p_ring_B).norm());
+      m->base_spacing_min_m =
+          std::min(m->base_spacing_min_m, (s[i].p_ring_B - s[j].p_ring_B).norm());
       m->helmet_spacing_min_m =
           std::min(m->helmet_spacing_min_m, (s[i].p_helmet_H - s[j].p_helmet_H).norm());
     }
@@ -113,8 +114,8 @@ void PoseMargins(const RigGeometry& rig, const DesignConstraints& c, const Eigen
         std::max(m->channel_tilt_max_rad, std::acos(std::clamp(-along.z(), -1.0, 1.0)));
     // As the safety monitor measures it: from the outward direction at H to the string.
     const Eigen::Vector3d outward = X.linear() * s[i].p_helmet_H.normalized();
-    m->string_body_angle_max_rad = std::max(
-        m->string_body_angle_max_rad, std::acos(std::clamp(-outward.dot(along), -1.0, 1.0)));
+    m->string_body_angle_max_rad = std::max(m->string_body_angle_max_rad,
+                                            std::acos(std::clamp(-outward.dot(along), -1.0, 1.0)));
     m->helmet_clearance_min_m = std::min(
         m->helmet_clearance_min_m, (s[i].p_ring_B - X.translation()).norm() - HelmetRadius(c));
   }
@@ -239,11 +240,13 @@ void MonteCarlo(const RigGeometry& rig, const GeometryDesignConfig& config, Rand
     const auto read = [&](const Eigen::Isometry3d& X) {
       estimator::StringVector L;
       estimator::StringLengths(built, X, &L);
-      for (int i = 0; i < n; ++i) L[i] = std::round((L[i] + phase[i]) / e.count_m) * e.count_m - phase[i];
+      for (int i = 0; i < n; ++i)
+        L[i] = std::round((L[i] + phase[i]) / e.count_m) * e.count_m - phase[i];
       return L;
     };
     Eigen::Isometry3d tcp = Eigen::Isometry3d::Identity();
-    tcp.translation() = Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal()) * e.tcp_sd_m;
+    tcp.translation() =
+        Eigen::Vector3d(random.Normal(), random.Normal(), random.Normal()) * e.tcp_sd_m;
     // Registration from one reading at the nominal pose: ring -> robot.
     Eigen::Isometry3d X_est0 = Eigen::Isometry3d::Identity();
     if (!fk.Solve(read(Eigen::Isometry3d::Identity()), Eigen::Isometry3d::Identity(), &X_est0)
@@ -389,7 +392,8 @@ RigFigures Analyze(const RigGeometry& rig, const GeometryDesignConfig& config,
   std::stable_sort(order.begin(), order.end(), [&](std::size_t a, std::size_t b) {
     return f.samples[a].condition_number > f.samples[b].condition_number;
   });
-  const std::size_t tested = std::min<std::size_t>(static_cast<std::size_t>(effort.uniqueness_poses), order.size());
+  const std::size_t tested =
+      std::min<std::size_t>(static_cast<std::size_t>(effort.uniqueness_poses), order.size());
   const std::size_t worst_half = tested / 2;
   // The rest drawn without repeats from the remaining poses (a partial Fisher-Yates shuffle).
   for (std::size_t k = worst_half; k < tested; ++k) {
@@ -449,8 +453,9 @@ bool DesignWorkspace::Valid(std::string* why) const {
   }
   if (!(margin_translation_m >= 0 && margin_translation_m <= 0.1 && margin_rotation_rad >= 0 &&
         rotation_rad + margin_rotation_rad <= common::DegToRad(60))) {
-    return Invalid(why, "margin: must be >= 0, translation at most 100 mm, rotation with the "
-                        "box at most 60 deg");
+    return Invalid(why,
+                   "margin: must be >= 0, translation at most 100 mm, rotation with the "
+                   "box at most 60 deg");
   }
   return true;
 }
@@ -572,8 +577,10 @@ GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
         ViolatingPoses(Decode(best, config), config, analysis_poses);
     if (violating.empty()) break;
     // At most as many as the search started with, so a round costs at most twice as much.
-    const std::size_t added = std::min(violating.size(), static_cast<std::size_t>(effort.search_poses));
-    poses.insert(poses.end(), violating.begin(), violating.begin() + static_cast<std::ptrdiff_t>(added));
+    const std::size_t added =
+        std::min(violating.size(), static_cast<std::size_t>(effort.search_poses));
+    poses.insert(poses.end(), violating.begin(),
+                 violating.begin() + static_cast<std::ptrdiff_t>(added));
     if (!search.Evolve(poses, effort.iterations, 0.02, &best, &best_score)) {
       result.interrupted = true;
       return result;
@@ -584,7 +591,8 @@ GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
   if (baseline && !result.design.interrupted) {
     result.baseline = Analyze(*baseline, config, control, &progress, total);
   }
-  result.interrupted = result.design.interrupted || (result.baseline && result.baseline->interrupted);
+  result.interrupted =
+      result.design.interrupted || (result.baseline && result.baseline->interrupted);
   return result;
 }
 

@@ -21,7 +21,8 @@ const char* const kTinySpec =
     "name: tiny\n"
     "strings: 6\n"
     "seed: 3\n"
-    "baseline: " PETTWIN_MODELS_DIR "/rig_nominal.yaml\n"
+    "baseline: " PETTWIN_MODELS_DIR
+    "/rig_nominal.yaml\n"
     "base: {radius_mm: [130, 175], z_mm: [40, 110]}\n"
     "helmet: {radius_mm: [100, 125], z_mm: [20, 70]}\n"
     "workspace: {translation_mm: 10, rotation_deg: 10}\n"

@@ -133,11 +133,10 @@ TEST(RigAnalysis, CoplanarRigHasASecondSolutionTheSearchFinds) {
   EXPECT_LT((second_lengths - nominal_lengths).norm(), 1e-8);
   EXPECT_GT(PoseSeparation(Eigen::Isometry3d::Identity(), *second), 0.001);
   // Where only poses within 1 mm of the true one count, there is none.
-  const auto near = FindSecondSolution(rig, Eigen::Isometry3d::Identity(), starts, {},
-                                       [](const Eigen::Isometry3d& X) {
-                                         return PoseSeparation(Eigen::Isometry3d::Identity(), X) <
-                                                0.001;
-                                       });
+  const auto near = FindSecondSolution(
+      rig, Eigen::Isometry3d::Identity(), starts, {}, [](const Eigen::Isometry3d& X) {
+        return PoseSeparation(Eigen::Isometry3d::Identity(), X) < 0.001;
+      });
   EXPECT_FALSE(near.has_value());
 }
 

@@ -18,7 +18,7 @@ inline constexpr double kRotationScaleM = 0.100;
 // Unlike FkSummary::condition_number (a cheap Frobenius bound at the mean helmet radius) these
 // are the spectral values.
 struct PoseConditioning {
-  double condition_number = 0;         // sigma_max / sigma_min of the scaled J; infinite at rank loss
+  double condition_number = 0;  // sigma_max / sigma_min of the scaled J; infinite at rank loss
   double smallest_singular_value = 0;  // sigma_min of the scaled J [m/m]
   // The worst position error of the least-squares pose per unit length error: the largest
   // singular value of the position rows of J^+, i.e. max |dp| / |dL|_2 [m/m]. Independent of the

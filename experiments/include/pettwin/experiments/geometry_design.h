@@ -46,10 +46,10 @@ struct DesignConstraints {
   // Angle between a string and the helmet's outward direction at its attachment (as the safety
   // monitor measures it); below 90 deg the string leaves the helmet without touching it.
   double string_body_angle_rad = 1.3962634015954636;  // 80 deg
-  double length_min_m = 0.010;          // the measuring end's eyelet and the channel
-  double length_max_m = 0.200;          // the encoders' range
-  double base_spacing_m = 0.035;        // the encoder bodies' size
-  double helmet_spacing_m = 0.010;      // the eyelets' posts
+  double length_min_m = 0.010;                        // the measuring end's eyelet and the channel
+  double length_max_m = 0.200;                        // the encoders' range
+  double base_spacing_m = 0.035;                      // the encoder bodies' size
+  double helmet_spacing_m = 0.010;                    // the eyelets' posts
   // Angle between a string and the channel axis (the ring's -z, into the helmet's side).
   double channel_tilt_rad = 1.2217304763960306;  // 70 deg
 
@@ -81,15 +81,16 @@ struct DesignObjective {
 
 // How hard each part of the run works.
 struct DesignEffort {
-  int restarts = 8;        // independent searches from seeded random starts
-  int iterations = 3000;   // candidate evaluations per restart
-  int search_poses = 96;   // workspace poses a candidate is scored on: the 64 corners, the centre, random
-  int verify_poses = 3000;  // random poses (besides the 3^6 grid) of the final figures
+  int restarts = 8;       // independent searches from seeded random starts
+  int iterations = 3000;  // candidate evaluations per restart
+  // Workspace poses a candidate is scored on: the 64 corners, the centre, random ones.
+  int search_poses = 96;
+  int verify_poses = 3000;     // random poses (besides the 3^6 grid) of the final figures
   int uniqueness_poses = 200;  // poses the second-solution search starts from (the worst-
                                // conditioned half of them, then random ones)
   int uniqueness_starts = 96;  // solver starts per pose: the 64 corners of the grown box, random
-  int mc_trials = 100;     // as-built rigs
-  int mc_poses = 50;       // random workspace poses per rig
+  int mc_trials = 100;         // as-built rigs
+  int mc_poses = 50;           // random workspace poses per rig
 
   bool Valid(std::string* why) const;
 };
@@ -144,9 +145,9 @@ struct RigFigures {
   double max_position_error_per_length = 0;
   Eigen::Isometry3d worst_pose = Eigen::Isometry3d::Identity();
   int uniqueness_poses = 0;
-  int second_solutions = 0;     // tested poses whose lengths fit a second pose
+  int second_solutions = 0;      // tested poses whose lengths fit a second pose
   double second_solution_m = 0;  // the largest separation among them; 0 when none
-  double mc_rms_m = 0;  // registered position error over the Monte Carlo's rigs and poses
+  double mc_rms_m = 0;           // registered position error over the Monte Carlo's rigs and poses
   double mc_max_m = 0;
   int mc_failures = 0;  // Monte Carlo solves that did not converge (left out of rms and max)
   ConstraintMargins margins;

@@ -106,6 +106,26 @@ struct Spec {
   std::optional<std::filesystem::path> baseline;  // resolved against the spec's folder
 };
 
+// A config's reason names its field in SI ("workspace.rotation_rad: ..."); the spec's key has
+// the unit of the file ("workspace.rotation_deg").
+std::string SpecKey(const std::string& why) {
+  const std::size_t colon = why.find(':');
+  if (colon == std::string::npos) return why;
+  std::string key = why.substr(0, colon);
+  const auto ends_with = [&](const std::string& suffix) {
+    return key.size() >= suffix.size() &&
+           key.compare(key.size() - suffix.size(), suffix.size(), suffix) == 0;
+  };
+  if (key == "errors.count_m") {
+    key = "errors.counts_per_mm";
+  } else if (ends_with("_rad")) {
+    key = key.substr(0, key.size() - 4) + "_deg";
+  } else if (ends_with("_m")) {
+    key += "m";
+  }
+  return key + why.substr(colon);
+}
+
 Spec LoadSpec(const std::filesystem::path& path) {
   const std::string file = path.string();
   std::ifstream in(path);
@@ -190,7 +210,7 @@ Spec LoadSpec(const std::filesystem::path& path) {
   f.Finish();
   top.Finish();
   std::string why;
-  if (!c.Valid(&why)) throw SpecError(fmt::format("{}: {}", file, why));
+  if (!c.Valid(&why)) throw SpecError(fmt::format("{}: {}", file, SpecKey(why)));
   return spec;
 }
 

@@ -229,6 +229,7 @@ void MonteCarlo(const RigGeometry& rig, const GeometryDesignConfig& config, Rand
       f->interrupted = true;
       return;
     }
+    control.Progress(++*progress, total);
     RigGeometry built = rig;
     for (auto& s : built.strings) {
       for (int k = 0; k < 3; ++k) s.p_ring_B[k] += e.base_sd_m * random.Normal();
@@ -267,7 +268,6 @@ void MonteCarlo(const RigGeometry& rig, const GeometryDesignConfig& config, Rand
       f->mc_max_m = std::max(f->mc_max_m, error);
       ++count;
     }
-    control.Progress(++*progress, total);
   }
   f->mc_rms_m = count > 0 ? std::sqrt(sum_sq / count) : 0;
 }

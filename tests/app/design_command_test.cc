@@ -66,7 +66,7 @@ TEST(DesignCommand, BadSpecExitsTwoAndWritesNothing) {
       {replaced("strings: 6", "strings: 9"), "strings:"},
       {replaced("strings: 6", "stringz: 6"), "stringz: unknown key"},
       {replaced("radius_mm: [130, 175]", "radius_mm: [130, .nan]"), "base.radius_mm[1]:"},
-      {replaced("rotation_deg: 10", "rotation_deg: 90"), "workspace.rotation_rad:"},
+      {replaced("rotation_deg: 10", "rotation_deg: 90"), "workspace.rotation_deg:"},
       {replaced("base: {radius_mm: [130, 175], z_mm: [40, 110]}\n", ""), "base: missing"},
       {replaced("rig_nominal.yaml", "no_such_rig.yaml"), "baseline: "},
       {"format: something-else\n", "format:"},

@@ -163,8 +163,9 @@ struct GeometryDesignResult {
   bool interrupted = false;
 };
 
-// Analyses `rig` over the config's workspace, constraints and error model (the design's own
-// region and effort; `strings` and `base`/`helmet` unused).
+// Analyses `rig` over the config's workspace, constraints and error model, with its seed and the
+// analysis part of its effort (verify_poses and after); `strings`, the regions and the search's
+// effort are not used.
 RigFigures AnalyzeRig(const estimator::RigGeometry& rig, const GeometryDesignConfig& config,
                       const RunControl& control);
 

@@ -27,6 +27,7 @@ pettwin_add_test(estimator_tests unit
     estimator/pose_estimator_test.cc
     estimator/pose_test.cc
     estimator/registration_test.cc
+    estimator/rig_analysis_test.cc
     estimator/rig_geometry_test.cc
     estimator/string_path_test.cc
   LIBS pettwin::estimator pettwin_test_support)
@@ -67,6 +68,7 @@ pettwin_add_test(experiments_tests unit
   SOURCES
     experiments/bench_test.cc
     experiments/calibration_procedure_test.cc
+    experiments/geometry_design_test.cc
     experiments/study_test.cc
     experiments/sweep_test.cc
     experiments/twin_setup_test.cc

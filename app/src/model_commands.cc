@@ -31,6 +31,7 @@ std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&) {
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
+  CheckRigs(scenario, rig, true);
   const std::string what =
       IsWalkKind(scenario.kind)
           ? [&] {

@@ -296,6 +296,7 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   std::optional<HeadMotion> motion;
   if (IsWalkKind(scenario.kind)) motion = LoadHeadMotion(scenario);
   const HardwareSpec spec = ParseHardware(options.backend, options.robot);
+  CheckRigs(scenario, rig, spec.bus == HardwareSpec::Bus::kSim);
   if (!motion && (!spec.sim() || options.record)) {
     throw ScenarioError("--backend, --robot and --record: kind " + ToString(scenario.kind) +
                         " runs on the twin only; kind walk runs on any backend");

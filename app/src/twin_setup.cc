@@ -63,10 +63,15 @@ estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::Ri
   estimator::RigGeometry drawing = estimator::LoadRigGeometry(path);
   if (!sim::SameStringsAndChannels(drawing, rig)) {
     throw ScenarioError(fmt::format(
-        "twin_rig: {} and the estimator's rig '{}' must list the same string ids and channels",
-        path.string(), rig.name));
+        "twin_rig: {} ({} strings) and the estimator's rig '{}' ({} strings) must list the same "
+        "string ids and channels; the twin is built from twin_rig, not from rig",
+        path.string(), drawing.string_count(), rig.name, rig.string_count()));
   }
   return drawing;
+}
+
+void CheckRigs(const Scenario& scenario, const estimator::RigGeometry& rig, bool on_twin) {
+  if (on_twin && scenario.kind != ScenarioKind::kIdealRigSweep) TwinDrawing(scenario, rig);
 }
 
 }  // namespace pettwin::app

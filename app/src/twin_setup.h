@@ -23,4 +23,9 @@ experiments::BenchConfig BenchConfigFor(const Scenario& scenario, estimator::Sta
 // twin. Throws ScenarioError when its strings or channels differ from the estimator's rig.
 estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::RigGeometry& rig);
 
+// What run (before it writes anything) and validate check of the estimator's `rig`: that the
+// twin's drawing fits it where the run has a twin (`on_twin`: not ideal_rig_sweep, not a walk on
+// hardware). Throws ScenarioError.
+void CheckRigs(const Scenario& scenario, const estimator::RigGeometry& rig, bool on_twin);
+
 }  // namespace pettwin::app

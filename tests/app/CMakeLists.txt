@@ -5,6 +5,7 @@ pettwin_add_test(app_tests scenario
     hil_test.cc
     import_command_test.cc
     model_command_test.cc
+    redundant_rig_test.cc
     paper_study_test.cc
     render_command_test.cc
     run_command_test.cc

@@ -5,6 +5,7 @@
 #include <cmath>
 
 #include "calibration/synthetic_rig.h"
+#include "redundant_rig.h"
 #include "pettwin/calibration/calibrated_rig.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 
@@ -155,6 +156,40 @@ TEST(Calibration, ContactModelRecoversTheChannelsWhereTheFixedModelCannot) {
                            truth.model.strings[i].offset_m + data.homing_offset_m[i] +
                            rig.strings[i].length_offset_m + contact_options.common_offset_m;
     EXPECT_NEAR(lengths[i], reading, 1e-7) << "string " << i + 1;
+  }
+}
+
+// Redundant strings: every string's points, offset and the channels come out of the contact
+// model's fit, and the calibrated file keeps the rig's channel map.
+TEST(Calibration, ContactModelCalibratesSevenAndEightStringRigs) {
+  for (const RigGeometry& drawing : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    SCOPED_TRACE(drawing.name);
+    const Truth truth = WithChannels(MakeTruth(5, drawing));
+    std::vector<Eigen::Isometry3d> poses = PublishedPattern();
+    for (const auto& X : CombinedPoses(9, 60)) poses.push_back(X);
+    const CalibrationData data = Record(truth, poses, 1e6);
+    CalibrationOptions options;
+    options.model = ExitPointModel::kContact;
+    const CalibrationResult result = Calibrate(truth.drawing, data, options);
+    ASSERT_TRUE(result.ok()) << result.message;
+    EXPECT_EQ(result.identifiability.rank, result.identifiability.parameters);
+    EXPECT_LT(result.residual_rms_m, 1e-8);
+    ASSERT_EQ(result.model.strings.size(), drawing.strings.size());
+    ExpectStringsRecovered(result.model, truth.model);
+    ASSERT_TRUE(result.model.channels);
+    EXPECT_NEAR(result.model.channels->bore_clearance_m, 0.9e-3, 1e-7);
+    const RigGeometry rig = CalibratedRig(truth.drawing, data, result, options, "d", "t");
+    ASSERT_EQ(rig.string_count(), drawing.string_count());
+    for (int i = 0; i < rig.string_count(); ++i) {
+      EXPECT_EQ(rig.strings[i].id, drawing.strings[i].id);
+      EXPECT_EQ(rig.strings[i].channel, drawing.strings[i].channel);
+    }
+    ASSERT_TRUE(rig.calibration);
+    EXPECT_EQ(rig.calibration->strings.size(), drawing.strings.size());
+    // The file it writes reads back with all of its strings.
+    EXPECT_EQ(estimator::ParseRigGeometry(estimator::FormatRigGeometry(rig), "<memory>")
+                  .string_count(),
+              drawing.string_count());
   }
 }
 

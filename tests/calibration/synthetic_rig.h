@@ -65,8 +65,9 @@ struct Truth {
   estimator::RigGeometry drawing = NominalRig();
 };
 
-inline Truth MakeTruth(std::uint64_t seed) {
+inline Truth MakeTruth(std::uint64_t seed, estimator::RigGeometry drawing = NominalRig()) {
   Truth truth;
+  truth.drawing = std::move(drawing);
   std::mt19937_64 rng(seed);
   std::uniform_real_distribution<double> base(-0.1e-3, 0.1e-3);
   std::uniform_real_distribution<double> helmet(-0.3e-3, 0.3e-3);

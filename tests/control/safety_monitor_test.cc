@@ -4,6 +4,7 @@
 
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::control {
@@ -160,6 +161,32 @@ TEST_F(SafetyMonitorTest, StringsCloserThanTheirSeparationAreDetected) {
   });
   ASSERT_NE(onset, events_.end());
   EXPECT_NEAR(onset->value, 1.0, 1e-6);
+}
+
+// The added strings of the 7- and 8-string rigs are watched like the first six: nothing at the
+// nominal pose, a range fault and a crossing on the eighth string alone.
+TEST_F(SafetyMonitorTest, TheAddedStringsOfSevenAndEightStringRigsAreWatched) {
+  for (const estimator::RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    SCOPED_TRACE(rig.name);
+    rig_ = rig;
+    events_.clear();
+    EXPECT_EQ(Run({Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity()}).total(), 0);
+    SafetyMonitor monitor(rig_, SafetyParams{});
+    const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    estimator::StringVector lengths = LengthsAt(rig_, X);
+    ASSERT_EQ(lengths.size(), rig.string_count());
+    lengths[rig.string_count() - 1] = 0.25;
+    monitor.Check(0, X, lengths, true, &events_);
+    EXPECT_EQ(Count(monitor, SafetyCondition::kStringRange), 1);
+  }
+  // The last string's encoder moved to 1 mm beside the middle of string 1.
+  rig_ = testing::EightStringRig();
+  events_.clear();
+  const auto& s1 = rig_.strings[0];
+  const Eigen::Vector3d middle = 0.5 * (s1.p_ring_B + s1.p_helmet_H);
+  const Eigen::Vector3d across = (s1.p_ring_B - s1.p_helmet_H).cross(Eigen::Vector3d::UnitZ());
+  rig_.strings[7].p_ring_B = middle + 1e-3 * across.normalized();
+  EXPECT_EQ(Count(Run({Eigen::Isometry3d::Identity()}), SafetyCondition::kStringCrossing), 1);
 }
 
 TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {

@@ -6,8 +6,10 @@
 #include <stdexcept>
 #include <string>
 
+#include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose_error.h"
 #include "pettwin/experiments/seeds.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::experiments {
@@ -52,6 +54,46 @@ INSTANTIATE_TEST_SUITE_P(BothMethods, HomeTest,
                          [](const auto& test) {
                            return std::string(control::ToString(test.param));
                          });
+
+// Seven and eight strings home the same way, every channel from its own encoder's record.
+TEST(Home, HomesSevenAndEightStringTwinsByEitherMethod) {
+  for (const estimator::RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    for (control::HomingMethod method :
+         {control::HomingMethod::kIndex, control::HomingMethod::kFixture}) {
+      SCOPED_TRACE(rig.name + " " + std::string(control::ToString(method)));
+      TwinSetup setup;
+      setup.homing.method = method;
+      setup.estimator.string_offset_m = 0;
+      setup.twin.tolerances = sim::AsBuiltTolerances{0, 0, 0, 0};
+      setup.twin.channel.bore_diameter_m = setup.twin.channel.string_diameter_m + 1e-6;
+      setup.twin.channel.helmet_clearance_m = 0;
+      sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
+      ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
+      double time_s = 0;
+      std::string report;
+      const std::vector<estimator::EncoderIndexRecord> records = IndexRecords(twin.encoders);
+      ASSERT_EQ(records.size(), rig.strings.size());
+      const estimator::ChannelConversions conversions = Home(
+          setup.homing, rig, records, setup.sample_rate_hz, &twin.bus, &twin, &time_s, &report);
+      hw::EncoderFrame frame;
+      ASSERT_EQ(twin.bus.Read(time_s, &frame), hw::BusStatus::kOk);
+      estimator::PoseEstimator estimator(rig, conversions, setup.estimator);
+      const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+      ASSERT_TRUE(estimate.ok());
+      ASSERT_EQ(estimate.lengths_m.size(), rig.string_count());
+      // Every string, the added ones included, reads its drawn length within the path's bend.
+      estimator::StringVector drawn;
+      estimator::StringLengths(rig, estimator::ForwardKinematics::NominalPose(), &drawn);
+      for (int i = 0; i < rig.string_count(); ++i) {
+        EXPECT_NEAR(estimate.lengths_m[i], drawn[i], 0.5e-3) << "string " << i + 1;
+      }
+      EXPECT_LT(estimator::ComputePoseError(estimate.X_ring_helmet,
+                                            estimator::ForwardKinematics::NominalPose())
+                    .dP_norm_m,
+                3e-3);
+    }
+  }
+}
 
 TEST(Home, IndexHomingOnABusThatNeverLatchesSaysWhichStrings) {
   const estimator::RigGeometry rig = testing::NominalRig();

@@ -10,6 +10,7 @@
 #include "pettwin/experiments/hil_loopback.h"
 #include "pettwin/experiments/seeds.h"
 #include "pettwin/experiments/walk_backends.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::experiments {
@@ -92,6 +93,29 @@ TEST(Walk, TheEstimateTracksTheTruthThroughTheLoop) {
   EXPECT_GT(r.translation_error_m.rms(), 1e-6);
   EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
   EXPECT_LT(r.rotation_error_rad.rms(), 0.2 * common::kPi / 180);
+}
+
+// Seven and eight strings through the whole loop: homing, the least-squares estimate, the
+// monitor, and each string's counts in the sample.
+TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
+  for (const estimator::RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    SCOPED_TRACE(rig.name);
+    int logged = 0;
+    WalkCallbacks callbacks;
+    callbacks.on_sample = [&](const WalkSample& s) {
+      ASSERT_EQ(s.counts_by_string.size(), rig.string_count());
+      ++logged;
+    };
+    const WalkResult r = RunWalk(Config(control::PredictorKind::kGaitPhase, 0.05), rig, rig,
+                                 Sway(3), RunControl{}, callbacks);
+    EXPECT_EQ(r.samples, 3001);
+    EXPECT_EQ(logged, 3001);
+    EXPECT_EQ(r.fk.failures, 0);
+    EXPECT_EQ(r.out_of_range_samples, 0u);
+    EXPECT_GT(r.translation_error_m.rms(), 1e-6);
+    EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
+    EXPECT_EQ(r.collisions, 0);
+  }
 }
 
 // A ground truth that knows nothing: the walk scores only the cycles it answers.

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "pettwin/estimator/inverse_kinematics.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::sim {
@@ -175,6 +176,40 @@ TEST(RigMjcf, FollowsTheNamingContract) {
   }
   EXPECT_GE(m->body_mocapid[mj_name2id(m, mjOBJ_BODY, "ring")], 0);
   EXPECT_GE(m->body_mocapid[mj_name2id(m, mjOBJ_BODY, "helmet")], 0);
+}
+
+// Seven and eight strings: every string gets its encoder, channel, tendon and camera, MuJoCo's
+// readings match the closed form without clearance and fall short of it with the channels.
+TEST(RigTwin, SevenAndEightStringRigsAreModelledStringForString) {
+  for (const estimator::RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    SCOPED_TRACE(rig.name);
+    const int n = rig.string_count();
+    RigTwin ideal(rig, NoClearance(), AsBuiltDeviations::None(n));
+    ASSERT_EQ(ideal.string_count(), n);
+    const mjModel* m = ideal.model();
+    EXPECT_EQ(m->ntendon, n);
+    for (const auto& s : rig.strings) {
+      const std::string id = std::to_string(s.id);
+      EXPECT_GE(mj_name2id(m, mjOBJ_TENDON, ("string_" + id).c_str()), 0) << id;
+      EXPECT_GE(mj_name2id(m, mjOBJ_BODY, ("encoder_" + id).c_str()), 0) << id;
+      EXPECT_GE(mj_name2id(m, mjOBJ_CAMERA, ("channel_" + id).c_str()), 0) << id;
+    }
+    RigTwin channels(rig, ChannelParams{}, AsBuiltDeviations::None(n));
+    std::mt19937_64 rng(4);
+    for (int k = 0; k < 50; ++k) {
+      const Eigen::Isometry3d X = RandomPose(rng, 0.010, Degrees(10));
+      ASSERT_TRUE(ideal.SetPoses(Eigen::Isometry3d::Identity(), X).converged);
+      ASSERT_TRUE(channels.SetPoses(Eigen::Isometry3d::Identity(), X).converged);
+      estimator::StringVector lengths;
+      estimator::StringLengths(rig, X, &lengths);
+      ASSERT_EQ(lengths.size(), n);
+      for (int i = 0; i < n; ++i) {
+        EXPECT_NEAR(ideal.Extension(i), lengths[i], 1e-9) << "string " << i + 1;
+        EXPECT_LT(channels.Extension(i), lengths[i] - 0.5e-3) << "string " << i + 1;
+        EXPECT_GT(channels.Extension(i), lengths[i] - 3e-3) << "string " << i + 1;
+      }
+    }
+  }
 }
 
 }  // namespace

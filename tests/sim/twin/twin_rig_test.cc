@@ -6,6 +6,7 @@
 #include <stdexcept>
 #include <string>
 
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::sim {
@@ -91,6 +92,37 @@ TEST(TwinRig, BuildsTheBusOnTheEstimatorsChannels) {
   hw::EncoderFrame frame;
   EXPECT_EQ(built.bus.Read(0, &frame), hw::BusStatus::kOk);
   EXPECT_GE(frame.channel_count, 6);
+}
+
+// The 7-string fixture reads string 7 on channel 7 and leaves channel 6 empty; the 8-string one
+// uses all eight channels.
+TEST(TwinRig, SevenAndEightStringRigsReadEveryStringOnItsChannel) {
+  for (const estimator::RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    SCOPED_TRACE(rig.name);
+    TwinRig built(TwinConfig{}, rig, rig, TwinSeeds{1, 2, 3});
+    ASSERT_EQ(built.encoders.size(), rig.strings.size());
+    ASSERT_EQ(built.bus.Open(), hw::BusStatus::kOk);
+    hw::EncoderFrame frame;
+    ASSERT_EQ(built.bus.Read(0, &frame), hw::BusStatus::kOk);
+    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+    X.translation() = Eigen::Vector3d(0.004, -0.003, 0.005);
+    std::vector<double> before;
+    for (int i = 0; i < rig.string_count(); ++i) before.push_back(built.twin.Extension(i));
+    built.twin.SetPoses(Eigen::Isometry3d::Identity(), X);
+    ASSERT_EQ(built.bus.Read(0.001, &frame), hw::BusStatus::kOk);
+    std::vector<bool> used(hw::kMaxEncoderChannels, false);
+    for (int i = 0; i < rig.string_count(); ++i) {
+      const int c = rig.strings[static_cast<std::size_t>(i)].channel;
+      used[static_cast<std::size_t>(c)] = true;
+      const double moved_counts = (built.twin.Extension(i) - before[static_cast<std::size_t>(i)]) *
+                                  built.encoders[static_cast<std::size_t>(i)].counts_per_m;
+      EXPECT_GT(std::abs(moved_counts), 20) << "string " << i + 1;
+      EXPECT_NEAR(frame.counts[c], moved_counts, 1.0) << "string " << i + 1;
+    }
+    for (int c = 0; c < hw::kMaxEncoderChannels; ++c) {
+      if (!used[static_cast<std::size_t>(c)]) EXPECT_EQ(frame.counts[c], 0) << "channel " << c;
+    }
+  }
 }
 
 }  // namespace

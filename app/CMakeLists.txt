@@ -14,6 +14,7 @@ add_library(pettwin_app
   src/run_command.cc
   src/run_logs.cc
   src/scenario.cc
+  src/string_faults.cc
   src/scenario_checks.cc
   src/solve_command.cc
   src/study_command.cc

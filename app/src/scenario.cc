@@ -14,6 +14,7 @@
 #include "pettwin/sim/video_writer.h"
 #include "src/parse_number.h"
 #include "src/scenario_checks.h"
+#include "src/string_faults.h"
 
 namespace pettwin::app {
 namespace {
@@ -273,6 +274,46 @@ const std::vector<Field>& Fields() {
              {"walk.safety.geometry.helmet_sphere_m"}),
       Number("clearance_margin_mm", &Scenario::clearance_margin_mm,
              {"walk.safety.clearance_margin_m"}),
+      {"faults",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         std::string why;
+         if (!ParseStringFaults(v, sim::StringFaultSizes{}, nullptr, &why)) Fail(o, why);
+         s.faults = v;
+       },
+       [](const Scenario& s) { return s.faults; },
+       {"string_faults.faults"}},
+      {"fault_classes",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         std::string why;
+         if (!ParseStringFaultClasses(v, nullptr, &why)) Fail(o, why);
+         s.fault_classes = v;
+       },
+       [](const Scenario& s) { return s.fault_classes; },
+       {"string_faults.classes"}},
+      [] {
+        Field field = Count("fault_count", &Scenario::fault_count);
+        field.config_fields = {"string_faults.count"};
+        return field;
+      }(),
+      Number("fault_rate_per_min", &Scenario::fault_rate_per_min, {"string_faults.rate_per_s"}),
+      {"fault_strings",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         std::string why;
+         if (!ParseStringIds(v, nullptr, &why)) Fail(o, why);
+         s.fault_strings = v;
+       },
+       [](const Scenario& s) { return s.fault_strings; },
+       {"string_faults.strings"}},
+      Number("fault_broken_speed_mm_per_s", &Scenario::fault_broken_speed_mm_per_s,
+             {"string_faults.sizes.broken_speed_m_s"}),
+      Number("fault_slip_counts", &Scenario::fault_slip_counts,
+             {"string_faults.sizes.slip_counts"}),
+      Number("fault_snag_s", &Scenario::fault_snag_s, {"string_faults.sizes.snag_s"}),
+      Number("fault_lost_fraction", &Scenario::fault_lost_fraction,
+             {"string_faults.sizes.lost_fraction"}),
+      Number("fault_lost_s", &Scenario::fault_lost_s, {"string_faults.sizes.lost_s"}),
+      Number("fault_stretch_mm_per_s", &Scenario::fault_stretch_mm_per_s,
+             {"string_faults.sizes.stretch_m_per_s"}),
       Number("fpga_drop", &Scenario::fpga_drop, {"hil.faults.drop"}),
       Number("fpga_truncate", &Scenario::fpga_truncate, {"hil.faults.truncate"}),
       Number("fpga_corrupt", &Scenario::fpga_corrupt, {"hil.faults.corrupt"}),

@@ -5,6 +5,7 @@
 #include "pettwin/common/units.h"
 #include "pettwin/experiments/seeds.h"
 #include "pettwin/sim/twin_rig.h"
+#include "src/string_faults.h"
 
 namespace pettwin::app {
 experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy start) {
@@ -72,6 +73,7 @@ estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::Ri
 
 void CheckRigs(const Scenario& scenario, const estimator::RigGeometry& rig, bool on_twin) {
   if (on_twin && scenario.kind != ScenarioKind::kIdealRigSweep) TwinDrawing(scenario, rig);
+  if (IsWalkKind(scenario.kind)) CheckFaultStrings(scenario, rig);
 }
 
 }  // namespace pettwin::app

@@ -25,7 +25,7 @@ estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::Ri
 
 // What run (before it writes anything) and validate check of the estimator's `rig`: that the
 // twin's drawing fits it where the run has a twin (`on_twin`: not ideal_rig_sweep, not a walk on
-// hardware). Throws ScenarioError.
+// hardware), and that a walk's string faults name its strings. Throws ScenarioError.
 void CheckRigs(const Scenario& scenario, const estimator::RigGeometry& rig, bool on_twin);
 
 }  // namespace pettwin::app

@@ -16,6 +16,7 @@
 #include "pettwin/sim/head_motion_processing.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
+#include "src/string_faults.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -266,6 +267,7 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
   config.servo = ServoFor(scenario);
   config.duration_s = scenario.duration_s;
   config.fade_in_s = scenario.motion_fade_in_s;
+  config.string_faults = StringFaultsFor(scenario);
   config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};
   return config;
 }
@@ -294,6 +296,9 @@ experiments::WalkCallbacks WalkLogs::Callbacks(std::function<void(const WalkSamp
                               PoseColumns(s.X_world_ring_command), common::MToMm(s.clearance_m),
                               s.delivered ? estimator::ToString(s.fk.status) : "dropped",
                               control::ToString(s.action), s.predicting ? 1 : 0));
+  };
+  callbacks.on_fault = [this](double time_s, const sim::StringFault& fault) {
+    events_.Line(FaultEventLine(time_s, fault));
   };
   callbacks.on_event = [this](const control::SafetyEvent& e) {
     events_.Line(fmt::format("{:.6f},{},{:.4f},{},{}", e.time_s, control::ToString(e.condition),

@@ -58,7 +58,9 @@ class WalkLoop {
 
  private:
   void Open();
+  void InjectFaults();
   void MoveTwin(WalkSample* sample);
+  void ReportFaults(const WalkSample& sample);
   bool ReadAndEstimate(WalkSample* sample);
   void Control(bool fresh, WalkSample* sample);
   void Score(WalkSample* sample);
@@ -89,6 +91,7 @@ class WalkLoop {
   hw::EncoderFrame last_frame_;
   std::vector<control::SafetyEvent> events_;
   bool touching_ = false;
+  std::size_t reported_faults_ = 0;
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -120,6 +123,27 @@ void WalkLoop::Pace(double t) {
   const double due_s = paced_start_s_ + t;
   while (clock_s() < due_s) std::this_thread::sleep_for(std::chrono::microseconds(50));
   now_s_ = clock_s();
+}
+
+// The twin's string faults, timed from the motion's start: after homing, never during it.
+void WalkLoop::InjectFaults() {
+  if (hardware_.twin == nullptr) return;
+  std::vector<int> ids;
+  for (const auto& s : rig_.strings) ids.push_back(s.id);
+  hardware_.twin->bus.InjectFaults(
+      config_.string_faults.Schedule(result_.motion_duration_s, ids,
+                                     SeedFor(config_.setup.seed, Stream::kStringFaults)),
+      now_s_);
+}
+
+// The faults that began with this cycle's reading, recorded for scoring.
+void WalkLoop::ReportFaults(const WalkSample& sample) {
+  if (hardware_.twin == nullptr) return;
+  const std::vector<sim::StringFault>& begun = hardware_.twin->bus.begun_faults();
+  for (; reported_faults_ < begun.size(); ++reported_faults_) {
+    result_.injected_faults.push_back(begun[reported_faults_]);
+    if (callbacks_.on_fault) callbacks_.on_fault(sample.time_s, begun[reported_faults_]);
+  }
 }
 
 // The twin's ring goes where the robot model has it, its helmet where the motion is.
@@ -223,6 +247,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
                                   ? std::min(config_.duration_s, motion_.duration_s)
                                   : motion_.duration_s;
   result_.min_clearance_m = std::numeric_limits<double>::infinity();
+  InjectFaults();
   const long cycles = static_cast<long>(std::floor(result_.motion_duration_s / dt_ + 1e-9)) + 1;
   for (long k = 0; k < cycles; ++k) {
     if (k % 100 == 0 && control.StopRequested()) {
@@ -236,6 +261,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     sample.now_s = now_s_;
     MoveTwin(&sample);
     const bool fresh = ReadAndEstimate(&sample);
+    ReportFaults(sample);
     Control(fresh, &sample);
     Score(&sample);
     Film(sample);
@@ -272,7 +298,7 @@ bool WalkConfig::Valid(std::string* why) const {
   if (!(std::isfinite(fade_in_s) && fade_in_s >= 0)) {
     return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
-  return true;
+  return common::PartValid("string_faults", string_faults, why);
 }
 
 WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,

@@ -1,5 +1,5 @@
 // Seven- and eight-string rigs through every command and the shipped scenarios, with the twin
-// built from the same drawing (`rig` and `twin_rig`).
+// built from the same drawing (`rig` and `twin_rig`), and the walk's string faults end to end.
 #include <gtest/gtest.h>
 
 #include <filesystem>
@@ -124,6 +124,89 @@ TEST_P(RedundantRigTest, AnEstimatorRigTheTwinDoesNotMatchIsRefusedBeforeAnythin
 
 INSTANTIATE_TEST_SUITE_P(SevenAndEight, RedundantRigTest, ::testing::Values(7, 8),
                          [](const auto& info) { return std::to_string(info.param) + "Strings"; });
+
+int Count(const std::string& text, const std::string& what) {
+  int n = 0;
+  for (std::size_t at = text.find(what); at != std::string::npos; at = text.find(what, at + 1)) {
+    ++n;
+  }
+  return n;
+}
+
+// The listed and the drawn faults reach events.csv, one line each at the sample they begin in,
+// on the columns the safety events use.
+TEST(StringFaultKeys, InjectedFaultsAreLoggedInTheEvents) {
+  TempDir dir;
+  const auto rig = dir.path() / "rig8.yaml";
+  WriteText(rig, estimator::FormatRigGeometry(testing::EightStringRig()));
+  const auto out = dir.path() / "out";
+  const auto result = RunPettwin(
+      {"run", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--out", out.string(), "--set",
+       "duration_s=3", "--set", "rig=" + rig.string(), "--set", "twin_rig=" + rig.string(),
+       "--set", "faults=slip:8:1; snag:7:1.5:0.25; stretch:2:2:0:0.5", "--set",
+       "fault_classes=broken,lost_counts", "--set", "fault_count=2", "--set",
+       "fault_strings=5,6"});
+  ASSERT_EQ(result.exit_code, kExitOk) << result.err;
+  const std::string events = ReadText(out / "events.csv");
+  EXPECT_EQ(events.rfind("time_s,condition,value,unit,action\n", 0), 0u);
+  EXPECT_EQ(Count(events, ",fault_injected:"), 5) << events;
+  EXPECT_NE(events.find("\n1.000000,fault_injected:slip:string8,60.0000,counts,none\n"),
+            std::string::npos)
+      << events;
+  EXPECT_NE(events.find("\n1.500000,fault_injected:snag:string7,0.2500,s,none\n"),
+            std::string::npos);
+  EXPECT_NE(events.find("\n2.000000,fault_injected:stretch:string2,0.5000,mm/s,none\n"),
+            std::string::npos);
+  EXPECT_EQ(Count(events, "fault_injected:broken:string"), 1);
+  EXPECT_EQ(Count(events, "fault_injected:lost_counts:string"), 1);
+  EXPECT_EQ(Count(events, "fault_injected:broken:string5") +
+                Count(events, "fault_injected:broken:string6"),
+            1);
+  // The resolved scenario repeats the run.
+  const auto again = dir.path() / "again";
+  ASSERT_EQ(RunPettwin({"run", (out / "scenario.resolved.yaml").string(), "--out",
+                        again.string()})
+                .exit_code,
+            kExitOk);
+  EXPECT_EQ(ReadText(again / "events.csv"), events);
+}
+
+// Every bad fault key is an error that names it, from validate as from run, and run writes
+// nothing.
+TEST(StringFaultKeys, BadFaultsAreNamedAndStopTheRunBeforeAnythingIsWritten) {
+  const std::vector<std::pair<std::vector<std::string>, std::string>> cases = {
+      {{"faults=slip:9:1"}, "faults: entry 1: the rig 'nominal' has no string 9"},
+      {{"fault_strings=1,8", "fault_classes=all", "fault_count=1"},
+       "fault_strings: the rig 'nominal' has no string 8"},
+      {{"faults=snag:3"}, "faults=snag:3: entry 1 'snag:3': expected "
+                          "CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]"},
+      {{"faults=frayed:3:1"}, "unknown class"},
+      {{"faults=slip:3:1:0:0.5"}, "entry 1: magnitude: a slip's jump"},
+      {{"fault_classes=snags"}, "fault_classes=snags: unknown class 'snags'"},
+      {{"fault_count=2"}, "fault_classes: a draw needs at least one class of fault"},
+      {{"fault_lost_fraction=2"},
+       "fault_lost_fraction=2: must lie in (0, 1] (walk.string_faults.sizes.lost_fraction)"},
+  };
+  for (const auto& [sets, message] : cases) {
+    for (const char* command : {"validate", "run"}) {
+      TempDir dir;
+      std::vector<std::string> args = {command, PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml"};
+      for (const auto& s : sets) {
+        args.push_back("--set");
+        args.push_back(s);
+      }
+      const auto out = dir.path() / "out";
+      if (std::string(command) == "run") {
+        args.push_back("--out");
+        args.push_back(out.string());
+      }
+      const auto result = RunPettwin(args);
+      EXPECT_EQ(result.exit_code, kExitBadInput) << command << " " << sets[0];
+      EXPECT_NE(result.err.find(message), std::string::npos) << command << ": " << result.err;
+      EXPECT_FALSE(std::filesystem::exists(out));
+    }
+  }
+}
 
 }  // namespace
 }  // namespace pettwin::app

@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <set>
 #include <string>
 
 #include "pettwin/common/units.h"
@@ -115,7 +116,74 @@ TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
     EXPECT_GT(r.translation_error_m.rms(), 1e-6);
     EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
     EXPECT_EQ(r.collisions, 0);
+    EXPECT_TRUE(r.injected_faults.empty());
   }
+}
+
+// The drawn faults fall after homing, within the motion, and are recorded as they begin; each
+// shows first in the sample its callback names, on its own string only.
+TEST(Walk, InjectsTheScheduledStringFaultsAndRecordsThem) {
+  const estimator::RigGeometry rig = testing::EightStringRig();
+  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+  const auto run = [&](const WalkConfig& c, std::vector<WalkSample>* samples,
+                       std::vector<std::pair<double, sim::StringFault>>* begun) {
+    WalkCallbacks callbacks;
+    callbacks.on_sample = [&](const WalkSample& s) { samples->push_back(s); };
+    callbacks.on_fault = [&](double t, const sim::StringFault& f) { begun->emplace_back(t, f); };
+    return RunWalk(c, rig, rig, Sway(4), RunControl{}, callbacks);
+  };
+  std::vector<WalkSample> clean_samples;
+  std::vector<std::pair<double, sim::StringFault>> none;
+  run(config, &clean_samples, &none);
+  EXPECT_TRUE(none.empty());
+
+  config.string_faults.faults = {sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kSlip, 8, 1.5)};
+  std::vector<WalkSample> samples;
+  std::vector<std::pair<double, sim::StringFault>> begun;
+  const WalkResult r = run(config, &samples, &begun);
+  ASSERT_EQ(r.injected_faults.size(), 1u);
+  EXPECT_EQ(r.injected_faults[0], config.string_faults.faults[0]);
+  ASSERT_EQ(begun.size(), 1u);
+  EXPECT_NEAR(begun[0].first, 1.5, 1e-9);
+  const std::size_t k = 1500;
+  for (std::size_t j = 0; j < k; ++j) {
+    ASSERT_EQ(samples[j].counts_by_string, clean_samples[j].counts_by_string) << j;
+  }
+  for (int i = 0; i < 8; ++i) {
+    EXPECT_EQ(samples[k].counts_by_string[i] - clean_samples[k].counts_by_string[i],
+              i == 7 ? 60 : 0)
+        << "string " << i + 1;
+  }
+
+  // A draw from the seed: every class in turn on the added strings.
+  config.string_faults = {};
+  config.string_faults.classes = {sim::StringFaultKind::kBroken, sim::StringFaultKind::kSlip,
+                                  sim::StringFaultKind::kSnag, sim::StringFaultKind::kLostCounts,
+                                  sim::StringFaultKind::kStretch};
+  config.string_faults.count = 5;
+  config.string_faults.strings = {7, 8};
+  samples.clear();
+  begun.clear();
+  const WalkResult drawn = run(config, &samples, &begun);
+  ASSERT_EQ(drawn.injected_faults.size(), 5u);
+  ASSERT_EQ(begun.size(), 5u);
+  std::set<sim::StringFaultKind> classes;
+  for (std::size_t i = 0; i < begun.size(); ++i) {
+    const sim::StringFault& f = drawn.injected_faults[i];
+    EXPECT_EQ(begun[i].second, f);
+    classes.insert(f.kind);
+    EXPECT_TRUE(f.string == 7 || f.string == 8);
+    EXPECT_GE(f.start_s, 0);
+    EXPECT_LT(f.start_s, 4);
+    // The first sample at or after the start, at 1 kHz.
+    EXPECT_GE(begun[i].first, f.start_s - 1e-9);
+    EXPECT_LT(begun[i].first, f.start_s + 1e-3 + 1e-9);
+  }
+  EXPECT_EQ(classes.size(), 5u);
+  // The same seed, the same faults.
+  std::vector<WalkSample> again;
+  std::vector<std::pair<double, sim::StringFault>> begun_again;
+  EXPECT_EQ(run(config, &again, &begun_again).injected_faults, drawn.injected_faults);
 }
 
 // A ground truth that knows nothing: the walk scores only the cycles it answers.
@@ -190,6 +258,9 @@ TEST(WalkConfig, ValidNamesThePartAndTheField) {
   config = WalkConfig{};
   config.fade_in_s = -1;
   EXPECT_EQ(why_not(config), "fade_in_s: must be finite and not negative");
+  config = WalkConfig{};
+  config.string_faults.count = 2;
+  EXPECT_EQ(why_not(config), "string_faults.classes: a draw needs at least one class of fault");
 }
 
 // The in-process UR5 makes the very operations the emulator and the client make over the wire.
@@ -237,6 +308,22 @@ TEST(HilLoopback, TheLoopOverTheWireEstimatesWhatTheInProcessLoopDoes) {
   EXPECT_TRUE(r.walk.scored);
   EXPECT_GT(r.rtt_p50_s, 0);
   EXPECT_GT(r.robot_link.scripts_sent, 0u);
+  EXPECT_EQ(r.board.dropped, 0u);
+}
+
+// Eight channels over the wire, with string faults: the emulated board serves the twin's
+// faulted counts, so both loops see the same faults and estimate the same.
+TEST(HilLoopback, EightStringsWithFaultsOverTheWireEstimateWhatTheInProcessLoopDoes) {
+  HilLoopbackConfig config;
+  config.walk = Config(control::PredictorKind::kGaitPhase, 0.1);
+  const sim::StringFaultSizes sizes;
+  config.walk.string_faults.faults = {sizes.Fault(sim::StringFaultKind::kSlip, 7, 0.1),
+                                      sizes.Fault(sim::StringFaultKind::kSnag, 8, 0.2)};
+  const estimator::RigGeometry rig = testing::EightStringRig();
+  const HilLoopbackResult r = RunHilLoopback(config, rig, rig, Sway(0.5), RunControl{}, {});
+  EXPECT_EQ(r.cycles, 501u);
+  EXPECT_TRUE(r.identical());
+  EXPECT_EQ(r.walk.injected_faults, config.walk.string_faults.faults);
   EXPECT_EQ(r.board.dropped, 0u);
 }
 

@@ -17,6 +17,7 @@ pettwin_add_test(sim_twin_tests unit
     twin/ring_robot_model_test.cc
     twin/robot_models_test.cc
     twin/string_path_solver_test.cc
+    twin/string_fault_test.cc
     twin/string_path_twin_test.cc
     twin/twin_encoder_bus_test.cc
     twin/twin_rig_test.cc

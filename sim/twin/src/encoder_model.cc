@@ -185,4 +185,6 @@ void EncoderModel::Preload(std::int32_t counts) {
   counter_offset_ = hw::SignedPosition(raw24) - follower_;
 }
 
+void EncoderModel::Jump(std::int64_t counts) { counter_offset_ += counts; }
+
 }  // namespace pettwin::sim

@@ -18,6 +18,7 @@
 #include "pettwin/estimator/pose.h"
 #include "pettwin/hw/fpga_udp_bus.h"
 #include "pettwin/sim/twin_encoder_bus.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::sim {
@@ -235,6 +236,49 @@ TEST_F(FpgaEmulatorTest, SteppedFramesEqualTheTwinsBitForBit) {
   EXPECT_EQ(health.frames, 1000u);
   EXPECT_EQ(health.dropped + health.timeouts + health.malformed + health.late, 0u);
   EXPECT_EQ(client.round_trips_s().size(), 1000u);
+}
+
+// Eight strings on all eight channels, with string faults on the two added ones: the wire
+// carries every channel and the faulted counts bit for bit.
+TEST_F(FpgaEmulatorTest, EightFaultedChannelsCrossTheWireBitForBit) {
+  const estimator::RigGeometry rig = testing::EightStringRig();
+  RigTwin twin(rig, ChannelParams{}, AsBuiltDeviations::None(8));
+  const StringFaultSizes sizes;
+  const std::vector<StringFault> faults = {sizes.Fault(StringFaultKind::kSlip, 8, 0.1),
+                                           sizes.Fault(StringFaultKind::kSnag, 7, 0.2)};
+  const auto bus = [&] {
+    return std::make_unique<TwinEncoderBus>(twin, rig, std::vector<EncoderModelParams>(8), 1.5,
+                                            SamplingParams{}, 7);
+  };
+  auto served = bus();
+  auto reference = bus();
+  auto clean = bus();
+  double t = 0;
+  FpgaEmulator emulator(served.get(), FpgaEmulatorOptions{}, [&t] { return t; });
+  ASSERT_EQ(reference->Open(), hw::BusStatus::kOk);
+  ASSERT_EQ(clean->Open(), hw::BusStatus::kOk);
+  hw::FpgaUdpBus client(Client(emulator));
+  ASSERT_EQ(OpenStepped(&client, &emulator), hw::BusStatus::kOk) << client.last_error();
+  served->InjectFaults(faults, 0);
+  reference->InjectFaults(faults, 0);
+  hw::EncoderFrame wire;
+  hw::EncoderFrame truth;
+  hw::EncoderFrame fault_free;
+  for (int k = 1; k <= 500; ++k) {
+    t = k * 1e-3;
+    estimator::PoseXyzZyx pose;
+    pose.p = Eigen::Vector3d(0.004 * std::sin(2 * common::kPi * t), 0.003 * t, 0);
+    twin.SetPoses(Eigen::Isometry3d::Identity(), estimator::ToIsometry(pose));
+    ASSERT_EQ(ReadStepped(&client, &emulator, t, &wire), hw::BusStatus::kOk) << k;
+    ASSERT_EQ(reference->Read(t, &truth), hw::BusStatus::kOk);
+    ASSERT_EQ(clean->Read(t, &fault_free), hw::BusStatus::kOk);
+    std::string why;
+    ASSERT_TRUE(SameFrame(wire, truth, &why)) << "sample " << k << ": " << why;
+  }
+  for (int c = 0; c < 8; ++c) EXPECT_NE(wire.counts[c], 0) << "channel " << c;
+  EXPECT_EQ(wire.counts[7] - fault_free.counts[7], 60);  // string 8 slipped
+  EXPECT_NE(wire.counts[6], fault_free.counts[6]);        // string 7 is held in the snag
+  for (int c = 0; c < 6; ++c) EXPECT_EQ(wire.counts[c], fault_free.counts[c]) << "channel " << c;
 }
 
 TEST_F(FpgaEmulatorTest, ThreadedReadsEqualWhatTheBusProduced) {

@@ -124,6 +124,21 @@ struct Scenario {
   double helmet_sphere_mm = 250;
   double clearance_margin_mm = 3;
 
+  // Walk: string and encoder faults the twin injects (sim/string_fault.h): a list, and a draw
+  // from the seed of `fault_count` faults (or at `fault_rate_per_min`) of `fault_classes` on
+  // `fault_strings`, of the fault_* sizes.
+  std::string faults = "none";  // CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]; ... | none
+  std::string fault_classes = "none";  // comma list of classes | all | none
+  int fault_count = 0;
+  double fault_rate_per_min = 0;
+  std::string fault_strings = "all";  // comma list of string ids | all
+  double fault_broken_speed_mm_per_s = 1000;
+  double fault_slip_counts = 60;
+  double fault_snag_s = 0.5;
+  double fault_lost_fraction = 0.5;
+  double fault_lost_s = 1;
+  double fault_stretch_mm_per_s = 0.1;
+
   // hil_loopback: faults the emulated FPGA board injects in its replies (sim/fpga_emulator.h).
   double fpga_drop = 0;
   double fpga_truncate = 0;

@@ -18,6 +18,7 @@ enum class Stream : std::uint64_t {
   kStudy = 7,        // the paper study's combined poses
   kMonteCarlo = 8,   // the seeds of the paper study's Monte Carlo draws
   kCalibration = 9,  // the calibration procedure's candidate and held-out poses
+  kStringFaults = 10,  // the twin's drawn string and encoder faults
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);

@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "pettwin/control/motion_predictor.h"
 #include "pettwin/control/ring_compensation.h"
@@ -18,6 +19,7 @@
 #include "pettwin/hw/ring_robot.h"
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/ring_robot_model.h"
+#include "pettwin/sim/string_fault.h"
 #include "pettwin/sim/twin_rig.h"
 
 namespace pettwin::experiments {
@@ -40,6 +42,9 @@ struct WalkConfig {
   sim::RingServoParams servo;
   double duration_s = 0;  // of the motion replayed; 0: all of it
   double fade_in_s = 5;   // the motion grows from the start pose over this long
+  // Faults the twin injects into its strings and encoders, in seconds of motion (never during
+  // homing); the draw's seed is the setup seed's Stream::kStringFaults. Ignored on hardware.
+  sim::StringFaultConfig string_faults;
   // What the video caption names: the scenario, and the loop latency and predictor as given.
   struct Caption {
     std::string scenario;
@@ -88,6 +93,9 @@ struct WalkResult {
   std::uint64_t out_of_range_samples = 0;  // twin only
   hw::LinkHealth bus_health;
   std::uint64_t robot_faults = 0;  // cycles the robot did not answer ok
+  // The string faults the twin injected, in the order they began (start_s in seconds of
+  // motion): the ground truth a fault detector is scored against.
+  std::vector<sim::StringFault> injected_faults;
 };
 
 // What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that
@@ -113,6 +121,8 @@ struct WalkHardware {
 struct WalkCallbacks {
   std::function<void(const WalkSample&)> on_sample;           // optional
   std::function<void(const control::SafetyEvent&)> on_event;  // optional
+  // Optional: a string fault the twin injected, at the first sample it shows in.
+  std::function<void(double time_s, const sim::StringFault&)> on_fault;
   // Optional: the twin after each cycle, with what the picture shows beside it (video).
   std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
 };

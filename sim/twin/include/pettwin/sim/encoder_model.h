@@ -90,6 +90,10 @@ class EncoderModel {
   // from which the counter goes on counting. The index latch keeps its value.
   void Preload(std::int32_t counts);
 
+  // The counter gains `counts` it did not count from the motion (a slip, missed edges): the
+  // jump stays in every reading after, as on the board.
+  void Jump(std::int64_t counts);
+
   const EncoderModelParams& params() const { return params_; }
 
  private:

@@ -9,6 +9,7 @@
 #include "pettwin/hw/ground_truth.h"
 #include "pettwin/sim/encoder_model.h"
 #include "pettwin/sim/rig_twin.h"
+#include "pettwin/sim/string_fault.h"
 
 namespace pettwin::sim {
 
@@ -41,17 +42,41 @@ class TwinEncoderBus final : public hw::EncoderBus {
   // How many samples found a string outside its encoder's range (retracted or at its end stop).
   std::uint64_t out_of_range_samples() const { return out_of_range_; }
 
+  // Faults of the strings and their encoders (string_fault.h), applied to every Read from now
+  // on, their start times counted from `origin_s` on the bus's clock; replaces any given before.
+  // Throws std::invalid_argument for an invalid fault or a string the rig does not have.
+  void InjectFaults(std::vector<StringFault> faults, double origin_s);
+  // The injected faults that have begun, in the order they began.
+  const std::vector<StringFault>& begun_faults() const { return begun_; }
+
  private:
+  struct FaultState {
+    StringFault fault;
+    int string = 0;  // its index in the rig
+    bool begun = false;
+    double held_m = 0;       // the extension when it began (broken, snag)
+    double last_m = 0;       // the extension at the sample before (lost counts)
+    double lost_counts = 0;  // missed counts not yet a whole count (lost counts)
+  };
+
   double ExtensionOf(int string) const;
+  // The extension string `string`'s encoder sees at `t_s` from the fault origin under `state`'s
+  // fault, given the one it would see without; a jump of its counter adds to *jump_counts.
+  double Faulted(FaultState& state, int string, double t_s, double extension_m,
+                 std::int64_t* jump_counts);
 
   const RigTwin& twin_;
   std::vector<int> channel_of_string_;
+  std::vector<int> id_of_string_;
   std::vector<EncoderModelParams> params_;
   double tension_n_;
   SamplingParams sampling_;
   std::mt19937_64 rng_;
   std::vector<EncoderModel> encoders_;
   std::vector<std::optional<double>> unhooked_m_;
+  std::vector<FaultState> faults_;
+  double fault_origin_s_ = 0;
+  std::vector<StringFault> begun_;
   bool open_ = false;
   std::uint64_t sequence_ = 0;
   std::uint64_t out_of_range_ = 0;

@@ -123,7 +123,7 @@ TEST_P(RedundantRigTest, AnEstimatorRigTheTwinDoesNotMatchIsRefusedBeforeAnythin
 }
 
 INSTANTIATE_TEST_SUITE_P(SevenAndEight, RedundantRigTest, ::testing::Values(7, 8),
-                         [](const auto& info) { return std::to_string(info.param) + "Strings"; });
+                         [](const auto& test) { return std::to_string(test.param) + "Strings"; });
 
 int Count(const std::string& text, const std::string& what) {
   int n = 0;

@@ -80,7 +80,9 @@ TEST(StringFaultTest, ScheduleDrawsEachClassInTurnOnTheChosenStringsWithinTheRun
     EXPECT_TRUE(faults[i].Valid(nullptr));
     EXPECT_GE(faults[i].start_s, 0);
     EXPECT_LT(faults[i].start_s, 60);
-    if (i > 0) EXPECT_LE(faults[i - 1].start_s, faults[i].start_s);
+    if (i > 0) {
+      EXPECT_LE(faults[i - 1].start_s, faults[i].start_s);
+    }
     listed |= faults[i] == config.faults[0];
     if (faults[i].string != 3) strings.insert(faults[i].string);
     ++per_class[static_cast<std::size_t>(faults[i].kind)];
@@ -137,7 +139,9 @@ class StringFaultBusTest : public ::testing::Test {
       clean.push_back(a.counts[channel]);
       faulted.push_back(b.counts[channel]);
       for (int c = 0; c < hw::kMaxEncoderChannels; ++c) {
-        if (c != channel) ASSERT_EQ(a.counts[c], b.counts[c]) << "channel " << c;
+        if (c != channel) {
+          ASSERT_EQ(a.counts[c], b.counts[c]) << "channel " << c;
+        }
       }
     }
   }

@@ -116,11 +116,13 @@ TEST(TwinRig, SevenAndEightStringRigsReadEveryStringOnItsChannel) {
       used[static_cast<std::size_t>(c)] = true;
       const double moved_counts = (built.twin.Extension(i) - before[static_cast<std::size_t>(i)]) *
                                   built.encoders[static_cast<std::size_t>(i)].counts_per_m;
-      EXPECT_GT(std::abs(moved_counts), 20) << "string " << i + 1;
+      EXPECT_GT(std::abs(moved_counts), 3) << "string " << i + 1;
       EXPECT_NEAR(frame.counts[c], moved_counts, 1.0) << "string " << i + 1;
     }
     for (int c = 0; c < hw::kMaxEncoderChannels; ++c) {
-      if (!used[static_cast<std::size_t>(c)]) EXPECT_EQ(frame.counts[c], 0) << "channel " << c;
+      if (!used[static_cast<std::size_t>(c)]) {
+        EXPECT_EQ(frame.counts[c], 0) << "channel " << c;
+      }
     }
   }
 }

@@ -11,8 +11,9 @@ namespace pettwin::testing {
 // The published rig with redundant strings: string 7 on the ring at 180 deg (mid-way between
 // strings 3 and 4) and string 8 opposite at 0 deg (between 6 and 1), each on the attachment
 // rings' radii with the published strings' 12.8 deg twist, so it has their length and leaves
-// the ring 44 deg from its axis as they do. A test fixture, not a designed geometry. `strings` is 7 or 8; `channels`, one per added string, is the channel map
-// (the 7-string fixture skips channel 6 so the map is not the identity).
+// the ring 44 deg from its axis as they do. A test fixture, not a designed geometry. `strings` is 7
+// or 8; `channels`, one per added string, is the channel map (the 7-string fixture skips channel 6
+// so the map is not the identity).
 inline estimator::RigGeometry RedundantRig(int strings, std::vector<int> channels) {
   const estimator::RigGeometry nominal = NominalRig();
   std::vector<estimator::StringAttachment> attachments = nominal.strings;

@@ -34,7 +34,8 @@ bool Fails(std::string* why, std::string what) {
 std::string ClassNames() {
   std::string names;
   for (int k = 0; k < sim::kStringFaultKindCount; ++k) {
-    names += (k == 0 ? "" : ", ") + std::string(sim::ToString(static_cast<sim::StringFaultKind>(k)));
+    names +=
+        (k == 0 ? "" : ", ") + std::string(sim::ToString(static_cast<sim::StringFaultKind>(k)));
   }
   return names;
 }
@@ -127,8 +128,8 @@ bool ParseStringFaultClasses(const std::string& text, std::vector<sim::StringFau
     for (const std::string& name : Split(text, ',')) {
       const std::optional<sim::StringFaultKind> kind = sim::ParseStringFaultKind(name);
       if (!kind) {
-        return Fails(why, "unknown class '" + name + "' (none, all, or a list of " +
-                              ClassNames() + ")");
+        return Fails(why,
+                     "unknown class '" + name + "' (none, all, or a list of " + ClassNames() + ")");
       }
       classes.push_back(*kind);
     }

@@ -87,22 +87,20 @@ TEST_P(RedundantRigTest, CalibrationFitsEveryString) {
   Run("calibration.yaml",
       {"calibration_poses=60", "calibration_candidates=120", "holdout_poses=10"});
   for (const char* file : {"calibrated_contact.yaml", "calibrated_fixed.yaml", "drawing.yaml"}) {
-    EXPECT_EQ(estimator::LoadRigGeometry(out() / file).string_count(), rig_.string_count())
-        << file;
+    EXPECT_EQ(estimator::LoadRigGeometry(out() / file).string_count(), rig_.string_count()) << file;
   }
 }
 
 TEST_P(RedundantRigTest, ModelAndRenderShowEveryString) {
   const std::string last = std::to_string(rig_.strings.back().id);
-  const auto model = RunPettwin({"model", "--set", "rig=" + file_.string(), "--set",
-                                 "twin_rig=" + file_.string()});
+  const auto model = RunPettwin(
+      {"model", "--set", "rig=" + file_.string(), "--set", "twin_rig=" + file_.string()});
   ASSERT_EQ(model.exit_code, kExitOk) << model.err;
   EXPECT_NE(model.out.find("<spatial name=\"string_" + last + "\""), std::string::npos);
   const auto png = dir_.path() / "channel.png";
-  const auto render =
-      RunPettwin({"render", "--set", "rig=" + file_.string(), "--set", "twin_rig=" + file_.string(),
-                  "--camera", "channel:" + last, "--size", "64x48", "--at", "0.1", "--png",
-                  png.string()});
+  const auto render = RunPettwin({"render", "--set", "rig=" + file_.string(), "--set",
+                                  "twin_rig=" + file_.string(), "--camera", "channel:" + last,
+                                  "--size", "64x48", "--at", "0.1", "--png", png.string()});
   ASSERT_EQ(render.exit_code, kExitOk) << render.err;
   EXPECT_GT(std::filesystem::file_size(png), 100u);
 }
@@ -142,10 +140,9 @@ TEST(StringFaultKeys, InjectedFaultsAreLoggedInTheEvents) {
   const auto out = dir.path() / "out";
   const auto result = RunPettwin(
       {"run", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--out", out.string(), "--set",
-       "duration_s=3", "--set", "rig=" + rig.string(), "--set", "twin_rig=" + rig.string(),
-       "--set", "faults=slip:8:1; snag:7:1.5:0.25; stretch:2:2:0:0.5", "--set",
-       "fault_classes=broken,lost_counts", "--set", "fault_count=2", "--set",
-       "fault_strings=5,6"});
+       "duration_s=3", "--set", "rig=" + rig.string(), "--set", "twin_rig=" + rig.string(), "--set",
+       "faults=slip:8:1; snag:7:1.5:0.25; stretch:2:2:0:0.5", "--set",
+       "fault_classes=broken,lost_counts", "--set", "fault_count=2", "--set", "fault_strings=5,6"});
   ASSERT_EQ(result.exit_code, kExitOk) << result.err;
   const std::string events = ReadText(out / "events.csv");
   EXPECT_EQ(events.rfind("time_s,condition,value,unit,action\n", 0), 0u);
@@ -164,8 +161,7 @@ TEST(StringFaultKeys, InjectedFaultsAreLoggedInTheEvents) {
             1);
   // The resolved scenario repeats the run.
   const auto again = dir.path() / "again";
-  ASSERT_EQ(RunPettwin({"run", (out / "scenario.resolved.yaml").string(), "--out",
-                        again.string()})
+  ASSERT_EQ(RunPettwin({"run", (out / "scenario.resolved.yaml").string(), "--out", again.string()})
                 .exit_code,
             kExitOk);
   EXPECT_EQ(ReadText(again / "events.csv"), events);
@@ -178,8 +174,9 @@ TEST(StringFaultKeys, BadFaultsAreNamedAndStopTheRunBeforeAnythingIsWritten) {
       {{"faults=slip:9:1"}, "faults: entry 1: the rig 'nominal' has no string 9"},
       {{"fault_strings=1,8", "fault_classes=all", "fault_count=1"},
        "fault_strings: the rig 'nominal' has no string 8"},
-      {{"faults=snag:3"}, "faults=snag:3: entry 1 'snag:3': expected "
-                          "CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]"},
+      {{"faults=snag:3"},
+       "faults=snag:3: entry 1 'snag:3': expected "
+       "CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]"},
       {{"faults=frayed:3:1"}, "unknown class"},
       {{"faults=slip:3:1:0:0.5"}, "entry 1: magnitude: a slip's jump"},
       {{"fault_classes=snags"}, "fault_classes=snags: unknown class 'snags'"},

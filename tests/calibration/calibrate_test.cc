@@ -5,9 +5,9 @@
 #include <cmath>
 
 #include "calibration/synthetic_rig.h"
-#include "redundant_rig.h"
 #include "pettwin/calibration/calibrated_rig.h"
 #include "pettwin/estimator/inverse_kinematics.h"
+#include "redundant_rig.h"
 
 namespace pettwin::calibration {
 namespace {
@@ -187,9 +187,9 @@ TEST(Calibration, ContactModelCalibratesSevenAndEightStringRigs) {
     ASSERT_TRUE(rig.calibration);
     EXPECT_EQ(rig.calibration->strings.size(), drawing.strings.size());
     // The file it writes reads back with all of its strings.
-    EXPECT_EQ(estimator::ParseRigGeometry(estimator::FormatRigGeometry(rig), "<memory>")
-                  .string_count(),
-              drawing.string_count());
+    EXPECT_EQ(
+        estimator::ParseRigGeometry(estimator::FormatRigGeometry(rig), "<memory>").string_count(),
+        drawing.string_count());
   }
 }
 

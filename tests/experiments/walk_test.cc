@@ -137,7 +137,8 @@ TEST(Walk, InjectsTheScheduledStringFaultsAndRecordsThem) {
   run(config, &clean_samples, &none);
   EXPECT_TRUE(none.empty());
 
-  config.string_faults.faults = {sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kSlip, 8, 1.5)};
+  config.string_faults.faults = {
+      sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kSlip, 8, 1.5)};
   std::vector<WalkSample> samples;
   std::vector<std::pair<double, sim::StringFault>> begun;
   const WalkResult r = run(config, &samples, &begun);

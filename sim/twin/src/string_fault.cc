@@ -11,12 +11,12 @@
 namespace pettwin::sim {
 namespace {
 
-constexpr std::array<std::pair<StringFaultKind, std::string_view>, kStringFaultKindCount> kNames =
-    {{{StringFaultKind::kBroken, "broken"},
-      {StringFaultKind::kSlip, "slip"},
-      {StringFaultKind::kSnag, "snag"},
-      {StringFaultKind::kLostCounts, "lost_counts"},
-      {StringFaultKind::kStretch, "stretch"}}};
+constexpr std::array<std::pair<StringFaultKind, std::string_view>, kStringFaultKindCount> kNames = {
+    {{StringFaultKind::kBroken, "broken"},
+     {StringFaultKind::kSlip, "slip"},
+     {StringFaultKind::kSnag, "snag"},
+     {StringFaultKind::kLostCounts, "lost_counts"},
+     {StringFaultKind::kStretch, "stretch"}}};
 
 bool Positive(double v) { return std::isfinite(v) && v > 0; }
 bool NonNegative(double v) { return std::isfinite(v) && v >= 0; }
@@ -56,8 +56,9 @@ bool StringFault::Valid(std::string* why) const {
       if (!std::isfinite(magnitude) || magnitude == 0 || magnitude != std::round(magnitude) ||
           std::abs(magnitude) > 1 << 23) {
         return common::Invalid(
-            why, "magnitude: a slip's jump must be a non-zero whole number of counts within the "
-                 "24-bit counter's half range");
+            why,
+            "magnitude: a slip's jump must be a non-zero whole number of counts within the "
+            "24-bit counter's half range");
       }
       return true;
     case StringFaultKind::kSnag:
@@ -93,8 +94,9 @@ bool StringFaultSizes::Valid(std::string* why) const {
     return common::Invalid(why, "broken_speed_m_s: must be positive");
   }
   if (!Fault(StringFaultKind::kSlip, 1, 0).Valid(nullptr)) {
-    return common::Invalid(why, "slip_counts: must be a non-zero whole number of counts within "
-                                "the 24-bit counter's half range");
+    return common::Invalid(why,
+                           "slip_counts: must be a non-zero whole number of counts within "
+                           "the 24-bit counter's half range");
   }
   if (!Positive(snag_s)) return common::Invalid(why, "snag_s: must be positive");
   if (!(lost_fraction > 0 && lost_fraction <= 1)) {

@@ -277,7 +277,7 @@ TEST_F(FpgaEmulatorTest, EightFaultedChannelsCrossTheWireBitForBit) {
   }
   for (int c = 0; c < 8; ++c) EXPECT_NE(wire.counts[c], 0) << "channel " << c;
   EXPECT_EQ(wire.counts[7] - fault_free.counts[7], 60);  // string 8 slipped
-  EXPECT_NE(wire.counts[6], fault_free.counts[6]);        // string 7 is held in the snag
+  EXPECT_NE(wire.counts[6], fault_free.counts[6]);       // string 7 is held in the snag
   for (int c = 0; c < 6; ++c) EXPECT_EQ(wire.counts[c], fault_free.counts[c]) << "channel " << c;
 }
 

@@ -127,7 +127,7 @@ struct Scenario {
   // Walk: string and encoder faults the twin injects (sim/string_fault.h): a list, and a draw
   // from the seed of `fault_count` faults (or at `fault_rate_per_min`) of `fault_classes` on
   // `fault_strings`, of the fault_* sizes.
-  std::string faults = "none";  // CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]; ... | none
+  std::string faults = "none";         // CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]; ... | none
   std::string fault_classes = "none";  // comma list of classes | all | none
   int fault_count = 0;
   double fault_rate_per_min = 0;

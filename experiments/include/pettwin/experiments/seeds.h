@@ -13,11 +13,11 @@ enum class Stream : std::uint64_t {
   kEncoders = 2,
   kSampling = 3,
   kGait = 4,
-  kFaults = 5,       // the FPGA and UR emulators' fault injection
-  kUr3 = 6,          // the UR3's repeatability
-  kStudy = 7,        // the paper study's combined poses
-  kMonteCarlo = 8,   // the seeds of the paper study's Monte Carlo draws
-  kCalibration = 9,  // the calibration procedure's candidate and held-out poses
+  kFaults = 5,         // the FPGA and UR emulators' fault injection
+  kUr3 = 6,            // the UR3's repeatability
+  kStudy = 7,          // the paper study's combined poses
+  kMonteCarlo = 8,     // the seeds of the paper study's Monte Carlo draws
+  kCalibration = 9,    // the calibration procedure's candidate and held-out poses
   kStringFaults = 10,  // the twin's drawn string and encoder faults
 };
 

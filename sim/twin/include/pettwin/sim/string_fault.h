@@ -43,14 +43,15 @@ struct StringFault {
 
 bool operator==(const StringFault& a, const StringFault& b);
 
-// The size of each class of fault when a schedule draws it.
+// The size of each class of fault where a schedule draws it (and where a scenario's listed fault
+// leaves its size out); the defaults are the scenario keys' (docs/scenarios.md).
 struct StringFaultSizes {
-  double broken_speed_m_s = 1.0;   // a spring spool takes the light string in fast
-  double slip_counts = 60;         // 1 mm at 60 counts/mm
+  double broken_speed_m_s = 1.0;  // a spring spool takes the light string in fast
+  double slip_counts = 60;        // 1 mm at 60 counts/mm
   double snag_s = 0.5;
   double lost_fraction = 0.5;
   double lost_s = 1.0;
-  double stretch_m_per_s = 0.5e-3;
+  double stretch_m_per_s = 0.1e-3;  // 1 mm in 10 s
 
   bool Valid(std::string* why) const;
   // A fault of `kind` on `string` from `start_s`, of these sizes.

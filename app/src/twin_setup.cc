@@ -5,6 +5,7 @@
 #include "pettwin/common/units.h"
 #include "pettwin/experiments/seeds.h"
 #include "pettwin/sim/twin_rig.h"
+#include "src/string_faults.h"
 
 namespace pettwin::app {
 experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy start) {
@@ -63,10 +64,16 @@ estimator::RigGeometry TwinDrawing(const Scenario& scenario, const estimator::Ri
   estimator::RigGeometry drawing = estimator::LoadRigGeometry(path);
   if (!sim::SameStringsAndChannels(drawing, rig)) {
     throw ScenarioError(fmt::format(
-        "twin_rig: {} and the estimator's rig '{}' must list the same string ids and channels",
-        path.string(), rig.name));
+        "twin_rig: {} ({} strings) and the estimator's rig '{}' ({} strings) must list the same "
+        "string ids and channels; the twin is built from twin_rig, not from rig",
+        path.string(), drawing.string_count(), rig.name, rig.string_count()));
   }
   return drawing;
+}
+
+void CheckRigs(const Scenario& scenario, const estimator::RigGeometry& rig, bool on_twin) {
+  if (on_twin && scenario.kind != ScenarioKind::kIdealRigSweep) TwinDrawing(scenario, rig);
+  if (IsWalkKind(scenario.kind)) CheckFaultStrings(scenario, rig);
 }
 
 }  // namespace pettwin::app

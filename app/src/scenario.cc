@@ -187,6 +187,7 @@ const std::vector<Field>& Fields() {
       Number("step_deg", &Scenario::step_deg, {"grid.step_deg", "accuracy.step_deg"}),
       Number("string_offset_mm", &Scenario::string_offset_mm,
              {"string_offset_m", "string_offset_mm"}),
+      Number("trust_model_sd_mm", &Scenario::trust_model_sd_mm, {"trust.model_sd_m"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),

@@ -5,6 +5,7 @@
 
 #include <nlohmann/json.hpp>
 
+#include <algorithm>
 #include <memory>
 #include <stdexcept>
 
@@ -133,6 +134,24 @@ nlohmann::ordered_json EstimateJson(const WalkResult& r) {
           {"excluded_strings", r.excluded_strings}};
 }
 
+// The injected string faults against what fault detection made of them.
+nlohmann::ordered_json FaultsJson(const WalkResult& r) {
+  const WalkResult::FaultScore& f = r.fault_score;
+  std::vector<double> latency_ms;
+  for (double s : f.detection_latency_s) latency_ms.push_back(common::SToMs(s));
+  std::sort(latency_ms.begin(), latency_ms.end());
+  const auto at = [&](double q) {
+    if (latency_ms.empty()) return nlohmann::ordered_json(nullptr);
+    return nlohmann::ordered_json(
+        latency_ms[static_cast<std::size_t>(q * static_cast<double>(latency_ms.size() - 1))]);
+  };
+  return {{"injected", r.injected_faults.size()},
+          {"detected", f.detected},
+          {"isolated", f.isolated},
+          {"detection_latency_ms", {{"p50", at(0.5)}, {"max", at(1.0)}}},
+          {"false_alarms", f.false_alarms}};
+}
+
 nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motion,
                                const WalkResult& r, double wall_time_s,
                                const sim::VideoRecorder* video) {
@@ -171,6 +190,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
                         {"rotation_rms_deg", common::RadToDeg(r.rotation_error_rad.rms())},
                         {"rotation_max_deg", common::RadToDeg(r.rotation_error_rad.max())}})},
       {"estimate", EstimateJson(r)},
+      {"faults", FaultsJson(r)},
       {"relative_motion",
        scored({{"max_translation_mm", common::MToMm(r.max_relative_translation_m)},
                {"max_rotation_deg", common::RadToDeg(r.max_relative_rotation_rad)}})},

@@ -67,6 +67,7 @@ class WalkLoop {
   void Film(const WalkSample& sample);
   void Log(WalkSample* sample, const RunControl& control);
   void Pace(double t);
+  void ScoreFaults();
   void Finish();
 
   const WalkConfig& config_;
@@ -92,6 +93,12 @@ class WalkLoop {
   std::vector<control::SafetyEvent> events_;
   bool touching_ = false;
   bool trusted_ = true;  // the last cycle's estimate was trusted
+  bool fault_flagged_ = false;
+  struct Detection {
+    double time_s = 0;
+    int excluded_id = -1;  // the string excluded, or -1: a fault flag's onset
+  };
+  std::vector<Detection> detections_;
   std::size_t reported_faults_ = 0;
 };
 
@@ -172,10 +179,15 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
     trust.flags = solved.flags;
     trust.position_sd_m = solved.position_sd_m;
     trust.newly_excluded = solved.newly_excluded;
+    const bool fault = (solved.flags & estimator::kFlagFault) != 0;
     if (solved.newly_excluded >= 0) {
-      result_.excluded_strings.push_back(
-          rig_.strings[static_cast<std::size_t>(solved.newly_excluded)].id);
+      const int id = rig_.strings[static_cast<std::size_t>(solved.newly_excluded)].id;
+      result_.excluded_strings.push_back(id);
+      detections_.push_back({sample->time_s, id});
+    } else if (fault && !fault_flagged_) {
+      detections_.push_back({sample->time_s, -1});
     }
+    fault_flagged_ = fault;
     for (int bit = 0; bit < estimator::kEstimateFlagCount; ++bit) {
       if ((solved.flags >> bit & 1u) != 0) ++result_.flagged_samples[static_cast<std::size_t>(bit)];
     }
@@ -252,7 +264,34 @@ void WalkLoop::Log(WalkSample* sample, const RunControl& control) {
   if (result_.samples % 1000 == 1) control.Progress(sample->time_s, result_.motion_duration_s);
 }
 
+void WalkLoop::ScoreFaults() {
+  WalkResult::FaultScore& score = result_.fault_score;
+  const auto& faults = result_.injected_faults;
+  std::vector<bool> explained(detections_.size(), false);
+  for (std::size_t f = 0; f < faults.size(); ++f) {
+    const double from = faults[f].start_s;
+    const double until = f + 1 < faults.size() ? faults[f + 1].start_s
+                                               : std::numeric_limits<double>::infinity();
+    bool detected = false;
+    for (std::size_t d = 0; d < detections_.size(); ++d) {
+      if (detections_[d].time_s < from || detections_[d].time_s >= until) continue;
+      explained[d] = true;
+      if (!detected) {
+        detected = true;
+        ++score.detected;
+        score.detection_latency_s.push_back(detections_[d].time_s - from);
+      }
+      if (detections_[d].excluded_id == faults[f].string) {
+        ++score.isolated;
+        break;
+      }
+    }
+  }
+  for (bool e : explained) score.false_alarms += e ? 0 : 1;
+}
+
 void WalkLoop::Finish() {
+  ScoreFaults();
   if (std::isinf(result_.min_clearance_m)) result_.min_clearance_m = 0;  // none scored
   result_.gait_period_s = loop_->compensator().predictor().period_s();
   result_.bus_health = hardware_.bus->health();

@@ -52,6 +52,38 @@ TEST(WalkCommand, SyntheticWalkWritesTheSummaryTheLogAndTheEvents) {
   EXPECT_EQ(CountLines(events), 1 + summary["safety_events"]["total"].get<int>());
 }
 
+// The designed 8-string rig as calibrated (scenarios/string_faults.yaml), one fault by hand.
+nlohmann::json RunStringFaults(const TempDir& dir, const std::string& faults) {
+  const auto result = RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/string_faults.yaml", "--out",
+                                  dir.path().string(), "--set", "duration_s=12", "--set",
+                                  "fault_classes=none", "--set", "fault_count=0", "--set",
+                                  "faults=" + faults});
+  EXPECT_EQ(result.exit_code, kExitOk) << result.err;
+  return nlohmann::json::parse(ReadText(dir.path() / "summary.json"));
+}
+
+TEST(WalkCommand, EightStringsDetectAndExcludeASlippedStringAndTrackOn) {
+  TempDir clean_dir, slipped_dir;
+  const nlohmann::json clean = RunStringFaults(clean_dir, "none");
+  EXPECT_EQ(clean["faults"]["injected"], 0);
+  EXPECT_EQ(clean["faults"]["false_alarms"], 0);
+  EXPECT_EQ(clean["estimate"]["lost_s"], 0.0);
+  // String 1 slips by 60 counts (1 mm) 10 s into the motion.
+  const nlohmann::json slipped = RunStringFaults(slipped_dir, "slip:1:10");
+  const nlohmann::json& faults = slipped["faults"];
+  EXPECT_EQ(faults["injected"], 1);
+  EXPECT_EQ(faults["detected"], 1);
+  EXPECT_EQ(faults["isolated"], 1);
+  EXPECT_EQ(faults["false_alarms"], 0);
+  EXPECT_LE(faults["detection_latency_ms"]["max"].get<double>(), 5);
+  EXPECT_EQ(slipped["estimate"]["excluded_strings"], nlohmann::json::array({1}));
+  // Seven strings carry on: the error stays within twice the fault-free run's.
+  EXPECT_LT(slipped["error"]["translation_rms_mm"].get<double>(),
+            2 * clean["error"]["translation_rms_mm"].get<double>());
+  EXPECT_NE(ReadText(slipped_dir.path() / "events.csv").find("string_excluded,1.0000,string"),
+            std::string::npos);
+}
+
 TEST(WalkCommand, SameSeedSameRun) {
   TempDir a, b;
   RunSynthetic(a, {"--set", "duration_s=2"});

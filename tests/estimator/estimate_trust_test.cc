@@ -201,7 +201,7 @@ TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
     EXPECT_EQ(e.newly_excluded, k == 0 ? 7 : -1) << "sample " << k;
     EXPECT_EQ(e.excluded, 1u << 7);
     EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
-    EXPECT_LT(ErrorM(e, Head(0.1 + k * kPeriodS)), 1e-4);
+    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)), 1e-4);
   }
   // Out until the next homing.
   estimator.Rehome(Homed());

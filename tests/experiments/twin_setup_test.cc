@@ -78,7 +78,7 @@ TEST(Home, HomesSevenAndEightStringTwinsByEitherMethod) {
       hw::EncoderFrame frame;
       ASSERT_EQ(twin.bus.Read(time_s, &frame), hw::BusStatus::kOk);
       estimator::PoseEstimator estimator(rig, conversions, setup.estimator);
-      const estimator::PoseEstimate estimate = estimator.Update(frame.counts);
+      const estimator::PoseEstimate estimate = estimator.Update(frame.counts, std::nullopt);
       ASSERT_TRUE(estimate.ok());
       ASSERT_EQ(estimate.lengths_m.size(), rig.string_count());
       // Every string, the added ones included, reads its drawn length within the path's bend.

@@ -107,8 +107,13 @@ TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
       ASSERT_EQ(s.counts_by_string.size(), rig.string_count());
       ++logged;
     };
-    const WalkResult r = RunWalk(Config(control::PredictorKind::kGaitPhase, 0.05), rig, rig,
-                                 Sway(3), RunControl{}, callbacks);
+    // The estimator has the drawing, not a calibrated rig: the trust checks' noise model must
+    // allow for the twin's as-built error and the channels' play, or the residual test of the
+    // redundant strings fails every sample (docs/trust.md).
+    WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+    config.setup.estimator.trust.model_sd_m = 0.5e-3;
+    config.setup.estimator.trust.max_position_sd_m = 2e-3;
+    const WalkResult r = RunWalk(config, rig, rig, Sway(3), RunControl{}, callbacks);
     EXPECT_EQ(r.samples, 3001);
     EXPECT_EQ(logged, 3001);
     EXPECT_EQ(r.fk.failures, 0);
@@ -117,6 +122,8 @@ TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
     EXPECT_LT(r.translation_error_m.rms(), 0.5e-3);
     EXPECT_EQ(r.collisions, 0);
     EXPECT_TRUE(r.injected_faults.empty());
+    EXPECT_EQ(r.lost_s, 0);
+    EXPECT_EQ(r.fault_score.false_alarms, 0);
   }
 }
 

@@ -52,6 +52,8 @@ struct Scenario {
 
   // Estimator.
   double string_offset_mm = 3;   // the published constant offset added to every reading
+  // What the string model leaves in every reading, beyond a quantum (docs/trust.md).
+  double trust_model_sd_mm = 0.01;
   std::string homing = "index";  // index | fixture
 
   // Offset sweep.

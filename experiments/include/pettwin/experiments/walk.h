@@ -109,6 +109,17 @@ struct WalkResult {
   // The string faults the twin injected, in the order they began (start_s in seconds of
   // motion): the ground truth a fault detector is scored against.
   std::vector<sim::StringFault> injected_faults;
+  // Fault detection against the injected faults (docs/trust.md): a detection is the onset of
+  // the estimator's fault flag or a string's exclusion. A fault is detected by the first one
+  // from its start until the next fault's (or the run's end), isolated when its string is the
+  // one excluded then. Detections in that window up to its isolation are the fault's; any other
+  // detection, before every fault or after its isolation, is a false alarm.
+  struct FaultScore {
+    int detected = 0;
+    int isolated = 0;
+    std::vector<double> detection_latency_s;  // of each detected fault, from its start
+    int false_alarms = 0;
+  } fault_score;
 };
 
 // What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that

@@ -17,7 +17,7 @@ robot: ur5
 loop_latency_ms: 100
 predictor: gait_phase
 string_offset_mm: 3  # the calibration's constant offset
-homing: fixture  # as the calibration homed; index homing does not yet home this rig right
+homing: fixture  # as the calibrated rig file was homed
 motion_fade_in_s: 8
 fault_classes: all
 fault_count: 5

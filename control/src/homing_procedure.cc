@@ -34,16 +34,24 @@ bool HomingConfig::Valid(std::string* why) const {
 
 IndexHoming::IndexHoming(const estimator::RigGeometry& rig,
                          std::vector<estimator::EncoderIndexRecord> records, double counts_per_m)
-    : rig_(rig), records_(std::move(records)), homed_(rig.string_count(), false) {
+    : rig_(rig),
+      records_(std::move(records)),
+      homed_(rig.string_count(), false),
+      lowest_latch_(rig.string_count(), 0) {
   for (auto& conversion : conversions_) conversion.counts_per_m = counts_per_m;
 }
 
 void IndexHoming::Feed(const hw::EncoderFrame& frame) {
   for (int i = 0; i < rig_.string_count(); ++i) {
     const int channel = rig_.strings[i].channel;
-    if (homed_[i] || channel >= frame.channel_count || !frame.index_latched[channel]) continue;
-    homed_[i] = estimator::HomeChannel(frame.index_latch_counts[channel], records_[i],
-                                       &conversions_[channel]) == estimator::HomingStatus::kHomed;
+    if (channel >= frame.channel_count || !frame.index_latched[channel]) continue;
+    const std::int32_t latch = frame.index_latch_counts[channel];
+    if (homed_[i] && latch >= lowest_latch_[i]) continue;
+    if (estimator::HomeChannel(latch, records_[i], &conversions_[channel]) ==
+        estimator::HomingStatus::kHomed) {
+      homed_[i] = true;
+      lowest_latch_[i] = latch;
+    }
   }
 }
 

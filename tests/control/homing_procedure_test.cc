@@ -17,7 +17,7 @@ std::vector<estimator::EncoderIndexRecord> Records() {
   return records;
 }
 
-TEST(IndexHoming, HomesEachChannelAtItsFirstLatch) {
+TEST(IndexHoming, HomesEachChannelAtItsMostRetractedLatch) {
   const estimator::RigGeometry rig = testing::NominalRig();
   IndexHoming homing(rig, Records(), kCountsPerM);
   hw::EncoderFrame frame;
@@ -31,13 +31,19 @@ TEST(IndexHoming, HomesEachChannelAtItsFirstLatch) {
   homing.Feed(frame);
   EXPECT_FALSE(homing.done());
   EXPECT_EQ(homing.missing(), (std::vector<int>{5, 6}));
-  // A later latch on a homed channel changes nothing: the first index homes it.
+  // A latch further out on a homed channel changes nothing: the first index homes it.
   frame.index_latch_counts[0] = 999;
   frame.index_latched[4] = frame.index_latched[5] = true;
   frame.index_latch_counts[4] = frame.index_latch_counts[5] = -1500;
   homing.Feed(frame);
   ASSERT_TRUE(homing.done());
   EXPECT_NEAR(estimator::CountsToReading(-2000, homing.conversions()[0]), 0.008, 1e-15);
+  EXPECT_NEAR(estimator::CountsToReading(-1500, homing.conversions()[5]), 0.013, 1e-15);
+  // One further in, a pulse spacing (4000 counts) lower: string 1 is long and had passed its
+  // second pulse first. The first pulse, the most retracted, homes it.
+  frame.index_latch_counts[0] = -6000;
+  homing.Feed(frame);
+  EXPECT_NEAR(estimator::CountsToReading(-6000, homing.conversions()[0]), 0.008, 1e-15);
   EXPECT_NEAR(estimator::CountsToReading(-1500, homing.conversions()[5]), 0.013, 1e-15);
 }
 

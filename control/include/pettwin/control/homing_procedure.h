@@ -1,5 +1,6 @@
 #pragma once
 
+#include <cstdint>
 #include <optional>
 #include <string>
 #include <string_view>
@@ -34,9 +35,10 @@ struct HomingConfig {
 };
 
 // The published index homing, backend-agnostic: while the operator brings each measuring end
-// close to its encoder body, feed every frame; the first index latch of each string's channel
-// homes that channel from its recorded first-index reading. The same code homes the twin and
-// the real board.
+// close to its encoder body, feed every frame; each string's channel is homed from its recorded
+// first-index reading at the lowest count it latched. A string longer than the spacing of the
+// pulses passes a later pulse on its way in before the first one, the most retracted. The same
+// code homes the twin and the real board.
 class IndexHoming {
  public:
   // `records[i]`: the recorded first-index reading of string i's encoder (rig order).
@@ -61,6 +63,7 @@ class IndexHoming {
   std::vector<estimator::EncoderIndexRecord> records_;
   estimator::ChannelConversions conversions_;
   std::vector<bool> homed_;
+  std::vector<std::int32_t> lowest_latch_;  // by rig index, once homed
 };
 
 // Fixture homing: the helmet held at the nominal pose, where every string's reading is known.

@@ -8,6 +8,7 @@
 #include <utility>
 
 #include "pettwin/common/valid.h"
+#include "pettwin/estimator/rig_analysis.h"
 
 namespace pettwin::estimator {
 
@@ -143,13 +144,7 @@ StringVector PoseEstimator::Active(const StringVector& lengths_m) const {
 
 namespace {
 
-constexpr double kRotationRadiusM = 0.1;  // rotations weigh as the motion of a point this far out
 constexpr double kMaxAccelerationGapS = 0.010;  // older velocities say nothing of this one
-
-double Separation(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b) {
-  return (a.translation() - b.translation()).norm() +
-         kRotationRadiusM * Eigen::AngleAxisd(a.linear().transpose() * b.linear()).angle();
-}
 
 }  // namespace
 
@@ -163,7 +158,7 @@ std::uint32_t PoseEstimator::StepFlags(const Eigen::Isometry3d& X, double time_s
   const double turn =
       Eigen::AngleAxisd(last_trusted_->X.linear().transpose() * X.linear()).angle();
   if (step.norm() > t.max_speed_m_s * dt + noise_m ||
-      turn > t.max_rotation_rate_rad_s * dt + noise_m / kRotationRadiusM) {
+      turn > t.max_rotation_rate_rad_s * dt + noise_m / kRotationScaleM) {
     return kFlagStep;
   }
   if (!before_last_trusted_ || dt <= 0 || dt > kMaxAccelerationGapS) return 0u;
@@ -181,7 +176,7 @@ PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active
   Eigen::Isometry3d X_cold;
   const FkSummary cold = fk_->Solve(active_lengths, ForwardKinematics::NominalPose(), &X_cold);
   if (!cold.converged()) return {};
-  if (Separation(X_cold, *X) <= config_.trust.branch_separation_m) return {.confirmed = true};
+  if (PoseSeparation(X_cold, *X) <= config_.trust.branch_separation_m) return {.confirmed = true};
   // Redundancy picks the branch the readings fit; six strings fit both, and the nominal pose's
   // branch is the one the workspace lies on.
   BranchCheck check;

@@ -17,15 +17,21 @@ namespace {
 
 class HomeTest : public ::testing::TestWithParam<control::HomingMethod> {};
 
-// Whichever way it homes, the twin's counts then give the nominal pose back.
-TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
-  const estimator::RigGeometry rig = testing::NominalRig();
+// A twin built exactly as drawn, its strings without play, homed by `method`.
+TwinSetup ExactTwin(control::HomingMethod method) {
   TwinSetup setup;
-  setup.homing.method = GetParam();
+  setup.homing.method = method;
   setup.estimator.string_offset_m = 0;
   setup.twin.tolerances = sim::AsBuiltTolerances{0, 0, 0, 0};
   setup.twin.channel.bore_diameter_m = setup.twin.channel.string_diameter_m + 1e-6;
   setup.twin.channel.helmet_clearance_m = 0;
+  return setup;
+}
+
+// Whichever way it homes, the twin's counts then give the nominal pose back.
+TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  const TwinSetup setup = ExactTwin(GetParam());
   sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
   ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
   double time_s = 0;
@@ -61,12 +67,7 @@ TEST(Home, HomesSevenAndEightStringTwinsByEitherMethod) {
     for (control::HomingMethod method :
          {control::HomingMethod::kIndex, control::HomingMethod::kFixture}) {
       SCOPED_TRACE(rig.name + " " + std::string(control::ToString(method)));
-      TwinSetup setup;
-      setup.homing.method = method;
-      setup.estimator.string_offset_m = 0;
-      setup.twin.tolerances = sim::AsBuiltTolerances{0, 0, 0, 0};
-      setup.twin.channel.bore_diameter_m = setup.twin.channel.string_diameter_m + 1e-6;
-      setup.twin.channel.helmet_clearance_m = 0;
+      const TwinSetup setup = ExactTwin(method);
       sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
       ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
       double time_s = 0;

@@ -34,20 +34,6 @@ std::unique_ptr<ForwardKinematics> MakeForwardKinematics(FkKind kind, const RigG
   return std::make_unique<ProductionFk>(rig);
 }
 
-std::string_view ToString(EstimateStatus status) {
-  switch (status) {
-    case EstimateStatus::kOk:
-      return "ok";
-    case EstimateStatus::kNotHomed:
-      return "not_homed";
-    case EstimateStatus::kNotConverged:
-      return "not_converged";
-    case EstimateStatus::kTooFewStrings:
-      return "too_few_strings";
-  }
-  return "unknown";
-}
-
 std::string_view EstimateFlagName(int bit) {
   static constexpr std::array<std::string_view, kEstimateFlagCount> kNames = {
       "step", "ill_conditioned", "ambiguous", "fault", "unconfirmed"};
@@ -227,8 +213,6 @@ bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
   out->excluded = excluded_;
   out->fk = fk_candidate;
   out->X_ring_helmet_solved = X_candidate;
-  out->residual_statistic =
-      active_count_ > kMinStrings ? residual_test_.Statistic(fk_candidate.residual_m) : 0;
   return true;
 }
 
@@ -281,9 +265,6 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   }
   if (!fits() && !(active_count_ > kMinStrings + 1 && Isolate(out.lengths_m, &out))) {
     out.flags |= kFlagFault;
-  }
-  if (redundant && out.newly_excluded < 0) {
-    out.residual_statistic = residual_test_.Statistic(out.fk.residual_m);
   }
   out.position_sd_m = out.fk.position_gain * sd;
   if (out.position_sd_m > trust.max_position_sd_m) out.flags |= kFlagIllConditioned;

@@ -74,8 +74,6 @@ enum class EstimateStatus {
   kTooFewStrings,  // faults excluded so many strings that fewer than six are left
 };
 
-std::string_view ToString(EstimateStatus status);
-
 // Why a solved estimate is not to be trusted: the bits of PoseEstimate::flags.
 inline constexpr std::uint32_t kFlagStep = 1u << 0;  // moved further since the last trusted
                                                      // sample than a head can
@@ -100,7 +98,6 @@ struct PoseEstimate {
   StringVector lengths_m;  // the centre-to-centre lengths the counts converted to
   std::uint32_t flags = 0;       // EstimateFlag bits: why an ok estimate is not trusted
   double position_sd_m = 0;      // predicted, from the readings' noise and the geometry
-  double residual_statistic = 0;  // the residual test's |r|^2 / sd^2 (0 without redundancy)
   std::uint32_t excluded = 0;    // bit i: string i (rig order) is excluded as faulty
   int newly_excluded = -1;       // the string excluded at this frame (rig order), or -1
 

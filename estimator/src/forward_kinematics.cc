@@ -209,6 +209,20 @@ FkSummary ProductionFk::Solve(const StringVector& lengths_m, const Eigen::Isomet
       summary.status = FkStatus::kDiverged;
       break;
     }
+    // A step this small changes every reading by its linear term to within the tolerance: the
+    // second-order remainder is at most step^2 / L from the string's bend and step^2 / radius
+    // from the rotation's. So it is taken without evaluating the paths again, which halves the
+    // cost of a warm solve at 1 kHz (docs/benchmarks.md).
+    const double shortest_m = lengths.minCoeff();
+    if (shortest_m > 0 && step_m * step_m * (1 / shortest_m + 1 / radius) < options_.tolerance_m) {
+      *X_ring_helmet = ApplyTwist(*X_ring_helmet, twist);
+      lengths += J * twist;
+      residual = lengths_m - lengths;
+      summary.residual_m = residual.norm();
+      summary.iterations = iteration + 1;
+      summary.status = FkStatus::kConverged;
+      break;
+    }
     // Backtracking: a full Gauss-Newton step that raises the residual is halved, so a cold start
     // far from the solution still converges. Near the solution the full step is always taken and
     // its evaluation serves the next iteration.

@@ -257,8 +257,10 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   // A second solve from the nominal pose whenever the branch is in question.
   bool confirmed = false;
   bool ambiguous = false;
-  if (tracking && (in_doubt_ || !fits() || ill() ||
-                   StepFlags(out.X_ring_helmet_solved, time_s, out.fk.position_gain * sd) != 0)) {
+  const Eigen::Isometry3d solved_before_checks = out.X_ring_helmet_solved;
+  std::uint32_t step_flags =
+      tracking ? StepFlags(out.X_ring_helmet_solved, time_s, out.fk.position_gain * sd) : 0u;
+  if (tracking && (in_doubt_ || !fits() || ill() || step_flags != 0)) {
     const BranchCheck check = CheckBranch(active, &out.X_ring_helmet_solved, &out.fk);
     confirmed = check.confirmed;
     ambiguous = check.ambiguous;
@@ -270,7 +272,11 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   if (out.position_sd_m > trust.max_position_sd_m) out.flags |= kFlagIllConditioned;
   if (ambiguous) out.flags |= kFlagAmbiguous;
   if (tracking) {
-    out.flags |= StepFlags(out.X_ring_helmet_solved, time_s, out.position_sd_m);
+    // The branch check or the isolation may have moved the estimate.
+    if (out.X_ring_helmet_solved.matrix() != solved_before_checks.matrix()) {
+      step_flags = StepFlags(out.X_ring_helmet_solved, time_s, out.position_sd_m);
+    }
+    out.flags |= step_flags;
     // Redundancy confirms a branch the readings fit.
     if (active_count_ > kMinStrings && (out.flags & (kFlagFault | kFlagAmbiguous)) == 0) {
       confirmed = true;

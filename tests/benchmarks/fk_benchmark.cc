@@ -1,18 +1,18 @@
 // Forward-kinematics speed: the production solver (cold and warm start) against the published
 // baseline, with the guide channels' string paths (a rig file with `channels:`), for six and
-// eight strings, and with the residual test a fault detector runs after each solve, in one run
-// on the same machine. See docs/benchmarks.md for how to run and read it.
+// eight strings, and what a tracker runs per sample (PoseEstimator::Update: the solve, the trust
+// checks and the residual test), in one run on the same machine. See docs/benchmarks.md for how to run and read it.
 #include <benchmark/benchmark.h>
 
-#include <Eigen/Cholesky>
-
 #include <cmath>
+#include <cstdint>
 #include <random>
 #include <vector>
 
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
+#include "pettwin/estimator/pose_estimator.h"
 
 namespace pettwin::estimator {
 namespace {
@@ -111,34 +111,9 @@ void Cold(benchmark::State& state, const ForwardKinematics& fk) {
   state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
 }
 
-// The least-squares residual test after a solve, from what the solve already has (the
-// workspace's readings and Jacobian at the returned pose): the chi-square statistic r^T W r on
-// the N - 6 residual degrees of freedom, W = I - J (J^T J)^-1 J^T the residual's projector, and
-// each string's residual normalized by its own variance W_ii, which isolates a faulty string.
-// Unit noise: a detector scales both by its noise model.
-struct ResidualTest {
-  double chi_square = 0;
-  StringVector normalized;
-};
-
-ResidualTest RunResidualTest(const StringVector& lengths_m, const FkWorkspace& workspace) {
-  const StringVector r = lengths_m - workspace.lengths_m();
-  const InverseJacobian& J = workspace.jacobian();
-  const Eigen::LLT<Eigen::Matrix<double, 6, 6>> llt(J.transpose() * J);
-  // J (J^T J)^-1 J^T = K^T K with K = L^-1 J^T, L L^T = J^T J.
-  const Eigen::Matrix<double, 6, Eigen::Dynamic, 0, 6, kMaxStrings> K =
-      llt.matrixL().solve(J.transpose());
-  ResidualTest test;
-  test.chi_square = r.squaredNorm() - (K * r).squaredNorm();
-  const StringVector variance = (1.0 - K.colwise().squaredNorm().array()).matrix().transpose();
-  test.normalized = r.cwiseQuotient(variance.cwiseMax(1e-12).cwiseSqrt());
-  return test;
-}
-
 enum class Track {
-  kNoWorkspace,     // every solve from the previous pose, string paths cold at each solve
-  kWorkspace,       // the track's FkWorkspace: paths from the previous sample's contacts
-  kWithFaultTest,   // the same, and the residual test after each solve
+  kNoWorkspace,  // every solve from the previous pose, string paths cold at each solve
+  kWorkspace,    // the track's FkWorkspace: paths from the previous sample's contacts
 };
 
 void Warm(benchmark::State& state, const ForwardKinematics& fk, Track track) {
@@ -152,10 +127,6 @@ void Warm(benchmark::State& state, const ForwardKinematics& fk, Track track) {
     const FkSummary summary =
         fk.Solve(samples[k], previous, &X, track == Track::kNoWorkspace ? nullptr : &workspace);
     benchmark::DoNotOptimize(X);
-    if (track == Track::kWithFaultTest) {
-      const ResidualTest test = RunResidualTest(samples[k], workspace);
-      benchmark::DoNotOptimize(test);
-    }
     iterations += summary.iterations;
     if (!summary.converged()) state.SkipWithError("a solve did not converge");
     previous = X;
@@ -168,19 +139,37 @@ void Warm(benchmark::State& state, const ForwardKinematics& fk, Track track) {
   state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
 }
 
-// The residual test alone, after one warm solve of the eight-string channel rig.
-void BM_ResidualTest8(benchmark::State& state) {
-  const ProductionFk fk(ChannelRig8());
-  const std::vector<StringVector> samples = WarmTrajectory(fk.rig());
-  FkWorkspace workspace;
-  Eigen::Isometry3d X;
-  if (!fk.Solve(samples[1], ForwardKinematics::NominalPose(), &X, &workspace).converged()) {
-    state.SkipWithError("the solve did not converge");
+// What a tracker runs per sample: PoseEstimator::Update on the warm trajectory's counts (60 per
+// mm, homed at zero), the trust checks and, with seven strings or more, the residual test
+// included. Quantized counts make eight strings a least-squares fit with a residual to test.
+void EstimatorTrack(benchmark::State& state, const RigGeometry& rig) {
+  const std::vector<StringVector> samples = WarmTrajectory(rig);
+  ChannelConversions conversions;
+  for (auto& conversion : conversions) conversion.homed = true;
+  std::vector<std::vector<std::int32_t>> counts(samples.size());
+  for (std::size_t k = 0; k < samples.size(); ++k) {
+    counts[k].assign(kMaxStrings, 0);
+    for (int i = 0; i < rig.string_count(); ++i) {
+      counts[k][static_cast<std::size_t>(rig.strings[i].channel)] = static_cast<std::int32_t>(
+          std::lround(samples[k][i] * conversions[0].counts_per_m));
+    }
   }
+  PoseEstimator estimator(rig, conversions, PoseEstimatorConfig{});
+  std::size_t k = 0;
+  double iterations = 0;
+  double distrusted = 0;
   for (auto _ : state) {
-    const ResidualTest test = RunResidualTest(samples[1], workspace);
-    benchmark::DoNotOptimize(test);
+    const PoseEstimate estimate =
+        estimator.Update(counts[k], static_cast<double>(k) * 1e-3);
+    benchmark::DoNotOptimize(estimate);
+    iterations += estimate.fk.iterations;
+    if (!estimate.ok()) state.SkipWithError("a solve did not converge");
+    if (!estimate.trusted()) distrusted += 1;
+    k = (k + 1) % samples.size();
+    if (k == 0) estimator.Reset();
   }
+  state.counters["iterations"] = benchmark::Counter(iterations, benchmark::Counter::kAvgIterations);
+  state.counters["distrusted"] = benchmark::Counter(distrusted, benchmark::Counter::kAvgIterations);
 }
 
 void BM_ProductionFkCold(benchmark::State& state) { Cold(state, ProductionFk(Rig())); }
@@ -200,12 +189,8 @@ void BM_ProductionFkWarmChannels(benchmark::State& state) {
 void BM_ProductionFkWarmChannelsNoWorkspace(benchmark::State& state) {
   Warm(state, ProductionFk(ChannelRig()), Track::kNoWorkspace);
 }
-void BM_ProductionFkWarmFaultTest(benchmark::State& state) {
-  Warm(state, ProductionFk(Rig()), Track::kWithFaultTest);
-}
-void BM_ProductionFkWarmChannelsFaultTest(benchmark::State& state) {
-  Warm(state, ProductionFk(ChannelRig()), Track::kWithFaultTest);
-}
+void BM_EstimatorTrack(benchmark::State& state) { EstimatorTrack(state, Rig()); }
+void BM_EstimatorTrackChannels(benchmark::State& state) { EstimatorTrack(state, ChannelRig()); }
 void BM_ProductionFkCold8(benchmark::State& state) { Cold(state, ProductionFk(Rig8())); }
 void BM_ProductionFkWarm8(benchmark::State& state) {
   Warm(state, ProductionFk(Rig8()), Track::kWorkspace);
@@ -216,12 +201,8 @@ void BM_ProductionFkColdChannels8(benchmark::State& state) {
 void BM_ProductionFkWarmChannels8(benchmark::State& state) {
   Warm(state, ProductionFk(ChannelRig8()), Track::kWorkspace);
 }
-void BM_ProductionFkWarmFaultTest8(benchmark::State& state) {
-  Warm(state, ProductionFk(Rig8()), Track::kWithFaultTest);
-}
-void BM_ProductionFkWarmChannelsFaultTest8(benchmark::State& state) {
-  Warm(state, ProductionFk(ChannelRig8()), Track::kWithFaultTest);
-}
+void BM_EstimatorTrack8(benchmark::State& state) { EstimatorTrack(state, Rig8()); }
+void BM_EstimatorTrackChannels8(benchmark::State& state) { EstimatorTrack(state, ChannelRig8()); }
 
 BENCHMARK(BM_ProductionFkCold);
 BENCHMARK(BM_ProductionFkWarm);
@@ -230,15 +211,14 @@ BENCHMARK(BM_PublishedFkWarm);
 BENCHMARK(BM_ProductionFkColdChannels);
 BENCHMARK(BM_ProductionFkWarmChannels);
 BENCHMARK(BM_ProductionFkWarmChannelsNoWorkspace);
-BENCHMARK(BM_ProductionFkWarmFaultTest);
-BENCHMARK(BM_ProductionFkWarmChannelsFaultTest);
+BENCHMARK(BM_EstimatorTrack);
+BENCHMARK(BM_EstimatorTrackChannels);
 BENCHMARK(BM_ProductionFkCold8);
 BENCHMARK(BM_ProductionFkWarm8);
 BENCHMARK(BM_ProductionFkColdChannels8);
 BENCHMARK(BM_ProductionFkWarmChannels8);
-BENCHMARK(BM_ProductionFkWarmFaultTest8);
-BENCHMARK(BM_ProductionFkWarmChannelsFaultTest8);
-BENCHMARK(BM_ResidualTest8);
+BENCHMARK(BM_EstimatorTrack8);
+BENCHMARK(BM_EstimatorTrackChannels8);
 
 }  // namespace
 }  // namespace pettwin::estimator

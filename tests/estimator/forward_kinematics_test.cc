@@ -303,57 +303,55 @@ std::vector<TrackedSolve> SolveTrack(const ForwardKinematics& fk,
 }
 
 // The workspace warm-starts the string paths from the last evaluation and keeps the readings at
-// the pose a solve returned: the track it gives is the track without it, to the tolerance.
-TEST(ProductionFk, AWorkspaceGivesTheSameTrackWithChannelsToTheTolerance) {
-  const ProductionFk fk(testing::NominalRigWithChannels());
-  const std::vector<StringVector> readings = TrackReadings(fk.rig());
-  FkWorkspace workspace;
-  const std::vector<TrackedSolve> tracked = SolveTrack(fk, readings, &workspace);
-  const std::vector<TrackedSolve> untracked = SolveTrack(fk, readings, nullptr);
-  double worst_m = 0;
-  for (std::size_t k = 0; k < readings.size(); ++k) {
-    ASSERT_TRUE(tracked[k].summary.converged()) << "sample " << k;
-    ASSERT_TRUE(untracked[k].summary.converged()) << "sample " << k;
-    EXPECT_LT(tracked[k].summary.residual_m, 1e-9);
-    EXPECT_EQ(tracked[k].summary.iterations, untracked[k].summary.iterations);
-    const PoseError error = ComputePoseError(tracked[k].X, untracked[k].X);
-    worst_m = std::max(worst_m, error.dP_norm_m);
-    EXPECT_LT(error.dP_norm_m, 1e-9) << "sample " << k;
-    EXPECT_LT(error.rotation_rad, 1e-8) << "sample " << k;
-    EXPECT_NEAR(tracked[k].summary.condition_number, untracked[k].summary.condition_number,
-                1e-6 * untracked[k].summary.condition_number);
+// the pose a solve returned: the track it gives is the track without it, to the tolerance, with
+// the guide channels' paths and without.
+TEST(ProductionFk, AWorkspaceGivesTheSameTrackToTheTolerance) {
+  for (const RigGeometry& rig : {testing::NominalRigWithChannels(), NominalRig()}) {
+    SCOPED_TRACE(rig.channels ? "with channels" : "centre to centre");
+    const ProductionFk fk(rig);
+    const std::vector<StringVector> readings = TrackReadings(fk.rig());
+    FkWorkspace workspace;
+    const std::vector<TrackedSolve> tracked = SolveTrack(fk, readings, &workspace);
+    const std::vector<TrackedSolve> untracked = SolveTrack(fk, readings, nullptr);
+    double worst_m = 0;
+    for (std::size_t k = 0; k < readings.size(); ++k) {
+      ASSERT_TRUE(tracked[k].summary.converged()) << "sample " << k;
+      ASSERT_TRUE(untracked[k].summary.converged()) << "sample " << k;
+      EXPECT_LT(tracked[k].summary.residual_m, 1e-9);
+      EXPECT_EQ(tracked[k].summary.iterations, untracked[k].summary.iterations);
+      const PoseError error = ComputePoseError(tracked[k].X, untracked[k].X);
+      worst_m = std::max(worst_m, error.dP_norm_m);
+      EXPECT_LT(error.dP_norm_m, 1e-9) << "sample " << k;
+      EXPECT_LT(error.rotation_rad, 1e-8) << "sample " << k;
+      EXPECT_NEAR(tracked[k].summary.condition_number, untracked[k].summary.condition_number,
+                  1e-6 * untracked[k].summary.condition_number);
+    }
+    RecordProperty(rig.channels ? "worst_position_difference_m"
+                                : "worst_position_difference_centres_m",
+                   testing::Scientific(worst_m));
+    // What it holds is the evaluation at the returned pose, to the tolerance (the last step,
+    // nanometres long, is taken on its linear model): a residual test needs no other.
+    ASSERT_TRUE(workspace.HoldsEvaluationOf(fk));
+    EXPECT_EQ(workspace.pose().matrix(), tracked.back().X.matrix());
+    StringVector lengths;
+    InverseJacobian J;
+    StringLengthsAndJacobian(fk.rig(), tracked.back().X, &lengths, &J);
+    EXPECT_LT((workspace.lengths_m() - lengths).norm(), 1e-9);
+    EXPECT_LT((workspace.jacobian() - J).norm(), 1e-4);  // at most a last step away
   }
-  RecordProperty("worst_position_difference_m", testing::Scientific(worst_m));
-  // What it holds is the evaluation at the returned pose: a residual test needs no other.
-  ASSERT_TRUE(workspace.HoldsEvaluationOf(fk));
-  EXPECT_EQ(workspace.pose().matrix(), tracked.back().X.matrix());
-  StringVector lengths;
-  InverseJacobian J;
-  StringLengthsAndJacobian(fk.rig(), tracked.back().X, &lengths, &J);
-  EXPECT_LT((workspace.lengths_m() - lengths).norm(), 1e-15);
-  EXPECT_LT((workspace.jacobian() - J).norm(), 1e-9);  // the contacts' tolerance (string_path)
 }
 
-// The same sequence of solves gives the same results, bit for bit; on a rig without channels
-// the workspace changes nothing at all.
-TEST(ProductionFk, AWorkspaceIsDeterministicAndChangesNothingWithoutChannels) {
-  const ProductionFk channels(testing::NominalRigWithChannels());
-  const std::vector<StringVector> channel_readings = TrackReadings(channels.rig());
+// The same sequence of solves gives the same results, bit for bit.
+TEST(ProductionFk, AWorkspaceIsDeterministic) {
+  const ProductionFk fk(testing::NominalRigWithChannels());
+  const std::vector<StringVector> readings = TrackReadings(fk.rig());
   FkWorkspace first;
   FkWorkspace second;
-  const std::vector<TrackedSolve> a = SolveTrack(channels, channel_readings, &first);
-  const std::vector<TrackedSolve> b = SolveTrack(channels, channel_readings, &second);
-  const ProductionFk centres(NominalRig());
-  const std::vector<StringVector> readings = TrackReadings(centres.rig());
-  FkWorkspace workspace;
-  const std::vector<TrackedSolve> tracked = SolveTrack(centres, readings, &workspace);
-  const std::vector<TrackedSolve> untracked = SolveTrack(centres, readings, nullptr);
+  const std::vector<TrackedSolve> a = SolveTrack(fk, readings, &first);
+  const std::vector<TrackedSolve> b = SolveTrack(fk, readings, &second);
   for (std::size_t k = 0; k < readings.size(); ++k) {
     EXPECT_EQ(a[k].X.matrix(), b[k].X.matrix()) << "sample " << k;
     EXPECT_EQ(a[k].summary.residual_m, b[k].summary.residual_m);
-    EXPECT_EQ(tracked[k].X.matrix(), untracked[k].X.matrix()) << "sample " << k;
-    EXPECT_EQ(tracked[k].summary.residual_m, untracked[k].summary.residual_m);
-    EXPECT_EQ(tracked[k].summary.condition_number, untracked[k].summary.condition_number);
   }
 }
 

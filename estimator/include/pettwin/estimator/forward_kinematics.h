@@ -57,7 +57,9 @@ class FkWorkspace {
   // (true after every solve that got past the input check).
   bool HoldsEvaluationOf(const ForwardKinematics& fk) const { return solver_ == &fk; }
   // That pose, and the readings and inverse Jacobian there: what a residual test needs
-  // (residual = measured lengths - lengths_m()), without evaluating again.
+  // (residual = measured lengths - lengths_m()), without evaluating again. Where the solve's
+  // last step was small enough to take on its linear model, the readings are that model's (to
+  // the solver's tolerance) and the Jacobian is the one it was taken with.
   const Eigen::Isometry3d& pose() const { return X_ring_helmet_; }
   const StringVector& lengths_m() const { return lengths_m_; }
   const InverseJacobian& jacobian() const { return jacobian_; }

@@ -5,6 +5,13 @@ add_library(pettwin_app
   src/cli.cc
   src/design_command.cc
   src/emulate_command.cc
+  src/export/bids.cc
+  src/export/castor.cc
+  src/export/export.cc
+  src/export/export_command.cc
+  src/export/motion_track.cc
+  src/export/stir.cc
+  src/export/yrt.cc
   src/hardware_backends.cc
   src/hil_loopback.cc
   src/gnuplot.cc

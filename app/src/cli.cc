@@ -9,6 +9,7 @@
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "src/commands.h"
+#include "src/export/export_command.h"
 
 namespace pettwin::app {
 namespace {
@@ -94,6 +95,7 @@ struct CliArgs {
   EmulateArgs emulate;
   CalibrateArgs calibrate;
   DesignArgs design;
+  ExportArgs exports;
 };
 
 // An empty string is an option not given: the scenario's value applies.
@@ -378,7 +380,7 @@ std::string HelpOfParsedCommand(const CLI::App& cli, const CliArgs& args) {
   for (const CLI::App* command :
        {args.solve.command, args.run.command, args.validate.command, args.model.command,
         args.import.command, args.render.command, args.emulate.command, args.calibrate.command,
-        args.design.command}) {
+        args.design.command, args.exports.command}) {
     if (command->parsed()) shown = command;
   }
   return shown->help();
@@ -451,6 +453,7 @@ int DispatchCommand(CliArgs& args, std::ostream& out, std::ostream& err) {
     return CalibrateCommand(calibrate.options, out, err);
   }
   if (args.design.command->parsed()) return DesignCommand(args.design.options, out, err);
+  if (args.exports.command->parsed()) return DispatchExport(args.exports, out, err);
   if (args.emulate.command->parsed()) return DispatchEmulate(args.emulate, out, err);
   return DispatchRun(args.run, out, err);
 }
@@ -474,6 +477,7 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   AddEmulateCommand(cli, parsed.emulate);
   AddCalibrateCommand(cli, parsed.calibrate);
   AddDesignCommand(cli, parsed.design);
+  AddExportCommand(cli, parsed.exports);
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {

@@ -3,6 +3,10 @@ pettwin_add_test(app_tests scenario
     calibration_command_test.cc
     design_command_test.cc
     emulate_command_test.cc
+    export_castor_test.cc
+    export_command_test.cc
+    export_stir_bids_test.cc
+    export_yrt_test.cc
     hil_test.cc
     import_command_test.cc
     model_command_test.cc

@@ -89,6 +89,33 @@ TEST(ExportCastor, SmallerThresholdsCutMoreTriggers) {
       by_default);
 }
 
+// The tracker started 0.1 s before the list-mode: a move before list-mode time 0 changes the
+// starting pose, and the next trigger comes after 0.
+TEST(ExportCastor, MovesBeforeTheListModeStartChangeTheStartingPose) {
+  TempDir dir;
+  WriteTestRun(dir.path() / "run");
+  const double offset_s = -0.6;
+  WriteText(dir.path() / "run" / "clock.json", R"({"offset_s": -0.6, "drift_ppm": 0})");
+  const CastorExport e = ExportCastor(dir);
+  const std::vector<SampleRow> rows = ReadSamples(dir.path() / "run" / "samples.csv");
+  const SampleRow& reference = FirstTrusted(rows);
+  ASSERT_GE(e.times_s.size(), 2u);
+  EXPECT_EQ(e.times_s[0], 0.0);
+  EXPECT_GT(e.times_s[1], 0.0);
+  bool starting_pose_found = false;
+  for (const SampleRow& row : rows) {
+    const double listmode_s = offset_s + row.time_s;
+    if (!row.trusted || listmode_s >= e.times_s[1] - 1e-9) continue;
+    const PoseMm motion = ExpectedMotion(row, reference);
+    if (listmode_s <= 0 && (motion.t - e.motions[0].t).norm() < 1e-5) starting_pose_found = true;
+    if (listmode_s > 0) {
+      EXPECT_FALSE(MovedBeyond(e.motions[0], motion, 0.5, 0.25)) << row.time_s;
+    }
+  }
+  EXPECT_TRUE(starting_pose_found) << "trigger 0 holds a trusted pose from before list-mode 0";
+  EXPECT_GT(e.motions[0].t.norm(), 0.5) << "the head moved before the list-mode started";
+}
+
 TEST(ExportCastor, ANonPositiveThresholdIsBadInputAndWritesNothing) {
   TempDir dir;
   WriteTestRun(dir.path() / "run");

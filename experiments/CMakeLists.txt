@@ -12,6 +12,7 @@ add_library(pettwin_experiments
   src/ideal_sweep.cc
   src/pose_sets.cc
   src/seeds.cc
+  src/shard.cc
   src/study.cc
   src/study_monte_carlo.cc
   src/sweep.cc

@@ -10,6 +10,8 @@
 #include <cmath>
 #include <condition_variable>
 #include <exception>
+#include <functional>
+#include <stdexcept>
 #include <mutex>
 #include <optional>
 #include <random>
@@ -155,40 +157,42 @@ void AddEncoderSources(const StudyConfig& c,
   }
 }
 
-// Runs every study on `threads` threads, each building its own twin (model and data) and
-// touching nothing shared but what the lock guards. A study whose homing or registration failed
-// has no figures; *stopped says whether a stop (or an unexpected error, rethrown) ended the run.
-std::vector<std::optional<StudyFigures>> RunStudies(const std::vector<StudyConfig>& jobs,
-                                                    const estimator::RigGeometry& drawing,
-                                                    const estimator::RigGeometry& rig,
-                                                    unsigned threads, const RunControl& control,
-                                                    bool* stopped_out) {
-  std::vector<std::optional<StudyFigures>> figures(jobs.size());
+// Runs the studies of `runs` at `todo` on `threads` threads, each building its own twin (model
+// and data) and touching nothing shared but what the lock guards. Each finished study goes to
+// `on_done` from the calling thread: its figures, or none where its homing or registration
+// failed; a study a stop cut short is not finished. Returns whether a stop (or an unexpected
+// error, rethrown) ended the run.
+bool RunStudies(const std::vector<MonteCarloRun>& runs, const std::vector<std::size_t>& todo,
+                const estimator::RigGeometry& drawing, const estimator::RigGeometry& rig,
+                unsigned threads, const RunControl& control,
+                const std::function<void(std::size_t, const RunFigures&)>& on_done) {
   std::atomic<std::size_t> next{0};
   std::atomic<bool> stopped{false};
   std::mutex mutex;
   std::condition_variable progressed;
-  int done = 0;
+  std::vector<std::pair<std::size_t, RunFigures>> finished;  // not yet handed to on_done
   unsigned active = threads;
   std::exception_ptr unexpected;
   RunControl study_control;
   study_control.stop_requested = [&] { return stopped.load(); };
   const auto worker = [&] {
-    for (std::size_t j = next++; j < jobs.size() && !stopped; j = next++) {
-      std::optional<StudyFigures> result;
+    for (std::size_t t = next++; t < todo.size() && !stopped; t = next++) {
+      const std::size_t j = todo[t];
+      RunFigures result;
       try {
-        const StudyResult study = RunTwinStudy(jobs[j], drawing, rig, study_control);
-        if (!study.interrupted) result = FiguresOf(study);
+        const StudyResult study = RunTwinStudy(runs[j].study, drawing, rig, study_control);
+        if (study.interrupted) continue;
+        result = FiguresOf(study);
       } catch (const std::runtime_error&) {
-        // Homing or registration failed for this draw: counted, not fatal.
+        // Homing or registration failed for this run: counted, not fatal.
       } catch (...) {
         const std::lock_guard lock(mutex);
         if (!unexpected) unexpected = std::current_exception();
         stopped = true;
+        continue;
       }
       const std::lock_guard lock(mutex);
-      figures[j] = std::move(result);
-      ++done;
+      finished.emplace_back(j, std::move(result));
       progressed.notify_one();
     }
     const std::lock_guard lock(mutex);
@@ -197,18 +201,23 @@ std::vector<std::optional<StudyFigures>> RunStudies(const std::vector<StudyConfi
   };
   std::vector<std::thread> pool;
   for (unsigned t = 0; t < threads; ++t) pool.emplace_back(worker);
-  {
-    std::unique_lock lock(mutex);
-    while (active > 0) {
-      progressed.wait_for(lock, std::chrono::milliseconds(200));
-      if (control.StopRequested()) stopped = true;
-      control.Progress(done, static_cast<double>(jobs.size()));
-    }
+  std::size_t done = 0;
+  std::unique_lock lock(mutex);
+  while (active > 0 || !finished.empty()) {
+    progressed.wait_for(lock, std::chrono::milliseconds(200));
+    if (control.StopRequested()) stopped = true;
+    std::vector<std::pair<std::size_t, RunFigures>> handed;
+    handed.swap(finished);
+    lock.unlock();
+    for (const auto& [j, figures] : handed) on_done(j, figures);
+    done += handed.size();
+    control.Progress(static_cast<double>(done), static_cast<double>(todo.size()));
+    lock.lock();
   }
+  lock.unlock();
   for (auto& t : pool) t.join();
   if (unexpected) std::rethrow_exception(unexpected);
-  *stopped_out = stopped;
-  return figures;
+  return stopped;
 }
 
 }  // namespace
@@ -242,35 +251,75 @@ std::vector<std::pair<ErrorSource, StudyConfig>> BudgetStudies(const StudyConfig
   return rows;
 }
 
-MonteCarloResult RunMonteCarlo(const StudyConfig& config, const estimator::RigGeometry& drawing,
-                               const estimator::RigGeometry& rig, const RunControl& control) {
-  const int draws = config.monte_carlo.draws;
-  std::vector<StudyConfig> jobs;
-  for (int k = 0; k < draws; ++k) jobs.push_back(MonteCarloDraw(config, k));
-  const std::vector<std::pair<ErrorSource, StudyConfig>> budget = BudgetStudies(config);
-  for (const auto& [source, study] : budget) jobs.push_back(study);
+std::vector<MonteCarloRun> MonteCarloRuns(const StudyConfig& config) {
+  std::vector<MonteCarloRun> runs;
+  for (int k = 0; k < config.monte_carlo.draws; ++k) {
+    runs.push_back({fmt::format("draw-{:04}", k), std::nullopt, MonteCarloDraw(config, k)});
+  }
+  for (auto& [source, study] : BudgetStudies(config)) {
+    runs.push_back({"budget-" + source.name, source, std::move(study)});
+  }
+  return runs;
+}
+
+MonteCarloRunsResult RunMonteCarloRuns(const StudyConfig& config,
+                                       const std::vector<MonteCarloRun>& runs,
+                                       const estimator::RigGeometry& drawing,
+                                       const estimator::RigGeometry& rig,
+                                       const RunControl& control, const MonteCarloHooks& hooks) {
+  std::string why;
+  if (!hooks.shard.Valid(&why)) throw std::invalid_argument("shard." + why);
+  MonteCarloRunsResult result;
+  result.outcomes.resize(runs.size());
+  std::vector<std::size_t> todo;
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    if (!hooks.shard.Owns(j)) continue;
+    if (hooks.completed) result.outcomes[j] = hooks.completed(runs[j]);
+    if (result.outcomes[j]) {
+      ++result.resumed;
+    } else {
+      todo.push_back(j);
+    }
+  }
+  if (todo.empty()) return result;
   unsigned threads = config.monte_carlo.threads > 0
                          ? static_cast<unsigned>(config.monte_carlo.threads)
                          : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min<unsigned>(threads, static_cast<unsigned>(jobs.size()));
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(todo.size()));
+  result.interrupted =
+      RunStudies(runs, todo, drawing, rig, threads, control,
+                 [&](std::size_t j, const RunFigures& figures) {
+                   result.outcomes[j] = figures;
+                   if (hooks.on_run) hooks.on_run(runs[j], figures);
+                 });
+  return result;
+}
 
+MonteCarloResult AssembleMonteCarlo(const std::vector<MonteCarloRun>& runs,
+                                    const MonteCarloRunsResult& done) {
   MonteCarloResult result;
-  const std::vector<std::optional<StudyFigures>> figures =
-      RunStudies(jobs, drawing, rig, threads, control, &result.interrupted);
-  result.draws = draws;
-  for (std::size_t k = 0; k < static_cast<std::size_t>(draws); ++k) {
-    if (figures[k]) {
-      result.per_draw.push_back(*figures[k]);
+  result.interrupted = done.interrupted;
+  for (std::size_t j = 0; j < runs.size(); ++j) {
+    const RunFigures figures = done.outcomes.at(j).value_or(std::nullopt);
+    if (runs[j].source) {
+      if (figures) result.budget.push_back({*runs[j].source, *figures});
+      continue;
+    }
+    ++result.draws;
+    if (figures) {
+      result.per_draw.push_back(*figures);
     } else {
       ++result.failed_draws;
     }
   }
   result.distribution = Distribution(result.per_draw);
-  for (std::size_t b = 0; b < budget.size(); ++b) {
-    const auto& f = figures[static_cast<std::size_t>(draws) + b];
-    if (f) result.budget.push_back({budget[b].first, *f});
-  }
   return result;
+}
+
+MonteCarloResult RunMonteCarlo(const StudyConfig& config, const estimator::RigGeometry& drawing,
+                               const estimator::RigGeometry& rig, const RunControl& control) {
+  const std::vector<MonteCarloRun> runs = MonteCarloRuns(config);
+  return AssembleMonteCarlo(runs, RunMonteCarloRuns(config, runs, drawing, rig, control, {}));
 }
 
 }  // namespace pettwin::experiments

@@ -3,11 +3,13 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
 
 #include "pettwin/experiments/seeds.h"
+#include "pettwin/experiments/shard.h"
 #include "pettwin/experiments/study_monte_carlo.h"
 #include "test_rig.h"
 
@@ -227,6 +229,88 @@ TEST(MonteCarlo, RunsTheDrawsAndTheBudgetOnThreads) {
     EXPECT_LE(d.p5, d.p50) << d.name;
     EXPECT_LE(d.p50, d.p95) << d.name;
   }
+}
+
+TEST(Shard, OwnsEveryRunInExactlyOneShard) {
+  for (int count = 1; count <= 4; ++count) {
+    for (std::size_t run = 0; run < 11; ++run) {
+      int owners = 0;
+      for (int index = 0; index < count; ++index) owners += Shard{index, count}.Owns(run) ? 1 : 0;
+      EXPECT_EQ(owners, 1) << run << " of " << count;
+    }
+  }
+  std::string why;
+  EXPECT_TRUE((Shard{2, 3}.Valid(&why))) << why;
+  EXPECT_FALSE((Shard{3, 3}.Valid(&why)));
+  EXPECT_EQ(why.rfind("index", 0), 0u);
+  EXPECT_FALSE((Shard{0, 0}.Valid(&why)));
+  EXPECT_EQ(why.rfind("count", 0), 0u);
+}
+
+TEST(MonteCarloRuns, ListsTheDrawsThenTheBudgetByName) {
+  StudyConfig config = QuickStudy({false, true, false});
+  config.monte_carlo.draws = 2;
+  const std::vector<MonteCarloRun> runs = MonteCarloRuns(config);
+  ASSERT_EQ(runs.size(), 2 + BudgetStudies(config).size());
+  EXPECT_EQ(runs[0].name, "draw-0000");
+  EXPECT_EQ(runs[1].name, "draw-0001");
+  EXPECT_FALSE(runs[1].source);
+  EXPECT_EQ(runs[1].study.bench.setup.seed, MonteCarloDraw(config, 1).bench.setup.seed);
+  EXPECT_EQ(runs[2].name, "budget-quantization");
+  ASSERT_TRUE(runs.back().source);
+  EXPECT_EQ(runs.back().source->name, "all");
+}
+
+// Two shards together are the whole run to the bit; a resumed shard runs only what it lacks.
+TEST(MonteCarlo, ShardsUnionIsTheWholeRunAndResumeRunsOnlyWhatIsMissing) {
+  StudyConfig config = QuickStudy({false, true, false});
+  config.accuracy = {5, 10, 5, 10};
+  config.monte_carlo.draws = 2;
+  config.monte_carlo.threads = 2;
+  const estimator::RigGeometry rig = testing::NominalRig();
+  const std::vector<MonteCarloRun> runs = MonteCarloRuns(config);
+  MonteCarloRunsResult joined;
+  joined.outcomes.resize(runs.size());
+  std::vector<MonteCarloRunsResult> shards;
+  for (int index = 0; index < 2; ++index) {
+    MonteCarloHooks hooks;
+    hooks.shard = {index, 2};
+    shards.push_back(RunMonteCarloRuns(config, runs, rig, rig, {}, hooks));
+    for (std::size_t j = 0; j < runs.size(); ++j) {
+      EXPECT_EQ(shards.back().outcomes[j].has_value(), hooks.shard.Owns(j)) << runs[j].name;
+      if (hooks.shard.Owns(j)) joined.outcomes[j] = shards.back().outcomes[j];
+    }
+  }
+  const MonteCarloResult whole = RunMonteCarlo(config, rig, rig);
+  const MonteCarloResult merged = AssembleMonteCarlo(runs, joined);
+  EXPECT_EQ(merged.per_draw, whole.per_draw);
+  ASSERT_EQ(merged.budget.size(), whole.budget.size());
+  for (std::size_t b = 0; b < whole.budget.size(); ++b) {
+    EXPECT_EQ(merged.budget[b].figures, whole.budget[b].figures) << whole.budget[b].source.name;
+  }
+  ASSERT_EQ(merged.distribution.size(), whole.distribution.size());
+  for (std::size_t f = 0; f < whole.distribution.size(); ++f) {
+    EXPECT_EQ(merged.distribution[f].mean, whole.distribution[f].mean);
+    EXPECT_EQ(merged.distribution[f].p95, whole.distribution[f].p95);
+  }
+
+  // Shard 1 again with all but its first run complete: that run alone is run, to the same bits.
+  const std::size_t missing = 1;
+  MonteCarloHooks hooks;
+  hooks.shard = {1, 2};
+  hooks.completed = [&](const MonteCarloRun& run) -> std::optional<RunFigures> {
+    if (run.name == runs[missing].name) return std::nullopt;
+    for (std::size_t j = 0; j < runs.size(); ++j) {
+      if (runs[j].name == run.name) return shards[1].outcomes[j];
+    }
+    return std::nullopt;
+  };
+  std::vector<std::string> ran;
+  hooks.on_run = [&](const MonteCarloRun& run, const RunFigures&) { ran.push_back(run.name); };
+  const MonteCarloRunsResult resumed = RunMonteCarloRuns(config, runs, rig, rig, {}, hooks);
+  EXPECT_EQ(ran, std::vector<std::string>{runs[missing].name});
+  EXPECT_EQ(resumed.resumed, static_cast<int>(runs.size() / 2) - 1);
+  EXPECT_EQ(resumed.outcomes, shards[1].outcomes);
 }
 
 }  // namespace

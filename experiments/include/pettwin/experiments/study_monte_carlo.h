@@ -1,11 +1,15 @@
 #pragma once
 
+#include <cstddef>
+#include <functional>
+#include <optional>
 #include <string>
 #include <utility>
 #include <vector>
 
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/run_control.h"
+#include "pettwin/experiments/shard.h"
 #include "pettwin/experiments/study.h"
 
 namespace pettwin::experiments {
@@ -51,9 +55,51 @@ StudyConfig MonteCarloDraw(const StudyConfig& config, int k);
 // and the encoder quantization on (the twin cannot home at other resolutions).
 std::vector<std::pair<ErrorSource, StudyConfig>> BudgetStudies(const StudyConfig& config);
 
-// Runs the draws and the budget on monte_carlo.threads threads, each study on its own TwinBench
-// built from `drawing`. Progress counts studies, reported from the calling thread; a stop ends
-// the running studies within a reading.
+// One run of the Monte Carlo: a draw or a row of the error budget, named for its output folder
+// (draw-0007, budget-channel_clearance).
+struct MonteCarloRun {
+  std::string name;
+  std::optional<ErrorSource> source;  // the budget's rows
+  StudyConfig study;
+};
+
+// Every run in the order the shards count them: the draws, then the budget.
+std::vector<MonteCarloRun> MonteCarloRuns(const StudyConfig& config);
+
+// A run's outcome: its figures, or none where its homing or registration failed.
+using RunFigures = std::optional<StudyFigures>;
+
+// The hooks of a sharded, resumable Monte Carlo.
+struct MonteCarloHooks {
+  Shard shard;
+  // A run finished before (resume): its outcome; none: the run is to be done.
+  std::function<std::optional<RunFigures>(const MonteCarloRun&)> completed;
+  // Each run as it finishes, from the calling thread, in the order the runs finish.
+  std::function<void(const MonteCarloRun&, const RunFigures&)> on_run;
+};
+
+struct MonteCarloRunsResult {
+  std::vector<std::optional<RunFigures>> outcomes;  // per run: none where not this shard's or
+                                                    // not reached before a stop
+  int resumed = 0;  // the runs `completed` gave
+  bool interrupted = false;
+};
+
+// Runs the shard's runs that are not complete yet on monte_carlo.threads threads, each study on
+// its own TwinBench built from `drawing`. Progress counts the shard's runs, reported from the
+// calling thread; a stop ends the running studies within a reading.
+MonteCarloRunsResult RunMonteCarloRuns(const StudyConfig& config,
+                                       const std::vector<MonteCarloRun>& runs,
+                                       const estimator::RigGeometry& drawing,
+                                       const estimator::RigGeometry& rig,
+                                       const RunControl& control, const MonteCarloHooks& hooks);
+
+// The distribution and the budget from every run's outcome, in MonteCarloRuns' order (a run not
+// reached counts as failed): what the single-process run and the merge of the shards report.
+MonteCarloResult AssembleMonteCarlo(const std::vector<MonteCarloRun>& runs,
+                                    const MonteCarloRunsResult& done);
+
+// All runs in one process, none resumed.
 MonteCarloResult RunMonteCarlo(const StudyConfig& config, const estimator::RigGeometry& drawing,
                                const estimator::RigGeometry& rig, const RunControl& control = {});
 

@@ -9,6 +9,7 @@ add_library(pettwin_app
   src/hil_loopback.cc
   src/gnuplot.cc
   src/import_command.cc
+  src/merge_command.cc
   src/model_commands.cc
   src/output_files.cc
   src/render_command.cc
@@ -20,6 +21,10 @@ add_library(pettwin_app
   src/solve_command.cc
   src/study_command.cc
   src/study_report.cc
+  src/study_runs.cc
+  src/submit_command.cc
+  src/sweep_command.cc
+  src/run_identity.cc
   src/twin_setup.cc
   src/walk_command.cc
 )

@@ -84,6 +84,25 @@ struct DesignArgs {
   DesignOptions options;
 };
 
+struct MergeArgs {
+  CLI::App* command = nullptr;
+  MergeOptions options;
+};
+
+struct SweepArgs {
+  CLI::App* command = nullptr;
+  SweepOptions options;
+  std::string scenario;
+  std::string out_dir;
+};
+
+struct SubmitArgs {
+  CLI::App* command = nullptr;
+  SubmitOptions options;
+  std::string scenario;
+  std::string out_dir;
+};
+
 struct CliArgs {
   SolveArgs solve;
   RunArgs run;
@@ -94,6 +113,9 @@ struct CliArgs {
   EmulateArgs emulate;
   CalibrateArgs calibrate;
   DesignArgs design;
+  MergeArgs merge;
+  SweepArgs sweep;
+  SubmitArgs submit;
 };
 
 // An empty string is an option not given: the scenario's value applies.
@@ -145,6 +167,9 @@ void AddRunCommand(CLI::App& cli, RunArgs& run) {
   command->add_flag("--strict", options.strict,
                     "Exit 1 when a solve did not converge (default: exit 0, said in "
                     "summary.json's unsolved)");
+  command->add_option("--shard", options.shard,
+                      "Run shard I of N (counted from 0) of a study's Monte Carlo; "
+                      "pettwin merge joins the shards (docs/cluster.md)");
   auto* video_opt =
       command->add_option("--video", run.video,
                           "Also write an H.264 MP4 of the twin (docs/rendering.md), e.g. out.mp4");
@@ -372,13 +397,69 @@ void AddDesignCommand(CLI::App& cli, DesignArgs& design) {
                       "Report folder (default: results/<spec name>/)");
 }
 
+void AddMergeCommand(CLI::App& cli, MergeArgs& merge) {
+  CLI::App* command = merge.command = cli.add_subcommand(
+      "merge",
+      "Join the shards of a study's Monte Carlo (pettwin run --shard I/N) into the summary, "
+      "tables and figures of the single-process run (docs/cluster.md)");
+  command->add_option("out", merge.options.out, "Folder of the merged result")->required();
+  command->add_option("shards", merge.options.shards, "The shards' folders, every one once")
+      ->required();
+}
+
+void AddSweepCommand(CLI::App& cli, SweepArgs& sweep) {
+  SweepOptions& options = sweep.options;
+  CLI::App* command = sweep.command = cli.add_subcommand(
+      "sweep",
+      "One run per point of a grid of scenario keys, each in its own folder, indexed by "
+      "runs.csv; a rerun skips the points complete (docs/cluster.md)");
+  command->add_option("scenario", sweep.scenario, "Scenario file (YAML)")->required();
+  command
+      ->add_option("--grid", options.grid,
+                   "key=v1,v2,... or key=from:to:step (repeatable: the product of the grids)")
+      ->required();
+  command->add_option("--out", sweep.out_dir, "Sweep folder (default: results/<scenario name>/)");
+  command->add_option("--set", options.run.set, "Override a scenario key: --set key=value");
+  command->add_option("--shard", options.shard, "Run shard I of N (from 0) of the points");
+  command->add_flag("--strict", options.run.strict,
+                    "Exit 1 when a solve of a point did not converge");
+}
+
+void AddSubmitCommand(CLI::App& cli, SubmitArgs& submit) {
+  SubmitOptions& options = submit.options;
+  CLI::App* command = submit.command = cli.add_subcommand(
+      "submit",
+      "Run a study's Monte Carlo as shards and merge them: on Slurm (--slurm: an sbatch array "
+      "and a merge job after it) or here (--local-jobs N) (docs/cluster.md)");
+  command->add_option("scenario", submit.scenario, "Scenario file (YAML)")->required();
+  command->add_option("--out", submit.out_dir,
+                      "Folder for shard-I/, logs/ and merged/ (default: results/<scenario name>/)");
+  command->add_option("--set", options.run.set, "Override a scenario key: --set key=value");
+  auto* slurm = command->add_flag("--slurm", options.slurm, "Submit to Slurm with sbatch");
+  auto* local = command->add_option("--local-jobs", options.local_jobs,
+                                    "Run the shards here, this many at a time")
+                    ->check(CLI::PositiveNumber);
+  slurm->excludes(local);
+  command->add_option("--shards", options.shards, "Number of shards (8)")
+      ->check(CLI::PositiveNumber);
+  command->add_option("--partition", options.partition, "Slurm partition (default: the cluster's)")
+      ->needs(slurm);
+  command->add_option("--time", options.time, "Slurm time limit per task (01:00:00)")
+      ->needs(slurm);
+  command->add_option("--cpus", options.cpus, "Slurm CPUs per task: the shard's threads (1)")
+      ->check(CLI::PositiveNumber)
+      ->needs(slurm);
+  command->add_flag("--dry-run", options.dry_run, "Print the sbatch scripts, submit nothing")
+      ->needs(slurm);
+}
+
 // The help of the deepest parsed command: subcommand help ends parsing with a zero exit code.
 std::string HelpOfParsedCommand(const CLI::App& cli, const CliArgs& args) {
   const CLI::App* shown = &cli;
   for (const CLI::App* command :
        {args.solve.command, args.run.command, args.validate.command, args.model.command,
         args.import.command, args.render.command, args.emulate.command, args.calibrate.command,
-        args.design.command}) {
+        args.design.command, args.merge.command, args.sweep.command, args.submit.command}) {
     if (command->parsed()) shown = command;
   }
   return shown->help();
@@ -451,6 +532,17 @@ int DispatchCommand(CliArgs& args, std::ostream& out, std::ostream& err) {
     return CalibrateCommand(calibrate.options, out, err);
   }
   if (args.design.command->parsed()) return DesignCommand(args.design.options, out, err);
+  if (args.merge.command->parsed()) return MergeCommand(args.merge.options, out, err);
+  if (SweepArgs& sweep = args.sweep; sweep.command->parsed()) {
+    sweep.options.run.scenario = sweep.scenario;
+    if (!sweep.out_dir.empty()) sweep.options.run.out = sweep.out_dir;
+    return SweepCommand(sweep.options, out, err);
+  }
+  if (SubmitArgs& submit = args.submit; submit.command->parsed()) {
+    submit.options.run.scenario = submit.scenario;
+    if (!submit.out_dir.empty()) submit.options.run.out = submit.out_dir;
+    return SubmitCommand(submit.options, out, err);
+  }
   if (args.emulate.command->parsed()) return DispatchEmulate(args.emulate, out, err);
   return DispatchRun(args.run, out, err);
 }
@@ -474,6 +566,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   AddEmulateCommand(cli, parsed.emulate);
   AddCalibrateCommand(cli, parsed.calibrate);
   AddDesignCommand(cli, parsed.design);
+  AddMergeCommand(cli, parsed.merge);
+  AddSweepCommand(cli, parsed.sweep);
+  AddSubmitCommand(cli, parsed.submit);
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {

@@ -42,6 +42,7 @@ struct RunOptions {
   std::string robot;    // run: --robot (empty: sim, or the log's in replay)
   bool record = false;  // run: log the raw stream to raw.csv
   bool strict = false;  // run: a solve that did not converge exits 1
+  std::string shard;    // run: --shard I/N (empty: the whole run; docs/cluster.md)
 };
 
 struct RenderOptions {
@@ -113,6 +114,32 @@ struct DesignOptions {
   std::filesystem::path report;  // the report folder; empty: results/<spec name>/
 };
 
+// `pettwin merge` (docs/cluster.md): the shards of a study's Monte Carlo into one result.
+struct MergeOptions {
+  std::filesystem::path out;                  // the merged result's folder
+  std::vector<std::filesystem::path> shards;  // the shards' folders (--shard I/N runs)
+};
+
+// `pettwin sweep` (docs/cluster.md): one run per point of a grid of scenario keys.
+struct SweepOptions {
+  RunOptions run;                 // the scenario, --set, --out (the sweep's folder), --strict
+  std::vector<std::string> grid;  // key=v1,v2,... or key=from:to:step
+  std::string shard;              // --shard I/N over the points (empty: all)
+};
+
+// `pettwin submit` (docs/cluster.md): a study's Monte Carlo as shards and their merge, into
+// out/shard-I, out/logs and out/merged.
+struct SubmitOptions {
+  RunOptions run;           // the scenario, --set, --out (the submission's folder)
+  bool slurm = false;       // an sbatch array and a merge job that depends on it
+  int local_jobs = 0;       // or this many shard processes at a time here, then the merge
+  int shards = 8;
+  std::string partition;    // Slurm: empty: the cluster's default
+  std::string time = "01:00:00";  // Slurm: each task's time limit
+  int cpus = 1;             // Slurm: CPUs per task, the shard's threads
+  bool dry_run = false;     // Slurm: print the scripts, write and submit nothing
+};
+
 // The scenario a run would use: the file or the built-in default, with --set and the video
 // flags applied.
 Scenario ResolveScenario(const RunOptions& options);
@@ -132,6 +159,9 @@ int CalibrateCommand(const CalibrateOptions& options, std::ostream& out, std::os
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& err);
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
 int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err);
+int MergeCommand(const MergeOptions& options, std::ostream& out, std::ostream& err);
+int SweepCommand(const SweepOptions& options, std::ostream& out, std::ostream& err);
+int SubmitCommand(const SubmitOptions& options, std::ostream& out, std::ostream& err);
 int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);
 int RenderCommand(const RenderOptions& options, std::ostream& out, std::ostream& err);
 // The names --hardware takes: DQLA, QLA1, dRA1, TEST.

@@ -17,6 +17,7 @@
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/study_command.h"
+#include "src/study_runs.h"
 #include "src/twin_setup.h"
 #include "src/walk_command.h"
 
@@ -309,6 +310,15 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
   if (options.video && !spec.sim()) {
     throw ScenarioError("--video: only the twin can be filmed (--backend sim)");
   }
+  std::optional<experiments::Shard> shard;
+  if (!options.shard.empty()) {
+    shard = ParseShard(options.shard);
+    if (!IsStudy(scenario.kind) || scenario.monte_carlo_draws == 0) {
+      throw ScenarioError("--shard: kind " + ToString(scenario.kind) +
+                          " has no independent runs to shard here; shard a study's Monte Carlo "
+                          "(monte_carlo_draws > 0) or a sweep (pettwin sweep --shard)");
+    }
+  }
   const std::filesystem::path dir =
       options.out ? *options.out : std::filesystem::path("results") / scenario.name;
   // The video's file opens (as a temporary beside it) before the results folder: a bad path
@@ -347,7 +357,9 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     if (options.record) backends->Record(dir / "raw.csv");
     return RunWalkScenario(scenario, rig, *motion, *backends, spec, dir, video, out, err);
   }
-  if (IsStudy(scenario.kind)) return RunStudyScenario(scenario, rig, dir, options.strict, out, err);
+  if (IsStudy(scenario.kind)) {
+    return RunStudyScenario(scenario, rig, {dir, options.strict, shard}, out, err);
+  }
   if (scenario.kind == ScenarioKind::kCalibration) {
     try {
       return RunCalibrationScenario(scenario, rig, dir, out, err);

@@ -7,8 +7,10 @@
 #include "pettwin/common/units.h"
 #include "pettwin/experiments/study_monte_carlo.h"
 #include "src/output_files.h"
+#include "src/run_identity.h"
 #include "src/run_logs.h"
 #include "src/study_report.h"
+#include "src/study_runs.h"
 #include "src/twin_setup.h"
 
 namespace pettwin::app {
@@ -54,19 +56,89 @@ class StepsLog {
   CsvLog log_;
 };
 
-// The Monte Carlo and the error budget after a completed study, when the scenario asks for them.
-std::optional<experiments::MonteCarloResult> RunScenarioMonteCarlo(
+// The shard's Monte Carlo runs after a completed study (all of them unsharded), each written to
+// runs/<name>/summary.json as it finishes; runs complete from an earlier try are not run again.
+experiments::MonteCarloRunsResult RunScenarioMonteCarlo(
     const Scenario& scenario, const experiments::StudyConfig& config,
-    const estimator::RigGeometry& drawing, const estimator::RigGeometry& rig, Progress* progress,
+    const std::vector<experiments::MonteCarloRun>& runs, const estimator::RigGeometry& drawing,
+    const estimator::RigGeometry& rig, const StudyRunOptions& options, Progress* progress,
     std::ostream& err) {
-  fmt::print(err, "pettwin run: Monte Carlo: {} draws and the error budget\n",
-             scenario.monte_carlo_draws);
+  const RunIdentity identity = IdentityOf(ToYaml(scenario));
+  experiments::MonteCarloHooks hooks;
+  hooks.shard = options.shard.value_or(experiments::Shard{});
+  hooks.completed = [&](const experiments::MonteCarloRun& run) {
+    return ReadCompletedRun(options.dir, run, identity);
+  };
+  hooks.on_run = [&](const experiments::MonteCarloRun& run, const experiments::RunFigures& f) {
+    WriteRunSummary(options.dir, run, f, identity);
+  };
+  fmt::print(err, "pettwin run: Monte Carlo: {} draws and the error budget{}\n",
+             scenario.monte_carlo_draws,
+             options.shard ? fmt::format(", shard {}/{} of {} runs", hooks.shard.index,
+                                         hooks.shard.count, runs.size())
+                           : "");
   experiments::RunControl control;
   control.on_progress = [&](double done, double total) {
     progress->Update(done, total, "studies");
   };
   control.stop_requested = [] { return InterruptGuard::requested(); };
-  return experiments::RunMonteCarlo(config, drawing, rig, control);
+  experiments::MonteCarloRunsResult done =
+      experiments::RunMonteCarloRuns(config, runs, drawing, rig, control, hooks);
+  if (done.resumed > 0) {
+    fmt::print(err, "pettwin run: resumed: {} run(s) complete from an earlier try\n",
+               done.resumed);
+  }
+  return done;
+}
+
+nlohmann::ordered_json ShardJson(const experiments::Shard& shard,
+                                 const experiments::MonteCarloRunsResult& done) {
+  int owned = 0;
+  int finished = 0;
+  int failed = 0;
+  for (std::size_t j = 0; j < done.outcomes.size(); ++j) {
+    if (!shard.Owns(j)) continue;
+    ++owned;
+    if (!done.outcomes[j]) continue;
+    ++finished;
+    if (!*done.outcomes[j]) ++failed;
+  }
+  return {{"index", shard.index}, {"count", shard.count}, {"runs", owned},
+          {"finished", finished}, {"failed", failed},     {"resumed", done.resumed}};
+}
+
+// A shard other than the first: its Monte Carlo runs only (the first shard runs the study).
+int RunLaterShard(const Scenario& scenario, const estimator::RigGeometry& rig,
+                  const StudyRunOptions& options, std::ostream& err) {
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  const experiments::StudyConfig config = StudyConfigFor(scenario);
+  const std::vector<experiments::MonteCarloRun> runs = experiments::MonteCarloRuns(config);
+  experiments::MonteCarloRunsResult done;
+  try {
+    done = RunScenarioMonteCarlo(scenario, config, runs, TwinDrawing(scenario, rig), rig, options,
+                                 &progress, err);
+  } catch (const std::exception& e) {
+    return ReportFailure(scenario, options.dir, std::string("Monte Carlo: ") + e.what(), err);
+  }
+  nlohmann::ordered_json summary = {{"scenario", scenario.name},
+                                    {"kind", ToString(scenario.kind)},
+                                    {"seed", scenario.seed},
+                                    {"status", done.interrupted ? "interrupted" : "complete"},
+                                    {"wall_time_s", progress.elapsed_s()},
+                                    {"shard", ShardJson(*options.shard, done)}};
+  AddIdentityJson(IdentityOf(ToYaml(scenario)), &summary);
+  WriteFileAtomically(options.dir / "summary.json", summary.dump(2) + "\n");
+  if (done.interrupted) {
+    fmt::print(err,
+               "pettwin run: interrupted by signal {}; {} holds the runs finished up to there: "
+               "rerun the shard to resume\n",
+               InterruptGuard::signal_number(), options.dir.string());
+    return kExitInterrupted;
+  }
+  fmt::print(err, "pettwin run: shard {}/{} in {:.3f} s; results in {}\n", options.shard->index,
+             options.shard->count, progress.elapsed_s(), options.dir.string());
+  return kExitOk;
 }
 
 }  // namespace
@@ -98,8 +170,11 @@ int StudyReadingCount(const Scenario& scenario) {
 }
 
 int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                     const std::filesystem::path& dir, bool strict, std::ostream& out,
-                     std::ostream& err) {
+                     const StudyRunOptions& options, std::ostream& out, std::ostream& err) {
+  if (options.shard && options.shard->index > 0) {
+    return RunLaterShard(scenario, rig, options, err);
+  }
+  const std::filesystem::path& dir = options.dir;
   StepsLog steps(dir / "study_steps.csv");
   Progress progress(err);
   const InterruptGuard interrupts;
@@ -120,23 +195,32 @@ int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig
   } catch (const std::exception& e) {
     return ReportFailure(scenario, dir, e.what(), err);
   }
-  std::optional<experiments::MonteCarloResult> mc;
+  const std::vector<experiments::MonteCarloRun> runs = experiments::MonteCarloRuns(config);
+  std::optional<experiments::MonteCarloRunsResult> done;
   if (!result.interrupted && config.monte_carlo.draws > 0) {
     try {
-      mc = RunScenarioMonteCarlo(scenario, config, drawing, rig, &progress, err);
+      done = RunScenarioMonteCarlo(scenario, config, runs, drawing, rig, options, &progress, err);
     } catch (const std::exception& e) {
       return ReportFailure(scenario, dir, std::string("Monte Carlo: ") + e.what(), err);
     }
   }
+  // A shard leaves the Monte Carlo's tables to the merge.
+  std::optional<experiments::MonteCarloResult> mc;
+  if (done && !options.shard) mc = experiments::AssembleMonteCarlo(runs, *done);
   const std::vector<std::string> tables = WriteStudyTables(dir, result, mc);
   const std::optional<FigureOutcome> figures =
       WriteStudyFigures(dir, scenario, config, result, err);
-  WriteFileAtomically(
-      dir / "summary.json",
-      StudySummary(scenario, config, result, progress.elapsed_s(), tables, figures, mc).dump(2) +
-          "\n");
+  nlohmann::ordered_json summary =
+      StudySummary(scenario, config, result, progress.elapsed_s(), tables, figures, mc);
+  const bool interrupted = result.interrupted || (done && done->interrupted);
+  if (options.shard) {
+    if (interrupted) summary["status"] = "interrupted";
+    summary["shard"] = ShardJson(*options.shard, done.value_or(experiments::MonteCarloRunsResult{}));
+  }
+  AddIdentityJson(IdentityOf(ToYaml(scenario)), &summary);
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintStudyTables(out, scenario, result, mc);
-  if (result.interrupted || (mc && mc->interrupted)) {
+  if (interrupted) {
     fmt::print(err,
                "pettwin run: interrupted by signal {} after {} readings; {} holds complete "
                "logs up to there\n",
@@ -145,7 +229,7 @@ int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig
   }
   fmt::print(err, "pettwin run: {} readings, {} samples in {:.3f} s; results in {}\n",
              result.readings, result.samples, progress.elapsed_s(), dir.string());
-  return CompletedExit(result.fk, strict, err);
+  return CompletedExit(result.fk, options.strict, err);
 }
 
 }  // namespace pettwin::app

@@ -1,10 +1,12 @@
 #pragma once
 
 #include <filesystem>
+#include <optional>
 #include <ostream>
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "pettwin/experiments/shard.h"
 #include "pettwin/experiments/study.h"
 
 namespace pettwin::app {
@@ -24,9 +26,17 @@ int StudyReadingCount(const Scenario& scenario);
 // Runs a study kind (offset_calibration, accuracy_test, paper_study) into `dir`, which holds
 // scenario.resolved.yaml already: study_steps.csv, the tables as CSV and Markdown, the figures
 // (gnuplot), summary.json, the Monte Carlo and the error budget when monte_carlo_draws > 0, and
-// the summary table on `out` (docs/paper-study.md). Returns the exit code.
+// the summary table on `out` (docs/paper-study.md). Each Monte Carlo run's outcome goes to
+// runs/<name>/summary.json; a rerun into the same folder skips the runs complete there
+// (docs/cluster.md). Returns the exit code.
+struct StudyRunOptions {
+  std::filesystem::path dir;
+  bool strict = false;
+  // --shard I/N: the shard's Monte Carlo runs only (the first shard also runs the study), the
+  // Monte Carlo's tables left to `pettwin merge`.
+  std::optional<experiments::Shard> shard;
+};
 int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
-                     const std::filesystem::path& dir, bool strict, std::ostream& out,
-                     std::ostream& err);
+                     const StudyRunOptions& options, std::ostream& out, std::ostream& err);
 
 }  // namespace pettwin::app

@@ -99,30 +99,6 @@ void WriteAccuracyStepsTable(const std::filesystem::path& dir, const StudyResult
   steps.Write(dir, "accuracy_steps");
 }
 
-void WriteMonteCarloTables(const std::filesystem::path& dir, const MonteCarloResult& mc,
-                           std::vector<std::string>* written) {
-  Table dist({"figure", "mean", "std", "p5", "p50", "p95"});
-  for (const auto& d : mc.distribution) {
-    dist.Row({d.name, Num(d.mean), Num(d.std), Num(d.p5), Num(d.p50), Num(d.p95)});
-  }
-  dist.Write(dir, "monte_carlo");
-  written->push_back("monte_carlo");
-  if (mc.budget.empty()) return;
-  // One column per headline figure, one row per source.
-  std::vector<std::string> header = {"source"};
-  for (const auto& [name, value] : mc.budget.front().figures) header.push_back(name);
-  header.push_back("description");
-  Table budget(header);
-  for (const auto& row : mc.budget) {
-    std::vector<std::string> cells = {row.source.name};
-    for (const auto& [name, value] : row.figures) cells.push_back(Num(value));
-    cells.push_back(row.source.description);
-    budget.Row(cells);
-  }
-  budget.Write(dir, "error_budget");
-  written->push_back("error_budget");
-}
-
 // The gnuplot script of the two figures, over the CSV tables.
 std::string FigureScript(const StudyResult& r, const Scenario& s, std::size_t calibration_poses,
                          std::vector<std::string>* pngs) {
@@ -253,27 +229,6 @@ void AddFilesJson(const std::vector<std::string>& tables,
   if (!figures->reason.empty()) (*summary)["figures"]["reason"] = figures->reason;
 }
 
-void AddMonteCarloJson(const MonteCarloResult& mc, nlohmann::ordered_json* summary) {
-  nlohmann::ordered_json dist;
-  for (const auto& d : mc.distribution) {
-    dist[d.name] = {{"mean", d.mean}, {"std", d.std}, {"p5", d.p5}, {"p50", d.p50}, {"p95", d.p95}};
-  }
-  (*summary)["monte_carlo"] = {{"draws", mc.draws},
-                               {"completed", mc.per_draw.size()},
-                               {"failed_draws", mc.failed_draws},
-                               {"status", mc.interrupted ? "interrupted" : "complete"},
-                               {"figures", dist}};
-  nlohmann::ordered_json budget = nlohmann::ordered_json::array();
-  for (const auto& row : mc.budget) {
-    nlohmann::ordered_json figures_json;
-    for (const auto& [name, value] : row.figures) figures_json[name] = value;
-    budget.push_back({{"source", row.source.name},
-                      {"description", row.source.description},
-                      {"figures", figures_json}});
-  }
-  (*summary)["error_budget"] = budget;
-}
-
 void PrintStudy(std::ostream& out, const Scenario& s, const StudyResult& r) {
   fmt::print(out,
              "{} '{}': UR3 bench, scale error {:g}, TCP offset error {:g} mm, "
@@ -321,6 +276,53 @@ void PrintStudy(std::ostream& out, const Scenario& s, const StudyResult& r) {
   PrintSolves(out, r.fk);
 }
 
+}  // namespace
+
+void WriteMonteCarloTables(const std::filesystem::path& dir, const MonteCarloResult& mc,
+                           std::vector<std::string>* written) {
+  Table dist({"figure", "mean", "std", "p5", "p50", "p95"});
+  for (const auto& d : mc.distribution) {
+    dist.Row({d.name, Num(d.mean), Num(d.std), Num(d.p5), Num(d.p50), Num(d.p95)});
+  }
+  dist.Write(dir, "monte_carlo");
+  written->push_back("monte_carlo");
+  if (mc.budget.empty()) return;
+  // One column per headline figure, one row per source.
+  std::vector<std::string> header = {"source"};
+  for (const auto& [name, value] : mc.budget.front().figures) header.push_back(name);
+  header.push_back("description");
+  Table budget(header);
+  for (const auto& row : mc.budget) {
+    std::vector<std::string> cells = {row.source.name};
+    for (const auto& [name, value] : row.figures) cells.push_back(Num(value));
+    cells.push_back(row.source.description);
+    budget.Row(cells);
+  }
+  budget.Write(dir, "error_budget");
+  written->push_back("error_budget");
+}
+
+void AddMonteCarloJson(const MonteCarloResult& mc, nlohmann::ordered_json* summary) {
+  nlohmann::ordered_json dist;
+  for (const auto& d : mc.distribution) {
+    dist[d.name] = {{"mean", d.mean}, {"std", d.std}, {"p5", d.p5}, {"p50", d.p50}, {"p95", d.p95}};
+  }
+  (*summary)["monte_carlo"] = {{"draws", mc.draws},
+                               {"completed", mc.per_draw.size()},
+                               {"failed_draws", mc.failed_draws},
+                               {"status", mc.interrupted ? "interrupted" : "complete"},
+                               {"figures", dist}};
+  nlohmann::ordered_json budget = nlohmann::ordered_json::array();
+  for (const auto& row : mc.budget) {
+    nlohmann::ordered_json figures_json;
+    for (const auto& [name, value] : row.figures) figures_json[name] = value;
+    budget.push_back({{"source", row.source.name},
+                      {"description", row.source.description},
+                      {"figures", figures_json}});
+  }
+  (*summary)["error_budget"] = budget;
+}
+
 void PrintMonteCarlo(std::ostream& out, const MonteCarloResult& mc) {
   fmt::print(out, "\nMonte Carlo: {} of {} draws\n{:<32} {:>9} {:>9} {:>9} {:>9} {:>9}\n",
              mc.per_draw.size(), mc.draws, "figure", "mean", "std", "p5", "p50", "p95");
@@ -338,8 +340,6 @@ void PrintMonteCarlo(std::ostream& out, const MonteCarloResult& mc) {
     fmt::print(out, "{}\n", line);
   }
 }
-
-}  // namespace
 
 std::vector<std::string> WriteStudyTables(const std::filesystem::path& dir, const StudyResult& r,
                                           const std::optional<MonteCarloResult>& mc) {

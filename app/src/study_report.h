@@ -22,6 +22,14 @@ std::vector<std::string> WriteStudyTables(const std::filesystem::path& dir,
                                           const experiments::StudyResult& r,
                                           const std::optional<experiments::MonteCarloResult>& mc);
 
+// The Monte Carlo's tables (monte_carlo, error_budget when it has rows), their stems appended to
+// `written`; its summary.json keys (monte_carlo, error_budget); its terminal table.
+void WriteMonteCarloTables(const std::filesystem::path& dir,
+                           const experiments::MonteCarloResult& mc,
+                           std::vector<std::string>* written);
+void AddMonteCarloJson(const experiments::MonteCarloResult& mc, nlohmann::ordered_json* summary);
+void PrintMonteCarlo(std::ostream& out, const experiments::MonteCarloResult& mc);
+
 // The offset sweep's and the accuracy steps' figures through gnuplot, over the tables; nothing
 // when neither ran. A figure that could not be drawn is a warning on `err`.
 std::optional<FigureOutcome> WriteStudyFigures(const std::filesystem::path& dir, const Scenario& s,

@@ -10,6 +10,7 @@ pettwin_add_test(app_tests scenario
     paper_study_test.cc
     render_command_test.cc
     run_command_test.cc
+    shard_merge_test.cc
     scenario_test.cc
     solve_command_test.cc
     walk_test.cc

@@ -11,6 +11,7 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
   gnuplot-nox
+  slurm-wlm munge
 )
 # libqhull-dev: MuJoCo's CMake package names /usr/include/libqhull_r as an include folder.
 # libosmesa6-dev, libav*-dev: the headless renderer (software OpenGL) and the H.264 MP4 and PNG
@@ -18,6 +19,7 @@ packages=(
 # libceres-dev: the kinematic calibration's least squares (pettwin::calibration, not the estimator).
 # clang, libclang-rt-14-dev: the libFuzzer run that .ci/run ends with (scripts/fuzz.sh).
 # gnuplot-nox: the paper study's figures (docs/paper-study.md); without it they are skipped.
+# slurm-wlm, munge: the single-host Slurm cluster of the slurm test (scripts/slurm-local.sh).
 
 missing=()
 for package in "${packages[@]}"; do

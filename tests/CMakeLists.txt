@@ -2,6 +2,7 @@
 #   unit      - single components
 #   scenario  - whole CLI runs end to end
 #   accuracy  - the paper study against its committed baseline (docs/paper-study.md)
+#   slurm     - a real single-host Slurm cluster (needs root and slurm-wlm; skips otherwise)
 function(pettwin_add_test name label)
   cmake_parse_arguments(ARG "" "" "SOURCES;LIBS" ${ARGN})
   add_executable(${name} ${ARG_SOURCES})
@@ -63,6 +64,14 @@ add_test(NAME DependencyRule.NoForbiddenInclude
   COMMAND ${CMAKE_COMMAND} -DROOT=${PROJECT_SOURCE_DIR}
           -P ${CMAKE_CURRENT_SOURCE_DIR}/check_dependency_rule.cmake)
 set_tests_properties(DependencyRule.NoForbiddenInclude PROPERTIES LABELS unit)
+
+# A real single-host Slurm cluster (scripts/slurm-local.sh): submit an 8-shard Monte Carlo, wait,
+# merge, compare with the single-process run (docs/cluster.md). Skipped without root or slurm-wlm.
+add_test(NAME Slurm.SubmitMergeMatchesSingleProcess
+         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/slurm/submit_test.sh $<TARGET_FILE:pettwin>
+                 ${PROJECT_SOURCE_DIR})
+set_tests_properties(Slurm.SubmitMergeMatchesSingleProcess PROPERTIES
+  LABELS slurm SKIP_RETURN_CODE 77 TIMEOUT 600 RUN_SERIAL TRUE)
 
 pettwin_add_test(experiments_tests unit
   SOURCES

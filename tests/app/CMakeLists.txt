@@ -11,6 +11,7 @@ pettwin_add_test(app_tests scenario
     render_command_test.cc
     run_command_test.cc
     shard_merge_test.cc
+    sweep_submit_test.cc
     scenario_test.cc
     solve_command_test.cc
     walk_test.cc

@@ -163,7 +163,7 @@ TEST_F(ShardMerge, RerunResumesAndLosesOnlyTheUnfinishedRun) {
 
 TEST(Shard, RejectsBadShardsAndKindsWithoutRuns) {
   TempDir dir;
-  for (const char* bad : {"3/3", "-1/3", "a/b", "1", "1/0", "0.5/2"}) {
+  for (const char* bad : {"3/3", "3/2", "a/b", "1", "1/0", "0.5/2"}) {
     const CliResult r = RunInto(dir.path(), {"--shard", bad});
     EXPECT_EQ(r.exit_code, kExitBadInput) << bad;
     EXPECT_NE(r.err.find(std::string("--shard ") + bad + ": expected I/N"), std::string::npos)

@@ -8,6 +8,7 @@
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/estimator/rig_geometry.h"
+#include "src/cli_cluster.h"
 #include "src/commands.h"
 #include "src/export/export_command.h"
 
@@ -96,6 +97,9 @@ struct CliArgs {
   CalibrateArgs calibrate;
   DesignArgs design;
   ExportArgs exports;
+  MergeArgs merge;
+  SweepArgs sweep;
+  SubmitArgs submit;
 };
 
 // An empty string is an option not given: the scenario's value applies.
@@ -147,6 +151,9 @@ void AddRunCommand(CLI::App& cli, RunArgs& run) {
   command->add_flag("--strict", options.strict,
                     "Exit 1 when a solve did not converge (default: exit 0, said in "
                     "summary.json's unsolved)");
+  command->add_option("--shard", options.shard,
+                      "Run shard I of N (counted from 0) of a study's Monte Carlo; "
+                      "pettwin merge joins the shards (docs/cluster.md)");
   auto* video_opt =
       command->add_option("--video", run.video,
                           "Also write an H.264 MP4 of the twin (docs/rendering.md), e.g. out.mp4");
@@ -380,7 +387,8 @@ std::string HelpOfParsedCommand(const CLI::App& cli, const CliArgs& args) {
   for (const CLI::App* command :
        {args.solve.command, args.run.command, args.validate.command, args.model.command,
         args.import.command, args.render.command, args.emulate.command, args.calibrate.command,
-        args.design.command, args.exports.command}) {
+        args.design.command, args.exports.command, args.merge.command, args.sweep.command,
+        args.submit.command}) {
     if (command->parsed()) shown = command;
   }
   return shown->help();
@@ -454,6 +462,17 @@ int DispatchCommand(CliArgs& args, std::ostream& out, std::ostream& err) {
   }
   if (args.design.command->parsed()) return DesignCommand(args.design.options, out, err);
   if (args.exports.command->parsed()) return DispatchExport(args.exports, out, err);
+  if (args.merge.command->parsed()) return MergeCommand(args.merge.options, out, err);
+  if (SweepArgs& sweep = args.sweep; sweep.command->parsed()) {
+    sweep.options.run.scenario = sweep.scenario;
+    if (!sweep.out_dir.empty()) sweep.options.run.out = sweep.out_dir;
+    return SweepCommand(sweep.options, out, err);
+  }
+  if (SubmitArgs& submit = args.submit; submit.command->parsed()) {
+    submit.options.run.scenario = submit.scenario;
+    if (!submit.out_dir.empty()) submit.options.run.out = submit.out_dir;
+    return SubmitCommand(submit.options, out, err);
+  }
   if (args.emulate.command->parsed()) return DispatchEmulate(args.emulate, out, err);
   return DispatchRun(args.run, out, err);
 }
@@ -478,6 +497,9 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
   AddCalibrateCommand(cli, parsed.calibrate);
   AddDesignCommand(cli, parsed.design);
   AddExportCommand(cli, parsed.exports);
+  AddMergeCommand(cli, parsed.merge);
+  AddSweepCommand(cli, parsed.sweep);
+  AddSubmitCommand(cli, parsed.submit);
 
   std::vector<std::string> reversed(args.rbegin(), args.rend());
   try {

@@ -9,6 +9,7 @@
 #include <charconv>
 #include <cmath>
 #include <cstring>
+#include <utility>
 
 namespace pettwin::hw {
 namespace {
@@ -108,12 +109,14 @@ UrDecodeStatus DecodeUrRealtime(std::span<const std::uint8_t> message, UrState* 
   s.safety_mode = GetDouble(message, ur_offset::kSafetyMode);
   s.program_state = GetDouble(message, ur_offset::kProgramState);
   // Every vector is read (no short-circuit), then all are checked.
-  const bool vectors_finite =
-      GetVector(message, ur_offset::kQTarget, &s.q_target) &
-      GetVector(message, ur_offset::kQActual, &s.q_actual) &
-      GetVector(message, ur_offset::kQdActual, &s.qd_actual) &
-      GetVector(message, ur_offset::kToolVectorActual, &s.tool_vector_actual) &
-      GetVector(message, ur_offset::kTcpSpeedActual, &s.tcp_speed_actual);
+  bool vectors_finite = true;
+  for (const auto& [offset, vector] :
+       {std::pair{ur_offset::kQTarget, &s.q_target}, std::pair{ur_offset::kQActual, &s.q_actual},
+        std::pair{ur_offset::kQdActual, &s.qd_actual},
+        std::pair{ur_offset::kToolVectorActual, &s.tool_vector_actual},
+        std::pair{ur_offset::kTcpSpeedActual, &s.tcp_speed_actual}}) {
+    vectors_finite = GetVector(message, offset, vector) && vectors_finite;
+  }
   if (!vectors_finite || !std::isfinite(s.controller_time_s) || !std::isfinite(s.robot_mode) ||
       !std::isfinite(s.safety_mode) || !std::isfinite(s.program_state)) {
     return UrDecodeStatus::kNotFinite;

@@ -1,8 +1,20 @@
 # libFuzzer targets (clang only): scripts/fuzz.sh builds them with the fuzz preset and runs them.
-add_executable(fpga_decoders_fuzz fpga_decoders_fuzz.cc)
-target_compile_options(fpga_decoders_fuzz PRIVATE -fsanitize=fuzzer)
-target_link_options(fpga_decoders_fuzz PRIVATE -fsanitize=fuzzer)
-target_link_libraries(fpga_decoders_fuzz PRIVATE pettwin::hw pettwin::warnings)
+# NAME_fuzz is the target; NAME_seeds, where there is one, writes a seed corpus built by the
+# library (scripts/fuzz.sh adds the shipped files where the input is one).
+function(pettwin_add_fuzz name)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  add_executable(${name}_fuzz ${name}_fuzz.cc)
+  target_compile_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_options(${name}_fuzz PRIVATE -fsanitize=fuzzer)
+  target_link_libraries(${name}_fuzz PRIVATE ${ARG_LIBS} pettwin::warnings)
+  if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/${name}_seeds.cc)
+    add_executable(${name}_seeds ${name}_seeds.cc)
+    target_link_libraries(${name}_seeds PRIVATE ${ARG_LIBS} pettwin::warnings)
+  endif()
+endfunction()
 
-add_executable(fpga_decoders_seeds fpga_decoders_seeds.cc)
-target_link_libraries(fpga_decoders_seeds PRIVATE pettwin::hw pettwin::warnings)
+pettwin_add_fuzz(fpga_decoders LIBS pettwin::hw)
+pettwin_add_fuzz(ur_realtime LIBS pettwin::hw)
+pettwin_add_fuzz(rig_geometry LIBS pettwin::estimator)
+pettwin_add_fuzz(calibration_data LIBS pettwin::calibration)
+pettwin_add_fuzz(head_motion LIBS pettwin::sim_motion pettwin_test_support fmt::fmt)

@@ -122,8 +122,13 @@ void WalkLoop::Open() {
   paced_start_s_ = now_s_;
 }
 
-// Real hardware: one cycle per sample period of the steady clock, whatever the previous one took.
+// Real hardware: one cycle per sample period of the steady clock, whatever the previous one took;
+// a replay: the logged cycle times.
 void WalkLoop::Pace(double t) {
+  if (hardware_.logged_clock) {
+    if (const std::optional<double> logged = hardware_.logged_clock()) now_s_ = *logged;
+    return;
+  }
   if (!hardware_.paced) return;
   const auto clock_s = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count();

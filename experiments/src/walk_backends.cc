@@ -154,6 +154,7 @@ hw::EncoderBus* WalkBackends::BuildBus(const HardwareSpec& spec, const WalkConfi
     }
     case HardwareSpec::Bus::kReplay:
       replay_ = std::make_unique<hw::RawLogReplay>(std::move(replay_log));
+      hardware_.logged_clock = [this] { return replay_->NextReadTime(); };
       return &replay_->bus();
   }
   throw std::invalid_argument("hardware spec: unknown bus");

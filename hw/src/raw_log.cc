@@ -1,8 +1,10 @@
 #include "pettwin/hw/raw_log.h"
 
+#include <algorithm>
 #include <array>
 #include <charconv>
 #include <cstring>
+#include <iterator>
 #include <sstream>
 #include <string_view>
 
@@ -230,7 +232,12 @@ void RecordingRobot::Stop(double now_s) {
 std::vector<RawRecord> ReadRawLog(const std::filesystem::path& path) {
   std::ifstream in(path);
   if (!in) throw RawLogError(path.string() + ": cannot open the raw stream log");
+  // The records take their room once: an hour's log holds millions (docs/soak.md).
   std::vector<RawRecord> records;
+  records.reserve(static_cast<std::size_t>(
+      std::count(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>(), '\n')));
+  in.clear();
+  in.seekg(0);
   std::string line;
   int number = 0;
   while (std::getline(in, line)) {
@@ -297,19 +304,43 @@ std::vector<RawRecord> ReadRawLog(const std::filesystem::path& path) {
   return records;
 }
 
+namespace {
+
+// Which of the replay's streams a record belongs to.
+enum class Stream { kBus, kRobot, kEstimate };
+
+Stream StreamOf(RawRecordType type) {
+  switch (type) {
+    case RawRecordType::kBus:
+    case RawRecordType::kPreload:
+      return Stream::kBus;
+    case RawRecordType::kEstimate:
+      return Stream::kEstimate;
+    default:
+      return Stream::kRobot;
+  }
+}
+
+}  // namespace
+
 RawLogReplay::RawLogReplay(std::vector<RawRecord> records) {
-  for (auto& r : records) {
-    switch (r.type) {
-      case RawRecordType::kBus:
-      case RawRecordType::kPreload:
+  // Each stream takes its room once: an hour's log holds millions of records (docs/soak.md).
+  const auto count = [&](Stream stream) {
+    return static_cast<std::size_t>(std::count_if(
+        records.begin(), records.end(), [&](const auto& r) { return StreamOf(r.type) == stream; }));
+  };
+  bus_records_.reserve(count(Stream::kBus));
+  robot_records_.reserve(count(Stream::kRobot));
+  estimates_.reserve(count(Stream::kEstimate));
+  for (const auto& r : records) {
+    switch (StreamOf(r.type)) {
+      case Stream::kBus:
         bus_records_.push_back(r);
         break;
-      case RawRecordType::kRobotRead:
-      case RawRecordType::kRobotCommand:
-      case RawRecordType::kRobotStop:
+      case Stream::kRobot:
         robot_records_.push_back(r);
         break;
-      case RawRecordType::kEstimate:
+      case Stream::kEstimate:
         estimates_.push_back(r);
         break;
     }
@@ -358,6 +389,13 @@ const RawRecord* RawLogReplay::NextRobot(RawRecordType type, double now_s) {
   const RawRecord* r = Next(robot_records_, &next_robot_, type, &now_s, &why);
   if (r == nullptr) Diverge(why);
   return r;
+}
+
+std::optional<double> RawLogReplay::NextReadTime() const {
+  for (std::size_t i = next_bus_; i < bus_records_.size(); ++i) {
+    if (bus_records_[i].type == RawRecordType::kBus) return bus_records_[i].now_s;
+  }
+  return std::nullopt;
 }
 
 BusStatus RawLogReplay::Bus::Read(double now_s, EncoderFrame* frame) {

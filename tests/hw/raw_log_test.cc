@@ -141,6 +141,7 @@ TEST(RawLog, ReplayAnswersAsRecordedAndCountsDivergences) {
   EncoderFrame frame;
   Eigen::Isometry3d X;
   for (int k = 0; k < 3; ++k) {
+    EXPECT_EQ(replay.NextReadTime(), k * 1e-3);  // the loop's clock in a replay
     ASSERT_EQ(replay.bus().Read(k * 1e-3, &frame), BusStatus::kOk);
     EXPECT_EQ(frame.timestamp_s, k * 1e-3);
     EXPECT_EQ(frame.counts, Frame().counts);
@@ -149,6 +150,7 @@ TEST(RawLog, ReplayAnswersAsRecordedAndCountsDivergences) {
     EXPECT_EQ(replay.robot().Command(k * 1e-3, X * Eigen::Translation3d(0, 0, 1e-3 * k)),
               RobotStatus::kOk);
   }
+  EXPECT_FALSE(replay.NextReadTime());  // a preload is left, but no read
   EXPECT_EQ(replay.bus().Preload(2, 77), BusStatus::kOk);
   replay.robot().Stop(0.003);
   EXPECT_EQ(replay.divergences(), 0u);

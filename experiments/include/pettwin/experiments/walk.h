@@ -3,6 +3,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -138,6 +139,9 @@ struct WalkHardware {
   // Real hardware: the loop's clock is the steady clock and cycles are paced at the sample
   // rate. Otherwise time is simulated and a cycle takes as long as it takes.
   bool paced = false;
+  // Replay: each cycle's time is the logged one (a paced run's steady clock); nothing once the
+  // log has no more reads.
+  std::function<std::optional<double>()> logged_clock;
   // After each cycle's command (lockstep emulators serve it here).
   std::function<void(double now_s)> after_cycle;
 };

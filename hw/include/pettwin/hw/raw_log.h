@@ -4,6 +4,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <fstream>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -113,6 +114,9 @@ class RawLogReplay {
   // Records neither backend has consumed yet.
   std::size_t bus_records_left() const { return bus_records_.size() - next_bus_; }
   std::size_t robot_records_left() const { return robot_records_.size() - next_robot_; }
+  // The time of the next logged bus read, if any: a replay's loop runs on the logged clock,
+  // which on hardware is the steady clock.
+  std::optional<double> NextReadTime() const;
 
  private:
   class Bus final : public EncoderBus {

@@ -56,6 +56,7 @@ pettwin_add_test(accuracy_tests accuracy
 target_compile_definitions(accuracy_tests PRIVATE
   PETTWIN_ACCURACY_BASELINE="${CMAKE_CURRENT_SOURCE_DIR}/data/accuracy_baseline.json")
 add_subdirectory(benchmarks)
+add_subdirectory(soak)
 
 # The layers of ARCHITECTURE.md at source level: no MuJoCo, OSMesa, FFmpeg or sim/ header in
 # estimator/ or control/, and none of the first three in sim/motion or sim/emulators.

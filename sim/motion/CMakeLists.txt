@@ -1,8 +1,12 @@
 # Head motion: the readers (CSV, TRC, BVH, C3D), processing and the gait generator. Eigen and the
 # estimator's pose types only, never MuJoCo.
 add_library(pettwin_sim_motion
+  src/c3d.cc
+  src/c3d_import.cc
+  src/c3d_parameters.cc
   src/gait_generator.cc
   src/head_motion.cc
+  src/head_markers.cc
   src/head_motion_import.cc
   src/head_motion_processing.cc
   src/head_motion_text.cc

@@ -2,6 +2,9 @@
 # with), so the motion tests build and run without MuJoCo.
 pettwin_add_test(sim_motion_tests unit
   SOURCES
+    motion/c3d_errors_test.cc
+    motion/c3d_import_test.cc
+    motion/c3d_test.cc
     motion/gait_generator_test.cc
     motion/head_motion_import_test.cc
     motion/head_motion_processing_test.cc

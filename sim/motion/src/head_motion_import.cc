@@ -1,77 +1,19 @@
 #include "pettwin/sim/head_motion_import.h"
 
 #include <fmt/format.h>
-#include <fmt/ranges.h>
 
 #include <algorithm>
 #include <array>
 #include <cmath>
 #include <string_view>
 
+#include "src/head_markers.h"
 #include "src/head_motion_text.h"
 
 #include "pettwin/common/units.h"
 
 namespace pettwin::sim {
 namespace {
-
-// Markers closer than this (in metres) cannot define a direction.
-constexpr double kDegenerate = 1e-9;
-
-// The head in lab axes at one kept frame.
-struct LabFrame {
-  double t_s = 0;
-  Eigen::Vector3d p_m;
-  Eigen::Matrix3d R;  // columns: head forward, left, up
-};
-
-Eigen::Vector3d Horizontal(const Eigen::Vector3d& v, const Eigen::Vector3d& up) {
-  return v - v.dot(up) * up;
-}
-
-// Expresses the frames in the walking frame, rebases time to the first frame and keeps the
-// quaternions in one hemisphere so that neighbours interpolate the short way.
-HeadTrajectory ToWalkingFrame(const std::vector<LabFrame>& frames, const Eigen::Vector3d& lab_up,
-                              const std::optional<Eigen::Vector3d>& lab_forward,
-                              const std::string& file) {
-  if (!(lab_up.allFinite() && lab_up.norm() > 0)) {
-    throw HeadMotionError(file, 0, 0, "the lab up axis must be a non-zero vector");
-  }
-  const Eigen::Vector3d up = lab_up.normalized();
-  const Eigen::Vector3d forward_raw = lab_forward
-                                          ? Horizontal(*lab_forward, up)
-                                          : Horizontal(frames.back().p_m - frames.front().p_m, up);
-  if (!(forward_raw.allFinite() && forward_raw.norm() > kDegenerate)) {
-    throw HeadMotionError(file, 0, 0,
-                          lab_forward ? "the forward direction is vertical or zero"
-                                      : "the head has no net horizontal displacement to take "
-                                        "the walking direction from; give the forward axis");
-  }
-  const Eigen::Vector3d forward = forward_raw.normalized();
-  Eigen::Matrix3d W;  // the walking frame's axes in lab axes
-  W << forward, up.cross(forward), up;
-  const Eigen::Matrix3d R_walk_lab = W.transpose();
-
-  std::vector<HeadSample> samples;
-  samples.reserve(frames.size());
-  for (const LabFrame& f : frames) {
-    HeadSample s;
-    s.t_s = f.t_s - frames.front().t_s;
-    s.p_m = R_walk_lab * f.p_m;
-    s.q = Eigen::Quaterniond(R_walk_lab * f.R);
-    if (!samples.empty() && s.q.dot(samples.back().q) < 0) s.q.coeffs() = -s.q.coeffs();
-    samples.push_back(s);
-  }
-  return HeadTrajectory(std::move(samples));
-}
-
-void CheckFrameCount(std::size_t frames, int skip, const std::string& file, int line) {
-  if (skip < 0) throw HeadMotionError(file, 0, 0, "skip_frames must not be negative");
-  if (frames < static_cast<std::size_t>(skip) + 2) {
-    throw HeadMotionError(
-        file, line, 1, fmt::format("{} frames, {} skipped: need at least 2 to keep", frames, skip));
-  }
-}
 
 // ----------------------------------------------------------------------------------------------
 // TRC
@@ -161,73 +103,6 @@ TrcHeader ParseTrcHeader(const std::vector<std::string>& lines, const std::strin
                                       markers_column, header.num_markers, header.markers.size()));
   }
   return header;
-}
-
-// Indices of the head markers in the file, in the roles of the option's names.
-std::vector<int> FindHeadMarkers(const TrcHeader& header, const std::vector<std::string>& wanted,
-                                 const std::string& file) {
-  const auto lookup = [&](const std::vector<std::string>& names, std::vector<int>* indices) {
-    std::vector<std::string> missing;
-    for (const std::string& name : names) {
-      const auto it = std::find(header.markers.begin(), header.markers.end(), name);
-      if (it == header.markers.end()) {
-        missing.push_back(name);
-      } else {
-        indices->push_back(static_cast<int>(it - header.markers.begin()));
-      }
-    }
-    return missing;
-  };
-  std::vector<int> indices;
-  if (!wanted.empty()) {
-    if (wanted.size() != 3 && wanted.size() != 4) {
-      throw HeadMotionError(
-          file, 0, 0,
-          fmt::format("give 3 head markers (OpenSim roles) or 4 (Plug-in Gait), got {}",
-                      wanted.size()));
-    }
-    const std::vector<std::string> missing = lookup(wanted, &indices);
-    if (!missing.empty()) {
-      throw HeadMotionError(file, 4, 1,
-                            fmt::format("missing head markers {}", fmt::join(missing, ", ")));
-    }
-    return indices;
-  }
-  const std::vector<std::string> missing_opensim = lookup(kOpenSimHeadMarkers, &indices);
-  if (missing_opensim.empty()) return indices;
-  indices.clear();
-  const std::vector<std::string> missing_pig = lookup(kPlugInGaitHeadMarkers, &indices);
-  if (missing_pig.empty()) return indices;
-  throw HeadMotionError(
-      file, 4, 1,
-      fmt::format("missing head markers: {} (OpenSim) or {} (Plug-in Gait); name others with "
-                  "the markers option",
-                  fmt::join(missing_opensim, ", "), fmt::join(missing_pig, ", ")));
-}
-
-Eigen::Matrix3d HeadFrameFromMarkers(const std::vector<Eigen::Vector3d>& m, const std::string& file,
-                                     int line) {
-  Eigen::Vector3d left;
-  Eigen::Vector3d forward;
-  if (m.size() == 3) {  // right temple, left temple, top of the head
-    left = m[1] - m[0];
-    forward = left.cross(m[2] - 0.5 * (m[0] + m[1]));
-  } else {  // left front, right front, left back, right back
-    left = 0.5 * (m[0] + m[2]) - 0.5 * (m[1] + m[3]);
-    forward = 0.5 * (m[0] + m[1]) - 0.5 * (m[2] + m[3]);
-  }
-  if (left.norm() < kDegenerate) {
-    throw HeadMotionError(file, line, 1, "the left and right head markers coincide");
-  }
-  left.normalize();
-  forward -= forward.dot(left) * left;
-  if (forward.norm() < kDegenerate) {
-    throw HeadMotionError(file, line, 1, "the head markers are collinear");
-  }
-  forward.normalize();
-  Eigen::Matrix3d R;
-  R << forward, left, forward.cross(left);
-  return R;
 }
 
 // ----------------------------------------------------------------------------------------------
@@ -431,14 +306,13 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
   const std::string file = path.string();
   const std::vector<std::string> lines = text::ReadLines(path);
   const TrcHeader header = ParseTrcHeader(lines, file);
-  const std::vector<int> head = FindHeadMarkers(header, options.markers, file);
-  const std::vector<std::string>& names =
-      options.markers.empty() ? (head.size() == 3 ? kOpenSimHeadMarkers : kPlugInGaitHeadMarkers)
-                              : options.markers;
+  std::vector<std::string> names;
+  const std::vector<int> head =
+      markers::FindHeadMarkers(header.markers, options.markers, file, 4, &names);
   const std::size_t fields_per_row = 2 + 3 * static_cast<std::size_t>(header.num_markers);
 
   // Line 5 names the coordinates; the data follow, after an optional blank line.
-  std::vector<LabFrame> frames;
+  std::vector<markers::LabFrame> frames;
   int blank_line = 0;  // a blank line after data started: only the end may follow
   for (std::size_t index = 5; index < lines.size(); ++index) {
     const int line = static_cast<int>(index) + 1;
@@ -455,14 +329,12 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
           fmt::format("expected {} fields (Frame#, Time and X, Y, Z of {} markers), got {}",
                       fields_per_row, header.num_markers, fields.size()));
     }
-    LabFrame frame;
-    frame.t_s = text::ParseFinite(text::Trim(fields[1]), file, line, 2, "a time in s");
-    if (!frames.empty() && !(frame.t_s > frames.back().t_s)) {
-      throw HeadMotionError(
-          file, line, 2,
-          fmt::format("time {} s does not follow {} s", frame.t_s, frames.back().t_s));
+    const double t_s = text::ParseFinite(text::Trim(fields[1]), file, line, 2, "a time in s");
+    if (!frames.empty() && !(t_s > frames.back().t_s)) {
+      throw HeadMotionError(file, line, 2,
+                            fmt::format("time {} s does not follow {} s", t_s, frames.back().t_s));
     }
-    std::vector<Eigen::Vector3d> markers;
+    std::vector<Eigen::Vector3d> head_m;
     for (std::size_t k = 0; k < head.size(); ++k) {
       Eigen::Vector3d p;
       for (int axis = 0; axis < 3; ++axis) {
@@ -471,19 +343,20 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
             text::ParseFinite(text::Trim(fields[column]), file, line, static_cast<int>(column) + 1,
                               fmt::format("{} {}", names[k], "XYZ"[axis]));
       }
-      markers.push_back(p * header.m_per_unit);
+      head_m.push_back(p * header.m_per_unit);
     }
-    frame.p_m = Eigen::Vector3d::Zero();
-    for (const Eigen::Vector3d& p : markers) frame.p_m += p / static_cast<double>(markers.size());
-    frame.R = HeadFrameFromMarkers(markers, file, line);
-    frames.push_back(frame);
+    std::string why;
+    const std::optional<markers::LabFrame> frame = markers::HeadFromMarkers(t_s, head_m, &why);
+    if (!frame) throw HeadMotionError(file, line, 1, why);
+    frames.push_back(*frame);
   }
   if (static_cast<int>(frames.size()) != header.num_frames) {
     throw HeadMotionError(
         file, 3, header.num_frames_column,
         fmt::format("NumFrames says {}, the file has {} frames", header.num_frames, frames.size()));
   }
-  CheckFrameCount(frames.size(), options.skip_frames, file, static_cast<int>(lines.size()));
+  markers::CheckFrameCount(frames.size(), options.skip_frames, file,
+                           static_cast<int>(lines.size()));
   frames.erase(frames.begin(), frames.begin() + options.skip_frames);
 
   // The Time column must agree with DataRate to within its 1 ms rounding.
@@ -499,7 +372,7 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
       frames[i].t_s = static_cast<double>(i) / header.data_rate_hz;
     }
   }
-  return ToWalkingFrame(frames, options.lab_up, options.lab_forward, file);
+  return markers::ToWalkingFrame(frames, options.lab_up, options.lab_forward, file);
 }
 
 HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options) {
@@ -536,7 +409,7 @@ HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& op
   }
   local_axes << forward, up.cross(forward), up;
 
-  std::vector<LabFrame> frames;
+  std::vector<markers::LabFrame> frames;
   std::vector<double> values(static_cast<std::size_t>(parser.channel_count()));
   int frame = 0;
   for (std::size_t index = parser.first_frame_line(); index < lines.size(); ++index) {
@@ -568,7 +441,7 @@ HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& op
     }
     Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
     for (const int j : chain) X = X * LocalTransform(joints[static_cast<std::size_t>(j)], values);
-    LabFrame f;
+    markers::LabFrame f;
     f.t_s = (frame - 1) * parser.frame_time_s();
     f.p_m = 0.5 * (X.translation() + X * *head_it->end_site) * options.m_per_unit;
     f.R = X.linear() * local_axes;
@@ -580,9 +453,9 @@ HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& op
         file, token.line, token.column,
         fmt::format("Frames says {}, the file has {} frames", parser.frame_count(), frame));
   }
-  CheckFrameCount(static_cast<std::size_t>(frame), options.skip_frames, file,
-                  parser.frames_token().line);
-  return ToWalkingFrame(frames, options.lab_up, options.lab_forward, file);
+  markers::CheckFrameCount(static_cast<std::size_t>(frame), options.skip_frames, file,
+                           parser.frames_token().line);
+  return markers::ToWalkingFrame(frames, options.lab_up, options.lab_forward, file);
 }
 
 }  // namespace pettwin::sim

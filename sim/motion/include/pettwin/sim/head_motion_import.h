@@ -57,4 +57,22 @@ struct BvhOptions {
 // the local axes of `options`.
 HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options = {});
 
+struct C3dOptions {
+  std::vector<std::string> markers;                   // as TrcOptions
+  Eigen::Vector3d lab_up = Eigen::Vector3d::UnitZ();  // C3D labs (Vicon, Qualisys) put Z up
+  std::optional<Eigen::Vector3d> lab_forward = Eigen::Vector3d::UnitX();  // as TrcOptions
+  int skip_frames = 0;                                                    // frames dropped first
+  // The longest run of frames with a head marker occluded that the trajectory bridges (n frames
+  // last n / POINT:RATE): those frames are left out and HeadTrajectory::At and Resample
+  // interpolate across them. A longer run is an error.
+  double max_gap_s = 0.1;
+
+  bool Valid(std::string* why) const;
+};
+
+// C3D file (c3d.h): the points named by `options` (the marker sets of ImportTrc), in POINT:UNITS,
+// time = frame index / POINT:RATE. A frame with a head marker occluded (negative residual) is
+// left out; occluded frames at the start and end are cut. Head point and frame as ImportTrc.
+HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& options = {});
+
 }  // namespace pettwin::sim

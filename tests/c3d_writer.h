@@ -5,6 +5,7 @@
 // encodes with its own code (DEC floats through frexp), independent of the reader's decoding.
 
 #include <Eigen/Core>
+#include <Eigen/Geometry>
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -272,6 +273,28 @@ inline std::vector<std::uint8_t> C3dBytes(const C3dSpec& spec) {
   for (std::size_t f = 0; f < frames; ++f) AppendFrame(spec, e, f, bytes);
   bytes.resize((bytes.size() + 511) / 512 * 512, 0);
   return bytes;
+}
+
+inline const std::vector<std::string> kPigHeadLabels = {"C7", "LFHD", "RFHD", "LBHD", "RBHD"};
+
+// kPigHeadLabels: a Plug-in Gait head (LFHD, RFHD, LBHD, RBHD) after a distractor, in lab mm with Y
+// up, walking along +X, bobbing and turning; `frames` at 100 Hz.
+inline std::vector<std::vector<Eigen::Vector3d>> PigHead(int frames) {
+  std::vector<std::vector<Eigen::Vector3d>> out;
+  for (int i = 0; i < frames; ++i) {
+    const double t = i / 100.0;
+    const Eigen::Vector3d centre(1100 * t, 1600 + 20 * std::sin(10 * t), 30 * std::cos(5 * t));
+    const Eigen::Matrix3d R =
+        Eigen::AngleAxisd(0.05 * std::sin(6 * t), Eigen::Vector3d::UnitY()).toRotationMatrix() *
+        Eigen::AngleAxisd(0.03 * std::cos(7 * t), Eigen::Vector3d::UnitX()).toRotationMatrix();
+    // Head axes in the lab: forward +X, left -Z, up +Y.
+    const auto at = [&](double forward, double left, double up) {
+      return Eigen::Vector3d(centre + R * Eigen::Vector3d(forward, up, -left));
+    };
+    out.push_back(
+        {at(0, 0, -600), at(90, 70, 10), at(90, -70, 10), at(-90, 65, 30), at(-90, -65, 30)});
+  }
+  return out;
 }
 
 inline void WriteBytes(const std::filesystem::path& path, const std::vector<std::uint8_t>& bytes) {

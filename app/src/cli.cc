@@ -182,29 +182,33 @@ void AddModelCommand(CLI::App& cli, ModelArgs& model) {
 // The options that pick the input of `import`, what it writes and how a TRC or BVH file is read.
 void AddImportSourceOptions(CLI::App& command, ImportArgs& import) {
   ImportOptions& options = import.options;
-  auto* file = command.add_option("file", import.file, "Recording: .csv, .trc or .bvh");
+  auto* file = command.add_option("file", import.file, "Recording: .csv, .trc, .bvh or .c3d");
   auto* synthetic = command.add_flag(
       "--synthetic", options.synthetic,
       "Generate a treadmill walk with the published defaults instead of reading a file");
   file->excludes(synthetic);
-  command.add_option("--format", options.format, "csv, trc or bvh (default: from the extension)")
-      ->check(CLI::IsMember({"csv", "trc", "bvh"}));
+  command
+      .add_option("--format", options.format, "csv, trc, bvh or c3d (default: from the extension)")
+      ->check(CLI::IsMember({"csv", "trc", "bvh", "c3d"}));
   command.add_option("--out", import.out, "Head-motion CSV to write (atomically)")->required();
   command.add_flag("--json", options.json,
                    "Print {duration_s, rate_hz, range_mm, range_deg} as JSON");
   command.add_option("--markers", options.markers,
-                     "TRC head markers: right temple, left temple, top (OpenSim roles) or "
+                     "TRC and C3D head markers: right temple, left temple, top (OpenSim roles) or "
                      "left front, right front, left back, right back (Plug-in Gait roles); "
                      "default R.Temple,L.Temple,Top.Head, else LFHD,RFHD,LBHD,RBHD");
   command.add_option("--head-joint", options.head_joint, "BVH head joint (default Head)");
   command.add_option("--units-scale", options.units_scale,
                      "BVH metres per file unit (default 0.056444, CMU)");
   command.add_option("--skip-frames", options.skip_frames,
-                     "Frames dropped at the start (default: BVH 1, the CMU T-pose; TRC 0)");
-  command.add_option("--up", options.up, "Lab vertical axis, +x ... -z (default +y)");
+                     "Frames dropped at the start (default: BVH 1, the CMU T-pose; TRC, C3D 0)");
+  command.add_option("--up", options.up, "Lab vertical axis, +x ... -z (default +y; C3D +z)");
   command.add_option("--forward", options.forward,
                      "Lab walking direction, +x ... -z, or auto: the head's net horizontal "
-                     "displacement (default: TRC +x, BVH auto)");
+                     "displacement (default: TRC and C3D +x, BVH auto)");
+  command.add_option("--max-gap-ms", options.max_gap_ms,
+                     "C3D: the longest run of frames with a head marker occluded that is "
+                     "interpolated across (default 100); a longer one is an error");
 }
 
 // The options that shape the imported motion, and the synthetic walk's parameters.
@@ -232,7 +236,7 @@ void AddImportProcessingOptions(CLI::App& command, ImportOptions& options) {
 void AddImportCommand(CLI::App& cli, ImportArgs& import) {
   import.command = cli.add_subcommand(
       "import",
-      "Convert head motion (a TRC or BVH recording, a head-motion CSV, or --synthetic: a "
+      "Convert head motion (a TRC, BVH or C3D recording, a head-motion CSV, or --synthetic: a "
       "generated treadmill walk) to the head-motion CSV the twin replays; docs/head-motion.md");
   AddImportSourceOptions(*import.command, import);
   AddImportProcessingOptions(*import.command, import.options);

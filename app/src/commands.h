@@ -70,19 +70,20 @@ struct EmulateOptions {
 // the defaults; an option that does not apply to the source is an error.
 struct ImportOptions {
   std::filesystem::path file;         // the recording; empty with `synthetic`
-  std::string format;                 // csv, trc or bvh; empty: from the file's extension
+  std::string format;                 // csv, trc, bvh or c3d; empty: from the file's extension
   bool synthetic = false;             // generate a treadmill walk instead (sim/gait_generator.h)
   std::optional<std::uint64_t> seed;  // synthetic: default 1
   std::optional<double> duration_s;   // synthetic: default 60
   std::filesystem::path out;          // the CSV to write
   bool json = false;                  // print the summary as JSON
 
-  std::string markers;                    // TRC: "A,B,C" or "A,B,C,D"; empty: OpenSim or PiG
+  std::string markers;                    // TRC, C3D: "A,B,C" or "A,B,C,D"; empty: OpenSim or PiG
   std::optional<std::string> head_joint;  // BVH: default Head
   std::optional<double> units_scale;      // BVH: metres per unit, default 0.056444
-  std::optional<int> skip_frames;         // TRC (default 0) and BVH (default 1)
-  std::string up;                         // TRC, BVH: lab vertical axis, "+x" ... "-z"; default +y
-  std::string forward;  // TRC, BVH: lab axis or "auto"; default +x for TRC, auto for BVH
+  std::optional<int> skip_frames;         // TRC, C3D (default 0) and BVH (default 1)
+  std::string up;       // TRC, BVH, C3D: lab vertical axis, "+x" ... "-z"; default +y (C3D +z)
+  std::string forward;  // TRC, BVH, C3D: lab axis or "auto"; default +x, for BVH auto
+  std::optional<double> max_gap_ms;  // C3D: longest occlusion bridged, default 100
 
   std::optional<double> rate_hz;    // resample; none: the source's samples (synthetic: 1000)
   std::string filter = "none";      // none or butterworth

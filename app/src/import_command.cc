@@ -32,7 +32,7 @@ std::string Lower(std::string text) {
   return text;
 }
 
-// csv, trc, bvh or synthetic.
+// csv, trc, bvh, c3d or synthetic.
 std::string SourceFormat(const ImportOptions& options) {
   if (options.synthetic) {
     if (!options.file.empty() || !options.format.empty()) {
@@ -45,10 +45,10 @@ std::string SourceFormat(const ImportOptions& options) {
       options.format.empty()
           ? Lower(options.file.extension().string()).substr(options.file.has_extension() ? 1 : 0)
           : options.format;
-  if (format != "csv" && format != "trc" && format != "bvh") {
-    throw UsageError(
-        fmt::format("{}: cannot tell the format from the extension; give --format csv, trc or bvh",
-                    options.file.string()));
+  if (format != "csv" && format != "trc" && format != "bvh" && format != "c3d") {
+    throw UsageError(fmt::format(
+        "{}: cannot tell the format from the extension; give --format csv, trc, bvh or c3d",
+        options.file.string()));
   }
   return format;
 }
@@ -94,19 +94,33 @@ Eigen::Vector3d ParseOffsetMm(const std::string& text) {
   return mm * 1e-3;
 }
 
+// --markers: 3 or 4 names; empty: none.
+std::vector<std::string> ParseMarkers(const std::string& text) {
+  if (text.empty()) return {};
+  std::vector<std::string> markers = SplitList(text);
+  if ((markers.size() != 3 && markers.size() != 4) ||
+      std::count(markers.begin(), markers.end(), "") > 0) {
+    throw UsageError(
+        fmt::format("--markers: expected 3 or 4 comma-separated names, got '{}'", text));
+  }
+  return markers;
+}
+
 // Refuses options that the source would silently ignore.
 void CheckApplies(const ImportOptions& o, const std::string& format) {
   const auto refuse = [&](bool given, const char* option, const char* applies) {
     if (given) throw UsageError(fmt::format("{} applies to {} only", option, applies));
   };
-  const bool lab = format == "trc" || format == "bvh";
-  refuse(!o.markers.empty() && format != "trc", "--markers", "TRC files");
+  const bool lab = format == "trc" || format == "bvh" || format == "c3d";
+  const bool markers = format == "trc" || format == "c3d";
+  refuse(!o.markers.empty() && !markers, "--markers", "TRC and C3D files");
+  refuse(o.max_gap_ms.has_value() && format != "c3d", "--max-gap-ms", "C3D files");
   refuse(o.head_joint.has_value() && format != "bvh", "--head-joint", "BVH files");
   refuse(o.units_scale.has_value() && format != "bvh", "--units-scale",
          "BVH files (TRC files name their Units)");
-  refuse(o.skip_frames.has_value() && !lab, "--skip-frames", "TRC and BVH files");
-  refuse(!o.up.empty() && !lab, "--up", "TRC and BVH files");
-  refuse(!o.forward.empty() && !lab, "--forward", "TRC and BVH files");
+  refuse(o.skip_frames.has_value() && !lab, "--skip-frames", "TRC, BVH and C3D files");
+  refuse(!o.up.empty() && !lab, "--up", "TRC, BVH and C3D files");
+  refuse(!o.forward.empty() && !lab, "--forward", "TRC, BVH and C3D files");
   refuse(o.seed.has_value() && format != "synthetic", "--seed", "--synthetic");
   refuse(o.duration_s.has_value() && format != "synthetic", "--duration-s", "--synthetic");
   refuse(o.cutoff_hz && o.filter != "butterworth", "--cutoff-hz", "--filter butterworth");
@@ -115,6 +129,17 @@ void CheckApplies(const ImportOptions& o, const std::string& format) {
     throw UsageError(fmt::format("--filter: expected none or butterworth, got '{}'", o.filter));
   }
   if (o.out.empty()) throw UsageError("give --out FILE");
+}
+
+// The lab axes and skipped frames every recording's options take.
+template <typename RecordingOptions>
+RecordingOptions LabOptions(const ImportOptions& o, const Eigen::Vector3d& up,
+                            const std::optional<Eigen::Vector3d>& forward) {
+  RecordingOptions options;
+  options.lab_up = up;
+  options.lab_forward = forward;
+  options.skip_frames = o.skip_frames.value_or(options.skip_frames);
+  return options;
 }
 
 sim::HeadTrajectory Load(const ImportOptions& o, const std::string& format) {
@@ -131,38 +156,36 @@ sim::HeadTrajectory Load(const ImportOptions& o, const std::string& format) {
   }
   if (format == "csv") return sim::ReadHeadCsv(o.file);
 
-  const Eigen::Vector3d up = o.up.empty() ? Eigen::Vector3d::UnitY() : ParseAxis(o.up, "--up");
+  const Eigen::Vector3d up = !o.up.empty()     ? ParseAxis(o.up, "--up")
+                             : format == "c3d" ? Eigen::Vector3d::UnitZ()
+                                               : Eigen::Vector3d::UnitY();
   std::optional<Eigen::Vector3d> forward;
   if (!o.forward.empty() && Lower(o.forward) != "auto") {
     forward = ParseAxis(o.forward, "--forward");
-  } else if (o.forward.empty() && format == "trc") {
+  } else if (o.forward.empty() && format != "bvh") {
     forward = Eigen::Vector3d::UnitX();
   }
   if (o.skip_frames && *o.skip_frames < 0) throw UsageError("--skip-frames must not be negative");
-  if (format == "trc") {
-    sim::TrcOptions trc;
-    if (!o.markers.empty()) {
-      trc.markers = SplitList(o.markers);
-      if ((trc.markers.size() != 3 && trc.markers.size() != 4) ||
-          std::count(trc.markers.begin(), trc.markers.end(), "") > 0) {
-        throw UsageError(
-            fmt::format("--markers: expected 3 or 4 comma-separated names, got '{}'", o.markers));
-      }
+  if (format == "c3d") {
+    auto c3d = LabOptions<sim::C3dOptions>(o, up, forward);
+    c3d.markers = ParseMarkers(o.markers);
+    if (o.max_gap_ms) c3d.max_gap_s = *o.max_gap_ms * 1e-3;
+    if (std::string why; !c3d.Valid(&why)) {
+      throw UsageError(fmt::format("--max-gap-ms {}: {}", o.max_gap_ms.value_or(0), why));
     }
-    trc.lab_up = up;
-    trc.lab_forward = forward;
-    trc.skip_frames = o.skip_frames.value_or(trc.skip_frames);
+    return sim::ImportC3d(o.file, c3d);
+  }
+  if (format == "trc") {
+    auto trc = LabOptions<sim::TrcOptions>(o, up, forward);
+    trc.markers = ParseMarkers(o.markers);
     return sim::ImportTrc(o.file, trc);
   }
-  sim::BvhOptions bvh;
+  auto bvh = LabOptions<sim::BvhOptions>(o, up, forward);
   bvh.head_joint = o.head_joint.value_or(bvh.head_joint);
   if (o.units_scale && !(std::isfinite(*o.units_scale) && *o.units_scale > 0)) {
     throw UsageError("--units-scale must be positive");
   }
   bvh.m_per_unit = o.units_scale.value_or(bvh.m_per_unit);
-  bvh.skip_frames = o.skip_frames.value_or(bvh.skip_frames);
-  bvh.lab_up = up;
-  bvh.lab_forward = forward;
   return sim::ImportBvh(o.file, bvh);
 }
 

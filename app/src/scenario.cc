@@ -254,10 +254,11 @@ const std::vector<Field>& Fields() {
                     ? s.motion.string()
                     : std::filesystem::absolute(s.motion).lexically_normal().string();
        }},
-      Choice("motion_format", &Scenario::motion_format, {"auto", "csv", "trc", "bvh"}),
+      Choice("motion_format", &Scenario::motion_format, {"auto", "csv", "trc", "bvh", "c3d"}),
       Number("duration_s", &Scenario::duration_s, {"walk.duration_s"}),
       Number("motion_cutoff_hz", &Scenario::motion_cutoff_hz, Check::kNonNegative),
       Number("motion_fade_in_s", &Scenario::motion_fade_in_s, {"walk.fade_in_s"}),
+      Number("motion_max_gap_ms", &Scenario::motion_max_gap_ms, Check::kNonNegative),
       Number("gait_cadence_steps_per_min", &Scenario::gait_cadence_steps_per_min, Check::kPositive),
       Choice("robot", &Scenario::robot, {"ur5", "heavy"}),
       Number("loop_latency_ms", &Scenario::loop_latency_ms, {"walk.servo.latency_s"}),

@@ -251,10 +251,22 @@ std::string FormatOf(const Scenario& scenario) {
   if (scenario.motion_format != "auto") return scenario.motion_format;
   std::string extension = scenario.motion.extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
-  if (extension == ".csv" || extension == ".trc" || extension == ".bvh") return extension.substr(1);
+  if (extension == ".csv" || extension == ".trc" || extension == ".bvh" || extension == ".c3d") {
+    return extension.substr(1);
+  }
   throw std::runtime_error(scenario.motion.string() +
                            ": cannot tell the format from the extension; set motion_format to "
-                           "csv, trc or bvh");
+                           "csv, trc, bvh or c3d");
+}
+
+sim::HeadTrajectory ReadMotionFile(const Scenario& scenario) {
+  const std::string format = FormatOf(scenario);
+  if (format == "csv") return sim::ReadHeadCsv(scenario.motion);
+  if (format == "trc") return sim::ImportTrc(scenario.motion);
+  if (format == "bvh") return sim::ImportBvh(scenario.motion);
+  sim::C3dOptions c3d;
+  c3d.max_gap_s = scenario.motion_max_gap_ms * 1e-3;
+  return sim::ImportC3d(scenario.motion, c3d);
 }
 
 }  // namespace
@@ -269,10 +281,7 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
       gait.rate_hz = scenario.sample_rate_hz;
       return sim::GenerateGait(gait);
     }
-    const std::string format = FormatOf(scenario);
-    const sim::HeadTrajectory raw = format == "csv"   ? sim::ReadHeadCsv(scenario.motion)
-                                    : format == "trc" ? sim::ImportTrc(scenario.motion)
-                                                      : sim::ImportBvh(scenario.motion);
+    const sim::HeadTrajectory raw = ReadMotionFile(scenario);
     // A treadmill-equivalent replay: progression and mean orientation removed.
     sim::ResampleOptions resample;
     resample.rate_hz = scenario.sample_rate_hz;

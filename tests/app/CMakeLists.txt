@@ -4,6 +4,7 @@ pettwin_add_test(app_tests scenario
     design_command_test.cc
     emulate_command_test.cc
     hil_test.cc
+    import_c3d_test.cc
     import_command_test.cc
     model_command_test.cc
     redundant_rig_test.cc

@@ -77,7 +77,7 @@ TEST(ImportCommand, FormatComesFromTheExtensionOrTheOption) {
   const auto out = (dir.path() / "head.csv").string();
   auto result = RunPettwin({"import", txt.string(), "--out", out});
   EXPECT_EQ(result.exit_code, kExitBadInput);
-  EXPECT_NE(result.err.find("give --format csv, trc or bvh"), std::string::npos) << result.err;
+  EXPECT_NE(result.err.find("give --format csv, trc, bvh or c3d"), std::string::npos) << result.err;
   result = RunPettwin({"import", txt.string(), "--format", "trc", "--out", out});
   EXPECT_EQ(result.exit_code, kExitOk) << result.err;
   // The project's CSV reads back, here without further processing.

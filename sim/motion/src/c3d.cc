@@ -58,7 +58,9 @@ Header ReadHeader(const c3d::Bytes& h) {
 
 const C3dParameter& Required(const C3dInfo& info, std::string_view group, std::string_view name) {
   const C3dParameter* p = info.Find(group, name);
-  if (p == nullptr) Fail(info.file, 0, fmt::format("no parameter {}:{}", group, name));
+  if (p == nullptr) {
+    throw HeadMotionError(fmt::format("{}: no parameter {}:{}", info.file, group, name));
+  }
   return *p;
 }
 
@@ -164,7 +166,9 @@ void ReadPointParameters(C3dInfo& info, const Header& header) {
     for (std::string& label : labels->Strings()) info.labels.push_back(std::move(label));
   }
   if (info.labels.size() < static_cast<std::size_t>(header.point_count)) {
-    Fail(info.file, 0,
+    const C3dParameter* labels = info.Find("POINT", "LABELS");
+    if (labels == nullptr) throw HeadMotionError(info.file + ": no parameter POINT:LABELS");
+    Fail(info.file, labels->offset,
          fmt::format("POINT:LABELS and LABELS2 name {} points, POINT:USED is {}",
                      info.labels.size(), header.point_count));
   }

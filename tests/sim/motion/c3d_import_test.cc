@@ -21,33 +21,13 @@ using testing::C3dSpec;
 using testing::TempDir;
 using testing::WriteBytes;
 
-// A Plug-in Gait head (LFHD, RFHD, LBHD, RBHD) and a distractor, in lab mm with Y up, walking
-// along +X, bobbing and turning; `frames` at 100 Hz.
-std::vector<std::vector<Eigen::Vector3d>> PigHead(int frames) {
-  std::vector<std::vector<Eigen::Vector3d>> out;
-  for (int i = 0; i < frames; ++i) {
-    const double t = i / 100.0;
-    const Eigen::Vector3d centre(1100 * t, 1600 + 20 * std::sin(10 * t), 30 * std::cos(5 * t));
-    const Eigen::Matrix3d R =
-        Eigen::AngleAxisd(0.05 * std::sin(6 * t), Eigen::Vector3d::UnitY()).toRotationMatrix() *
-        Eigen::AngleAxisd(0.03 * std::cos(7 * t), Eigen::Vector3d::UnitX()).toRotationMatrix();
-    // Head axes in the lab: forward +X, left -Z, up +Y.
-    const auto at = [&](double forward, double left, double up) {
-      return Eigen::Vector3d(centre + R * Eigen::Vector3d(forward, up, -left));
-    };
-    out.push_back(
-        {at(0, 0, -600), at(90, 70, 10), at(90, -70, 10), at(-90, 65, 30), at(-90, -65, 30)});
-  }
-  return out;
-}
-
-const std::vector<std::string> kLabels = {"C7", "LFHD", "RFHD", "LBHD", "RBHD"};
+const std::vector<std::string>& kLabels = testing::kPigHeadLabels;
 
 C3dSpec HeadSpec(int frames, C3dProcessor processor = C3dProcessor::kIntel) {
   C3dSpec spec;
   spec.processor = processor;
   spec.labels = kLabels;
-  spec.xyz = PigHead(frames);
+  spec.xyz = testing::PigHead(frames);
   spec.occluded.assign(static_cast<std::size_t>(frames), std::vector<bool>(kLabels.size(), false));
   spec.analog_channels = 2;
   spec.analog_samples_per_frame = 10;
@@ -82,7 +62,7 @@ class C3dImport : public ::testing::Test {
 TEST_F(C3dImport, MatchesTheTrcReaderOnTheSameMarkers) {
   testing::TrcFile trc;
   trc.markers = kLabels;
-  trc.frames = PigHead(60);
+  trc.frames = testing::PigHead(60);
   const auto trc_path = dir_.path() / "walk.trc";
   testing::WriteText(trc_path, testing::TrcText(trc));
   TrcOptions trc_options;

@@ -105,10 +105,11 @@ struct Scenario {
 
   // Walk: the head motion, a recording or the synthetic gait ("synthetic").
   std::filesystem::path motion = "synthetic";
-  std::string motion_format = "auto";        // auto (from the extension) | csv | trc | bvh
+  std::string motion_format = "auto";        // auto (from the extension) | csv | trc | bvh | c3d
   double duration_s = 0;                     // 0: the whole recording (a synthetic gait: 30 s)
   double motion_cutoff_hz = 10;              // low-pass when resampling to the sample rate; 0: none
   double motion_fade_in_s = 5;               // the motion grows from the start pose over this long
+  double motion_max_gap_ms = 100;            // C3D: the longest occlusion interpolated across
   double gait_cadence_steps_per_min = 98.4;  // the synthetic gait's (the treadmill recording's)
 
   // Walk: the ring robot and the compensation controller.

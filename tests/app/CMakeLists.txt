@@ -8,6 +8,7 @@ pettwin_add_test(app_tests scenario
     export_stir_bids_test.cc
     export_yrt_test.cc
     hil_test.cc
+    import_c3d_test.cc
     import_command_test.cc
     model_command_test.cc
     redundant_rig_test.cc

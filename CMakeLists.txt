@@ -42,6 +42,7 @@ add_subdirectory(calibration)
 add_subdirectory(hw)
 add_subdirectory(control)
 add_subdirectory(sim)
+add_subdirectory(imaging)
 add_subdirectory(experiments)
 add_subdirectory(app)
 
@@ -54,6 +55,9 @@ pettwin_forbid_links(TARGETS pettwin_estimator pettwin_calibration pettwin_contr
 pettwin_forbid_links(TARGETS pettwin_sim_motion pettwin_sim_emulators
   FORBIDDEN ${PETTWIN_MUJOCO_AND_PICTURES}
   REASON "head motion and the emulators must not depend on MuJoCo, OSMesa or FFmpeg")
+pettwin_forbid_links(TARGETS pettwin_imaging
+  FORBIDDEN ${PETTWIN_MUJOCO_AND_PICTURES} "pettwin_(sim|experiments|app)|pettwin::(sim|experiments|app)"
+  REASON "the image score reads poses only: no MuJoCo, sim/, experiments or app")
 pettwin_forbid_links(TARGETS pettwin_calibration
   FORBIDDEN "pettwin_(hw|control|sim|experiments|app)|pettwin::(hw|control|sim|experiments|app)"
   REASON "the calibration depends on the estimator and Ceres only")

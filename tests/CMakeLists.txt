@@ -75,6 +75,10 @@ pettwin_add_test(experiments_tests unit
     experiments/walk_test.cc
   LIBS pettwin::experiments pettwin_test_support)
 
+pettwin_add_test(imaging_tests unit
+  SOURCES imaging/image_score_test.cc
+  LIBS pettwin::imaging)
+
 pettwin_add_test(hw_tests unit
   SOURCES
     hw/fpga_protocol_test.cc

@@ -7,6 +7,8 @@ set(rules
     "the estimator, calibration and controller must not include MuJoCo, OSMesa, FFmpeg or sim/"
   "sim/motion sim/emulators" "${mujoco_and_pictures}"
     "head motion and the emulators must not include MuJoCo, OSMesa or FFmpeg"
+  "imaging" "${mujoco_and_pictures}|pettwin/(sim|experiments|app)/"
+    "the image score must not include MuJoCo, OSMesa, FFmpeg, sim/, experiments or the CLI"
   "experiments" "pettwin/app/|src/"
     "the procedures must not include the CLI's headers")
 set(offenders "")

@@ -8,6 +8,7 @@ add_library(pettwin_app
   src/hardware_backends.cc
   src/hil_loopback.cc
   src/gnuplot.cc
+  src/image_report.cc
   src/import_command.cc
   src/model_commands.cc
   src/output_files.cc

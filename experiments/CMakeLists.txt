@@ -24,5 +24,5 @@ add_library(pettwin::experiments ALIAS pettwin_experiments)
 target_include_directories(pettwin_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_experiments
   PUBLIC pettwin::estimator pettwin::calibration pettwin::control pettwin::hw pettwin::sim_twin
-         pettwin::sim_emulators pettwin::sim_render pettwin::sim_motion
+         pettwin::sim_emulators pettwin::sim_render pettwin::sim_motion pettwin::imaging
   PRIVATE pettwin::common fmt::fmt pettwin::warnings)

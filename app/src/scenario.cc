@@ -125,6 +125,13 @@ Field Count(std::string key, int Scenario::*member) {
           {key}};
 }
 
+// The same, for a count that sets the named config fields.
+Field Count(std::string key, int Scenario::*member, std::vector<std::string> config_fields) {
+  Field field = Count(std::move(key), member);
+  field.config_fields = std::move(config_fields);
+  return field;
+}
+
 const std::vector<std::pair<ScenarioKind, std::string>>& KindNames() {
   static const std::vector<std::pair<ScenarioKind, std::string>> names = {
       {ScenarioKind::kAxisSweep, "axis_sweep"},
@@ -315,6 +322,24 @@ const std::vector<Field>& Fields() {
       Number("fault_lost_s", &Scenario::fault_lost_s, {"string_faults.sizes.lost_s"}),
       Number("fault_stretch_mm_per_s", &Scenario::fault_stretch_mm_per_s,
              {"string_faults.sizes.stretch_m_per_s"}),
+      Boolean("image_score", &Scenario::image_score),
+      Number("image_intrinsic_fwhm_mm", &Scenario::image_intrinsic_fwhm_mm,
+             {"walk.image.blur.intrinsic_fwhm_m"}),
+      Number("image_volume_x_mm", &Scenario::image_volume_x_mm, {"walk.image.blur.volume.size_m"}),
+      Number("image_volume_y_mm", &Scenario::image_volume_y_mm, {"walk.image.blur.volume.size_m"}),
+      Number("image_volume_z_mm", &Scenario::image_volume_z_mm, {"walk.image.blur.volume.size_m"}),
+      Number("image_grid_mm", &Scenario::image_grid_mm, {"walk.image.blur.volume.grid_m"}),
+      Count("image_phantom_events", &Scenario::image_phantom_events, {"walk.image.phantom.events"}),
+      Number("image_phantom_pixel_mm", &Scenario::image_phantom_pixel_mm,
+             {"walk.image.phantom.pixel_m"}),
+      Count("image_phantom_iterations", &Scenario::image_phantom_iterations,
+            {"walk.image.phantom.iterations"}),
+      Number("image_ring_radius_mm", &Scenario::image_ring_radius_mm,
+             {"walk.image.phantom.scanner.radius_m"}),
+      Count("image_ring_detectors", &Scenario::image_ring_detectors,
+            {"walk.image.phantom.scanner.detectors"}),
+      Number("image_ring_axial_mm", &Scenario::image_ring_axial_mm,
+             {"walk.image.phantom.scanner.axial_fov_m"}),
       Number("fpga_drop", &Scenario::fpga_drop, {"hil.faults.drop"}),
       Number("fpga_truncate", &Scenario::fpga_truncate, {"hil.faults.truncate"}),
       Number("fpga_corrupt", &Scenario::fpga_corrupt, {"hil.faults.corrupt"}),

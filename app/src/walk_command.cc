@@ -15,6 +15,7 @@
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"
+#include "src/image_report.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/string_faults.h"
@@ -309,6 +310,9 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
   config.fade_in_s = scenario.motion_fade_in_s;
   config.string_faults = StringFaultsFor(scenario);
   config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};
+  if (scenario.image_score) {
+    config.image = std::make_shared<const imaging::ImageScoreConfig>(ImageScoreConfigFor(scenario));
+  }
   return config;
 }
 
@@ -361,9 +365,15 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
   nlohmann::ordered_json summary =
       Summary(scenario, report.motion, result, report.wall_time_s, report.video);
   summary["hardware"] = HardwareJson(report.spec, report.recorded, result);
+  // Null where the score was asked for but not made: no truth, no trusted sample, interrupted.
+  if (scenario.image_score) {
+    summary["image"] = result.image ? WriteImageReport(dir, scenario, *result.image, err)
+                                    : nlohmann::ordered_json(nullptr);
+  }
   if (report.extend_summary) report.extend_summary(&summary);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTable(out, scenario, report.motion, result, summary["realtime_factor"].get<double>());
+  if (result.image) PrintImageScore(out, *result.image);
   if (report.video != nullptr) ReportVideo(err, scenario, *report.video, result.interrupted);
   if (result.interrupted) {
     fmt::print(err,
@@ -403,6 +413,9 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
     };
   }
   Progress progress(err);
+  callbacks.on_image_progress = [&progress](double done, double total) {
+    progress.Update(done, total, "image score steps");
+  };
   const InterruptGuard interrupts;
   WalkResult result;
   try {

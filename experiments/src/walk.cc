@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <limits>
+#include <memory>
 #include <optional>
 #include <stdexcept>
 #include <thread>
@@ -15,6 +16,7 @@
 #include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/experiments/seeds.h"
+#include "pettwin/imaging/image_score.h"
 
 namespace pettwin::experiments {
 namespace {
@@ -69,6 +71,7 @@ class WalkLoop {
   void Pace(double t);
   void ScoreFaults();
   void Finish();
+  void ScoreImage(const RunControl& control);
 
   const WalkConfig& config_;
   const estimator::RigGeometry& rig_;
@@ -100,6 +103,7 @@ class WalkLoop {
   };
   std::vector<Detection> detections_;
   std::size_t reported_faults_ = 0;
+  imaging::ScanMotion scan_;  // what the image score reads, when the config asks for it
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -234,6 +238,13 @@ void WalkLoop::Score(WalkSample* sample) {
     result_.rotation_error_rad.Add(error.rotation_rad);
     if (error.dP_norm_m > kSilentErrorM) ++result_.silent_errors;
   }
+  if (config_.image) {
+    if (sample->trusted) {
+      scan_.poses.push_back({sample->time_s, truth, sample->X_ring_helmet_est});
+    } else {
+      ++scan_.excluded;
+    }
+  }
   result_.max_relative_translation_m =
       std::max(result_.max_relative_translation_m, truth.translation().norm());
   result_.max_relative_rotation_rad =
@@ -301,6 +312,31 @@ void WalkLoop::Finish() {
   }
 }
 
+// The image score over the trusted samples: the volume pose by pose, then the phantom's
+// MLEM iterations, a stop polled between them.
+void WalkLoop::ScoreImage(const RunControl& control) {
+  if (!config_.image || result_.interrupted || scan_.poses.empty()) return;
+  imaging::MotionBlurScore blur(config_.image->blur, scan_);
+  imaging::PhantomScan phantom(config_.image->phantom, scan_);
+  const auto total = static_cast<double>(blur.total() + phantom.total());
+  const auto stopped = [&](double done) {
+    if (callbacks_.on_image_progress) callbacks_.on_image_progress(done, total);
+    result_.interrupted = control.StopRequested();
+    return result_.interrupted;
+  };
+  while (blur.Next()) {
+    if (blur.done() % 256 == 0 && stopped(static_cast<double>(blur.done()))) return;
+  }
+  while (phantom.Next()) {
+    if (stopped(static_cast<double>(blur.total() + phantom.done()))) return;
+  }
+  auto score = std::make_shared<imaging::ImageScore>();
+  score->blur = blur.Result();
+  score->phantom = phantom.Result();
+  score->excluded = scan_.excluded;
+  result_.image = std::move(score);
+}
+
 WalkResult WalkLoop::Run(const RunControl& control) {
   Open();
   result_.scored = hardware_.truth != nullptr;
@@ -330,6 +366,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     if (!hardware_.paced) now_s_ += dt_;
   }
   Finish();
+  ScoreImage(control);
   return result_;
 }
 
@@ -359,7 +396,8 @@ bool WalkConfig::Valid(std::string* why) const {
   if (!(std::isfinite(fade_in_s) && fade_in_s >= 0)) {
     return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
-  return common::PartValid("string_faults", string_faults, why);
+  if (!common::PartValid("string_faults", string_faults, why)) return false;
+  return image == nullptr || common::PartValid("image", *image, why);
 }
 
 WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,

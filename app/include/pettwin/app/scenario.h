@@ -141,6 +141,21 @@ struct Scenario {
   double fault_lost_s = 1;
   double fault_stretch_mm_per_s = 0.1;
 
+  // Walk: the image-domain score at the walk's end (docs/pet-export.md): the residual blur of
+  // a brain-sized ellipsoid and a rod phantom's list-mode scan on a ring of detectors.
+  bool image_score = false;
+  double image_intrinsic_fwhm_mm = 2.5;  // the scanner's resolution
+  double image_volume_x_mm = 140;        // the ellipsoid's full axes, helmet frame
+  double image_volume_y_mm = 170;
+  double image_volume_z_mm = 120;
+  double image_grid_mm = 5;
+  int image_phantom_events = 200000;  // per case
+  double image_phantom_pixel_mm = 1;
+  int image_phantom_iterations = 10;  // of list-mode MLEM
+  double image_ring_radius_mm = 160;
+  int image_ring_detectors = 512;
+  double image_ring_axial_mm = 10;  // the slab the 2D ring sees
+
   // hil_loopback: faults the emulated FPGA board injects in its replies (sim/fpga_emulator.h).
   double fpga_drop = 0;
   double fpga_truncate = 0;

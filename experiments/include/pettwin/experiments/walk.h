@@ -3,6 +3,7 @@
 #include <array>
 #include <cstdint>
 #include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -22,6 +23,11 @@
 #include "pettwin/sim/ring_robot_model.h"
 #include "pettwin/sim/string_fault.h"
 #include "pettwin/sim/twin_rig.h"
+
+namespace pettwin::imaging {
+struct ImageScoreConfig;
+struct ImageScore;
+}  // namespace pettwin::imaging
 
 namespace pettwin::experiments {
 
@@ -52,6 +58,9 @@ struct WalkConfig {
     double loop_latency_ms = 0;
     std::string predictor;
   } caption;
+  // Set: the image-domain score at the walk's end, over the samples whose estimate was trusted
+  // (docs/pet-export.md, imaging/image_score.h). Needs the ground truth: a twin run.
+  std::shared_ptr<const imaging::ImageScoreConfig> image;
 
   // False, with "part.field: what" in *why, for a walk that cannot run.
   bool Valid(std::string* why) const;
@@ -120,6 +129,9 @@ struct WalkResult {
     std::vector<double> detection_latency_s;  // of each detected fault, from its start
     int false_alarms = 0;
   } fault_score;
+  // The image-domain score, where the config asked for it, the run had a ground truth and a
+  // trusted sample, and it was not interrupted.
+  std::shared_ptr<const imaging::ImageScore> image;
 };
 
 // What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that
@@ -149,6 +161,8 @@ struct WalkCallbacks {
   std::function<void(double time_s, const sim::StringFault&)> on_fault;
   // Optional: the twin after each cycle, with what the picture shows beside it (video).
   std::function<void(double time_s, const sim::RigTwin&, const sim::RenderOverlay&)> on_twin_state;
+  // Optional: the image score's progress after the motion, in its steps.
+  std::function<void(double done, double total)> on_image_progress;
 };
 
 // kind walk: homing at the nominal pose, then the helmet follows the head motion while the ring

@@ -311,7 +311,9 @@ bool PhantomScanConfig::Valid(std::string* why) const {
     return common::Invalid(why, "field_m: must hold the phantom (twice phantom.radius_m)");
   }
   if (field_m >= std::sqrt(2.0) * scanner.radius_m) {
-    return common::Invalid(why, "field_m: the square must lie inside the ring");
+    return common::Invalid(why,
+                           "scanner.radius_m: the ring must hold the reconstruction's square "
+                           "(field_m)");
   }
   if (field_m / pixel_m > 1000) return common::Invalid(why, "pixel_m: at most 1000 pixels a side");
   if (iterations < 1 || iterations > 1000) {

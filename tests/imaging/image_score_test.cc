@@ -229,7 +229,7 @@ TEST(RodPhantom, ValidNamesTheField) {
   config = PhantomScanConfig{};
   config.field_m = 0.3;  // beyond the ring
   EXPECT_FALSE(config.Valid(&why));
-  EXPECT_EQ(why.rfind("field_m:", 0), 0u) << why;
+  EXPECT_EQ(why.rfind("scanner.radius_m:", 0), 0u) << why;
   config = PhantomScanConfig{};
   config.phantom.rod_diameters_m = {0.006};
   EXPECT_FALSE(config.Valid(&why));

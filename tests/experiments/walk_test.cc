@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <memory>
 #include <set>
 #include <string>
 
@@ -11,6 +12,7 @@
 #include "pettwin/experiments/hil_loopback.h"
 #include "pettwin/experiments/seeds.h"
 #include "pettwin/experiments/walk_backends.h"
+#include "pettwin/imaging/image_score.h"
 #include "redundant_rig.h"
 #include "test_rig.h"
 
@@ -226,6 +228,55 @@ TEST_P(WalkTruthTest, ScoresTheCyclesItsGroundTruthAnswers) {
 
 INSTANTIATE_TEST_SUITE_P(TwinSilentNone, WalkTruthTest, ::testing::Values(0, 1, 2));
 
+// A small image score: a coarse volume and a short phantom scan.
+std::shared_ptr<const imaging::ImageScoreConfig> SmallImageScore() {
+  auto image = std::make_shared<imaging::ImageScoreConfig>();
+  image->blur.volume.grid_m = 0.02;
+  image->phantom.scanner.detectors = 128;
+  image->phantom.events = 2000;
+  image->phantom.pixel_m = 0.002;
+  image->phantom.iterations = 2;
+  return image;
+}
+
+TEST(Walk, ScoresTheImageOverTheTrustedSamplesAtItsEnd) {
+  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  config.image = SmallImageScore();
+  const estimator::RigGeometry rig = testing::NominalRig();
+  double last_done = 0;
+  double last_total = -1;
+  WalkCallbacks callbacks;
+  callbacks.on_image_progress = [&](double done, double total) {
+    last_done = done;
+    last_total = total;
+  };
+  const WalkResult r = RunWalk(config, rig, rig, Sway(1), RunControl{}, callbacks);
+  ASSERT_NE(r.image, nullptr);
+  EXPECT_EQ(r.image->blur.samples + r.image->excluded, r.samples);
+  EXPECT_EQ(r.image->blur.samples, r.translation_error_m.count());
+  const auto& cases = r.image->blur.cases;
+  const double intrinsic = config.image->blur.intrinsic_fwhm_m;
+  EXPECT_NEAR(cases[static_cast<std::size_t>(imaging::Correction::kTruth)]
+                  .effective_fwhm_m.maxCoeff(),
+              intrinsic, 1e-5);
+  // The estimate's residual is the tracking error, well under a millimetre on the nominal rig.
+  const double residual = cases[static_cast<std::size_t>(imaging::Correction::kEstimate)].rms_m;
+  EXPECT_GT(residual, 0);
+  EXPECT_LT(residual, 1e-3);
+  EXPECT_EQ(r.image->phantom.events, 2000);
+  EXPECT_EQ(last_done, last_total);  // every step reported, the last one last
+}
+
+TEST(Walk, WithoutATruthScoresNoImage) {
+  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  config.image = SmallImageScore();
+  const estimator::RigGeometry rig = testing::NominalRig();
+  WalkBackends backends(HardwareSpec{}, config, rig, rig);
+  WalkHardware& hardware = backends.hardware();
+  hardware.truth = nullptr;
+  EXPECT_EQ(RunWalk(config, rig, Sway(0.2), hardware, RunControl{}).image, nullptr);
+}
+
 TEST(Walk, AStopEndsTheRunWithinAHundredCycles) {
   const estimator::RigGeometry rig = testing::NominalRig();
   int samples = 0;
@@ -269,6 +320,11 @@ TEST(WalkConfig, ValidNamesThePartAndTheField) {
   config = WalkConfig{};
   config.string_faults.count = 2;
   EXPECT_EQ(why_not(config), "string_faults.classes: a draw needs at least one class of fault");
+  config = WalkConfig{};
+  auto image = std::make_shared<imaging::ImageScoreConfig>();
+  image->phantom.iterations = 0;
+  config.image = image;
+  EXPECT_EQ(why_not(config), "image.phantom.iterations: must lie in [1, 1000]");
 }
 
 // The in-process UR5 makes the very operations the emulator and the client make over the wire.

@@ -52,6 +52,44 @@ TEST(WalkCommand, SyntheticWalkWritesTheSummaryTheLogAndTheEvents) {
   EXPECT_EQ(CountLines(events), 1 + summary["safety_events"]["total"].get<int>());
 }
 
+TEST(WalkCommand, TheImageScoreWritesItsSummaryTablesAndFigures) {
+  TempDir dir;
+  const nlohmann::json summary =
+      RunSynthetic(dir, {"--set", "duration_s=2", "--set", "image_score=true", "--set",
+                         "image_grid_mm=20", "--set", "image_phantom_events=3000", "--set",
+                         "image_phantom_iterations=2", "--set", "image_ring_detectors=128"});
+  const nlohmann::json& image = summary["image"];
+  ASSERT_TRUE(image.is_object()) << summary.dump(2);
+  EXPECT_EQ(image["samples_scored"].get<int>() + image["samples_excluded"].get<int>(), 2001);
+  EXPECT_GT(image["residual_rms_mm"].get<double>(), 0);
+  EXPECT_GE(image["residual_map_max_mm"].get<double>(), image["residual_rms_mm"].get<double>());
+  const nlohmann::json& effective = image["effective_resolution_mm"];
+  EXPECT_NEAR(effective["truth"].get<double>(), 2.5, 1e-3);
+  EXPECT_GE(effective["estimate"].get<double>(), effective["truth"].get<double>());
+  EXPECT_GT(effective["none"].get<double>(), effective["estimate"].get<double>());
+  EXPECT_EQ(image["phantom"]["rod_contrast"]["truth"].size(), 6u);
+  EXPECT_EQ(CountLines(ReadText(dir.path() / "image_residual_map.csv")),
+            1 + image["points"].get<int>());
+  for (const char* file : {"image_phantom_no_motion.csv", "image_phantom_uncorrected.csv",
+                           "image_phantom_estimate.csv", "image_phantom_truth.csv"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / file)) << file;
+  }
+  if (image["figures"]["status"] == "written") {
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / "image_residual_map.png"));
+    EXPECT_TRUE(std::filesystem::exists(dir.path() / "image_phantom.png"));
+  }
+}
+
+TEST(WalkCommand, AnImageKeyOutOfRangeIsNamed) {
+  TempDir dir;
+  const auto result = RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--out",
+                                  dir.path().string(), "--set", "image_score=true", "--set",
+                                  "image_ring_detectors=8"});
+  EXPECT_EQ(result.exit_code, kExitBadInput);
+  EXPECT_NE(result.err.find("image_ring_detectors"), std::string::npos) << result.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "summary.json"));
+}
+
 // The designed 8-string rig as calibrated (scenarios/string_faults.yaml), one fault by hand.
 nlohmann::json RunStringFaults(const TempDir& dir, const std::string& faults) {
   const auto result = RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/string_faults.yaml", "--out",

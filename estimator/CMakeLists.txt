@@ -1,6 +1,7 @@
 # The estimator runs unchanged on the twin and on the real rig: Eigen for the math, yaml-cpp
 # (private) for the rig geometry file, and never MuJoCo (checked by cmake/DependencyRule.cmake).
 add_library(pettwin_estimator
+  src/clock_sync.cc
   src/encoder_conversion.cc
   src/fault_detection.cc
   src/forward_kinematics.cc

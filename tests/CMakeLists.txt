@@ -18,6 +18,7 @@ target_link_libraries(pettwin_test_support INTERFACE pettwin::common)
 
 pettwin_add_test(estimator_tests unit
   SOURCES
+    estimator/clock_sync_test.cc
     estimator/encoder_conversion_test.cc
     estimator/estimate_trust_test.cc
     estimator/forward_kinematics_test.cc

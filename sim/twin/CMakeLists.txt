@@ -6,6 +6,7 @@ add_library(pettwin_sim_twin
   src/ring_robot_model.cc
   src/rig_model.cc
   src/rig_twin.cc
+  src/scanner_clock.cc
   src/string_fault.cc
   src/string_path_solver.cc
   src/twin_encoder_bus.cc

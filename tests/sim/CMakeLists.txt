@@ -14,6 +14,7 @@ pettwin_add_test(sim_twin_tests unit
   SOURCES
     twin/encoder_model_test.cc
     twin/rig_twin_test.cc
+    twin/scanner_clock_test.cc
     twin/ring_robot_model_test.cc
     twin/robot_models_test.cc
     twin/string_path_solver_test.cc

@@ -19,6 +19,7 @@ add_library(pettwin_experiments
   src/twin_sweep.cc
   src/walk.cc
   src/walk_backends.cc
+  src/walk_clock_sync.cc
 )
 add_library(pettwin::experiments ALIAS pettwin_experiments)
 target_include_directories(pettwin_experiments PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)

@@ -100,6 +100,7 @@ class WalkLoop {
   };
   std::vector<Detection> detections_;
   std::size_t reported_faults_ = 0;
+  std::optional<ClockSyncPath> clock_sync_;
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -299,6 +300,7 @@ void WalkLoop::Finish() {
   if (hardware_.twin != nullptr) {
     result_.out_of_range_samples = hardware_.twin->bus.out_of_range_samples();
   }
+  if (clock_sync_) result_.clock_sync = clock_sync_->Finish(std::max(0, result_.samples - 1) * dt_);
 }
 
 WalkResult WalkLoop::Run(const RunControl& control) {
@@ -309,6 +311,9 @@ WalkResult WalkLoop::Run(const RunControl& control) {
                                   : motion_.duration_s;
   result_.min_clearance_m = std::numeric_limits<double>::infinity();
   InjectFaults();
+  if (config_.clock_sync.enabled) {
+    clock_sync_.emplace(config_.clock_sync, result_.motion_duration_s, config_.setup.seed);
+  }
   const long cycles = static_cast<long>(std::floor(result_.motion_duration_s / dt_ + 1e-9)) + 1;
   for (long k = 0; k < cycles; ++k) {
     if (k % 100 == 0 && control.StopRequested()) {
@@ -321,6 +326,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     sample.time_s = t;
     sample.now_s = now_s_;
     MoveTwin(&sample);
+    if (clock_sync_) clock_sync_->Cycle(t);
     const control::EstimateTrust trust = ReadAndEstimate(&sample);
     ReportFaults(sample);
     Control(trust, &sample);
@@ -359,7 +365,8 @@ bool WalkConfig::Valid(std::string* why) const {
   if (!(std::isfinite(fade_in_s) && fade_in_s >= 0)) {
     return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
-  return common::PartValid("string_faults", string_faults, why);
+  if (!common::PartValid("string_faults", string_faults, why)) return false;
+  return common::PartValid("clock_sync", clock_sync, why);
 }
 
 WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,

@@ -269,6 +269,42 @@ TEST(WalkConfig, ValidNamesThePartAndTheField) {
   config = WalkConfig{};
   config.string_faults.count = 2;
   EXPECT_EQ(why_not(config), "string_faults.classes: a draw needs at least one class of fault");
+  config = WalkConfig{};
+  config.clock_sync.pulses.min_interval_s = 0.005;  // two tolerances of 2 ms would overlap
+  EXPECT_EQ(why_not(config).rfind("clock_sync.pulses.min_interval_s: must be more than", 0), 0u)
+      << why_not(config);
+  config = WalkConfig{};
+  config.clock_sync.scanner.tick_s = -1;
+  EXPECT_EQ(why_not(config).rfind("clock_sync.scanner.tick_s:", 0), 0u) << why_not(config);
+}
+
+// The sync path on the walk's sample clock: the pulses leave in the cycle they are due, the
+// emulated scanner tags them on its own clock, and the fit recovers that clock. Eight seconds
+// of 1 ms ticks fix the rate to some ppm only (docs/pet-export.md); a half-hour scan is tested
+// on the stream itself (tests/sim/twin/scanner_clock_test.cc).
+TEST(Walk, EmulatesTheSyncPathAndRecoversTheScannerClock) {
+  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+  config.clock_sync.enabled = true;
+  config.clock_sync.scanner.offset_s = -812.3456;
+  config.clock_sync.scanner.drift_ppm = 50;
+  config.clock_sync.scanner.missed_tag_probability = 0.1;
+  const estimator::RigGeometry rig = testing::NominalRig();
+  const WalkResult r = RunWalk(config, rig, rig, Sway(8), RunControl{});
+  const ClockSyncResult& clock = r.clock_sync;
+  ASSERT_TRUE(clock.run);
+  ASSERT_TRUE(clock.fit.ok) << clock.fit.failure;
+  EXPECT_GE(clock.fit.pulses, 8 / 0.75 - 1);
+  EXPECT_LE(clock.fit.pulses, 8 / 0.25);
+  EXPECT_LT(clock.fit.tags, clock.fit.pulses);  // some missed, at this seed
+  EXPECT_EQ(clock.fit.matched, clock.fit.tags);
+  EXPECT_EQ(clock.truth.offset_s, -812.3456);
+  EXPECT_NEAR(clock.offset_error_s, clock.fit.offset_s + 812.3456, 1e-12);
+  EXPECT_LT(clock.max_time_error_s, 0.5e-3);
+  EXPECT_LT(std::abs(clock.drift_error_ppm), 100);
+  EXPECT_LT(clock.fit.residual_max_s, 0.6e-3);
+  EXPECT_FALSE(RunWalk(Config(control::PredictorKind::kGaitPhase, 0.05), rig, rig, Sway(1),
+                       RunControl{})
+                   .clock_sync.run);
 }
 
 // The in-process UR5 makes the very operations the emulator and the client make over the wire.

@@ -19,6 +19,8 @@ enum class Stream : std::uint64_t {
   kMonteCarlo = 8,     // the seeds of the paper study's Monte Carlo draws
   kCalibration = 9,    // the calibration procedure's candidate and held-out poses
   kStringFaults = 10,  // the twin's drawn string and encoder faults
+  kSyncPulses = 11,    // the rig's sync pulse train to the scanner
+  kScannerTags = 12,   // the emulated scanner's tag jitter and missed tags
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);

@@ -15,6 +15,7 @@
 #include "pettwin/experiments/pose_sets.h"
 #include "pettwin/experiments/run_control.h"
 #include "pettwin/experiments/twin_setup.h"
+#include "pettwin/experiments/walk_clock_sync.h"
 #include "pettwin/hw/encoder_bus.h"
 #include "pettwin/hw/ground_truth.h"
 #include "pettwin/hw/ring_robot.h"
@@ -46,6 +47,9 @@ struct WalkConfig {
   // Faults the twin injects into its strings and encoders, in seconds of motion (never during
   // homing); the draw's seed is the setup seed's Stream::kStringFaults. Ignored on hardware.
   sim::StringFaultConfig string_faults;
+  // The sync path to the scanner, emulated on the sample clock; the draws' seeds are the setup
+  // seed's Stream::kSyncPulses and kScannerTags.
+  ClockSyncSetup clock_sync;
   // What the video caption names: the scenario, and the loop latency and predictor as given.
   struct Caption {
     std::string scenario;
@@ -120,6 +124,8 @@ struct WalkResult {
     std::vector<double> detection_latency_s;  // of each detected fault, from its start
     int false_alarms = 0;
   } fault_score;
+  // The scanner's clock recovered from the sync path (run: clock_sync was enabled).
+  ClockSyncResult clock_sync;
 };
 
 // What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that

@@ -3,6 +3,7 @@ add_library(pettwin_app
   src/calibrate_command.cc
   src/calibration_scenario.cc
   src/cli.cc
+  src/clock_sync_report.cc
   src/design_command.cc
   src/emulate_command.cc
   src/hardware_backends.cc

@@ -15,6 +15,7 @@
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"
+#include "src/clock_sync_report.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/string_faults.h"
@@ -201,6 +202,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
                                                 : nlohmann::ordered_json(r.robot_stopped_s)},
       {"realtime_factor", wall_time_s > 0 ? r.samples / scenario.sample_rate_hz / wall_time_s : 0},
   };
+  if (r.clock_sync.run) summary["clock"] = ClockSummaryJson(r.clock_sync);
   if (video != nullptr) summary["video"] = VideoJson(scenario, *video);
   return summary;
 }
@@ -240,6 +242,7 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
   if (r.robot_stopped_s >= 0) {
     fmt::print(out, "robot stopped       at {:.3f} s by the safety monitor\n", r.robot_stopped_s);
   }
+  if (r.clock_sync.run) PrintClockSync(out, r.clock_sync);
   PrintSolves(out, r.fk);
   fmt::print(out, "{:.1f}x real time\n", realtime_factor);
 }
@@ -308,6 +311,7 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
   config.duration_s = scenario.duration_s;
   config.fade_in_s = scenario.motion_fade_in_s;
   config.string_faults = StringFaultsFor(scenario);
+  config.clock_sync = ClockSyncFor(scenario);
   config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};
   return config;
 }
@@ -362,6 +366,7 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
       Summary(scenario, report.motion, result, report.wall_time_s, report.video);
   summary["hardware"] = HardwareJson(report.spec, report.recorded, result);
   if (report.extend_summary) report.extend_summary(&summary);
+  if (result.clock_sync.run) WriteClockJson(dir, result.clock_sync);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTable(out, scenario, report.motion, result, summary["realtime_factor"].get<double>());
   if (report.video != nullptr) ReportVideo(err, scenario, *report.video, result.interrupted);
@@ -376,6 +381,11 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
   if (report.verdict) {
     const int code = report.verdict(out, err);
     if (code != kExitOk) return code;
+  }
+  if (result.clock_sync.run && !result.clock_sync.fit.ok) {
+    fmt::print(err, "pettwin run: the scanner's clock was not recovered: {}\n",
+               result.clock_sync.fit.failure);
+    return kExitNotConverged;
   }
   if (report.recorded) {
     fmt::print(err, "pettwin run: raw stream recorded in {}\n", (dir / "raw.csv").string());

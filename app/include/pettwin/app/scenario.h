@@ -141,6 +141,19 @@ struct Scenario {
   double fault_lost_s = 1;
   double fault_stretch_mm_per_s = 0.1;
 
+  // Walk: the sync path to the scanner, emulated, and the fit of its clock (docs/pet-export.md,
+  // "The scanner's clock").
+  bool clock_sync = false;
+  double sync_pulse_min_interval_s = 0.25;
+  double sync_pulse_max_interval_s = 0.75;
+  double scanner_clock_offset_s = 0;
+  double scanner_clock_drift_ppm = 0;
+  double scanner_tick_ms = 1;
+  double scanner_tag_jitter_ms = 0.01;
+  double scanner_missed_tags = 0;  // the probability of each tag
+  double clock_match_tolerance_ms = 2;
+  double clock_max_drift_ppm = 500;
+
   // hil_loopback: faults the emulated FPGA board injects in its replies (sim/fpga_emulator.h).
   double fpga_drop = 0;
   double fpga_truncate = 0;

@@ -1,6 +1,7 @@
 pettwin_add_test(app_tests scenario
   SOURCES
     calibration_command_test.cc
+    clock_sync_test.cc
     design_command_test.cc
     emulate_command_test.cc
     hil_test.cc

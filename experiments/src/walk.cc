@@ -104,6 +104,7 @@ class WalkLoop {
   std::vector<Detection> detections_;
   std::size_t reported_faults_ = 0;
   imaging::ScanMotion scan_;  // what the image score reads, when the config asks for it
+  std::optional<ClockSyncPath> clock_sync_;
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -315,6 +316,7 @@ void WalkLoop::Finish() {
   if (hardware_.twin != nullptr) {
     result_.out_of_range_samples = hardware_.twin->bus.out_of_range_samples();
   }
+  if (clock_sync_) result_.clock_sync = clock_sync_->Finish(std::max(0, result_.samples - 1) * dt_);
 }
 
 // The image score over the trusted samples: the volume pose by pose, then the phantom's
@@ -350,6 +352,9 @@ WalkResult WalkLoop::Run(const RunControl& control) {
                                   : motion_.duration_s;
   result_.min_clearance_m = std::numeric_limits<double>::infinity();
   InjectFaults();
+  if (config_.clock_sync.enabled) {
+    clock_sync_.emplace(config_.clock_sync, result_.motion_duration_s, config_.setup.seed);
+  }
   const long cycles = static_cast<long>(std::floor(result_.motion_duration_s / dt_ + 1e-9)) + 1;
   for (long k = 0; k < cycles; ++k) {
     if (k % 100 == 0 && control.StopRequested()) {
@@ -362,6 +367,7 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     sample.time_s = t;
     sample.now_s = now_s_;
     MoveTwin(&sample);
+    if (clock_sync_) clock_sync_->Cycle(t);
     const control::EstimateTrust trust = ReadAndEstimate(&sample);
     ReportFaults(sample);
     Control(trust, &sample);
@@ -402,7 +408,8 @@ bool WalkConfig::Valid(std::string* why) const {
     return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
   if (!common::PartValid("string_faults", string_faults, why)) return false;
-  return image == nullptr || common::PartValid("image", *image, why);
+  if (image != nullptr && !common::PartValid("image", *image, why)) return false;
+  return common::PartValid("clock_sync", clock_sync, why);
 }
 
 WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,

@@ -3,7 +3,9 @@
 # with the sync path to the scanner emulated: the rig's random-interval pulse train into the
 # scanner's tag input, a list-mode clock 1234.5678 s ahead and 50 ppm fast with 1 ms tags that
 # misses 5 % of them, and the fit that recovers that clock into clock.json
-# (docs/pet-export.md, "The scanner's clock").
+# (docs/pet-export.md, "The scanner's clock"); and the image-domain score at the end (residual
+# blur, effective resolution, the rod phantom's four reconstructions). The motion files for
+# reconstruction come from the run folder: pettwin export OUT --format castor|yrt|stir|bids.
 format: pettwin-scenario
 version: 1
 kind: walk
@@ -19,3 +21,4 @@ scanner_clock_offset_s: 1234.5678
 scanner_clock_drift_ppm: 50
 scanner_tick_ms: 1
 scanner_missed_tags: 0.05
+image_score: true

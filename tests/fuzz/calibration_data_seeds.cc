@@ -1,12 +1,12 @@
 // Writes the seed corpus of calibration_data_fuzz into the folder it is given: recorded runs in
 // the calibration data format (six strings and eight), built by the library's writer, as the
 // calibration tests build theirs.
-#include <cstdio>
 #include <fstream>
 #include <string>
 
 #include "pettwin/calibration/calibration_data.h"
 #include "pettwin/estimator/pose.h"
+#include "seeds_main.h"
 
 namespace pettwin::calibration {
 namespace {
@@ -40,9 +40,5 @@ int WriteSeeds(const std::string& dir) {
 }  // namespace pettwin::calibration
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
-    return 2;
-  }
-  return pettwin::calibration::WriteSeeds(argv[1]);
+  return pettwin::fuzz::SeedsMain(argc, argv, pettwin::calibration::WriteSeeds);
 }

@@ -2,12 +2,12 @@
 // each kind and layout and one request of each kind, built by the library, each behind the four
 // bytes that make the fuzz target expect it. Without them the fuzzer rarely gets past the exact
 // sizes and header checks.
-#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
 
 #include "pettwin/hw/fpga_protocol.h"
+#include "seeds_main.h"
 
 namespace pettwin::hw {
 namespace {
@@ -76,9 +76,5 @@ int WriteSeeds(const std::string& dir) {
 }  // namespace pettwin::hw
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
-    return 2;
-  }
-  return pettwin::hw::WriteSeeds(argv[1]);
+  return pettwin::fuzz::SeedsMain(argc, argv, pettwin::hw::WriteSeeds);
 }

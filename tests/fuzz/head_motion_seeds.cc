@@ -2,13 +2,13 @@
 // the project's gait generator, an OpenSim TRC and a small BVH, each behind the byte that picks
 // its reader. The project ships no recording (they stay in ../shared/data); these are built the
 // way the tests build theirs.
-#include <cstdio>
 #include <fstream>
 #include <string>
 
 #include "head_motion_files.h"
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion.h"
+#include "seeds_main.h"
 
 namespace pettwin::sim {
 namespace {
@@ -48,9 +48,5 @@ int WriteSeeds(const std::string& dir) {
 }  // namespace pettwin::sim
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
-    return 2;
-  }
-  return pettwin::sim::WriteSeeds(argv[1]);
+  return pettwin::fuzz::SeedsMain(argc, argv, pettwin::sim::WriteSeeds);
 }

@@ -1,12 +1,12 @@
 // Writes the seed corpus of ur_realtime_fuzz into the folder it is given: a message of each real
 // size and a stream of three, built by the library, each behind the byte that chooses the
 // reads' length. Without them the fuzzer seldom finds a size field in range.
-#include <cstdio>
 #include <fstream>
 #include <string>
 #include <vector>
 
 #include "pettwin/hw/ur_realtime.h"
+#include "seeds_main.h"
 
 namespace pettwin::hw {
 namespace {
@@ -43,9 +43,5 @@ int WriteSeeds(const std::string& dir) {
 }  // namespace pettwin::hw
 
 int main(int argc, char** argv) {
-  if (argc != 2) {
-    std::fprintf(stderr, "usage: %s CORPUS_DIR\n", argv[0]);
-    return 2;
-  }
-  return pettwin::hw::WriteSeeds(argv[1]);
+  return pettwin::fuzz::SeedsMain(argc, argv, pettwin::hw::WriteSeeds);
 }

@@ -4,8 +4,8 @@
 # scanner's tag input, a list-mode clock 1234.5678 s ahead and 50 ppm fast with 1 ms tags that
 # misses 5 % of them, and the fit that recovers that clock into clock.json
 # (docs/pet-export.md, "The scanner's clock"); and the image-domain score at the end (residual
-# blur, effective resolution, the rod phantom's four reconstructions). The motion files for
-# reconstruction come from the run folder: pettwin export OUT --format castor|yrt|stir|bids.
+# blur, effective resolution, the rod phantom's four reconstructions), then every motion file
+# for reconstruction into exports/ (pettwin export with its defaults; docs/pet-export.md).
 format: pettwin-scenario
 version: 1
 kind: walk
@@ -22,3 +22,4 @@ scanner_clock_drift_ppm: 50
 scanner_tick_ms: 1
 scanner_missed_tags: 0.05
 image_score: true
+exports: all

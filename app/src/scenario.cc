@@ -12,6 +12,7 @@
 
 #include "pettwin/sim/renderer.h"
 #include "pettwin/sim/video_writer.h"
+#include "src/export/export.h"
 #include "src/parse_number.h"
 #include "src/scenario_checks.h"
 #include "src/string_faults.h"
@@ -323,6 +324,13 @@ const std::vector<Field>& Fields() {
       Number("fault_lost_s", &Scenario::fault_lost_s, {"string_faults.sizes.lost_s"}),
       Number("fault_stretch_mm_per_s", &Scenario::fault_stretch_mm_per_s,
              {"string_faults.sizes.stretch_m_per_s"}),
+      {"exports",
+       [](Scenario& s, const std::string& v, const Origin& o) {
+         std::string why;
+         if (!ParseExportFormats(v, nullptr, &why)) Fail(o, why);
+         s.exports = v;
+       },
+       [](const Scenario& s) { return s.exports; }},
       Boolean("image_score", &Scenario::image_score),
       Number("image_intrinsic_fwhm_mm", &Scenario::image_intrinsic_fwhm_mm,
              {"walk.image.blur.intrinsic_fwhm_m"}),

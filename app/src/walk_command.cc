@@ -15,8 +15,9 @@
 #include "pettwin/sim/gait_generator.h"
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"
-#include "src/image_report.h"
 #include "src/clock_sync_report.h"
+#include "src/export/export.h"
+#include "src/image_report.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
 #include "src/string_faults.h"
@@ -385,6 +386,10 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
   }
   if (report.extend_summary) report.extend_summary(&summary);
   if (result.clock_sync.run) WriteClockJson(dir, result.clock_sync);
+  // From the complete logs and clock.json; an interrupted run exports nothing.
+  std::vector<ExportFormat> exports;
+  ParseExportFormats(scenario.exports, &exports, nullptr);
+  if (!exports.empty() && !result.interrupted) summary["exports"] = ExportWalkRun(dir, exports, err);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTable(out, scenario, report.motion, result, summary["realtime_factor"].get<double>());
   if (result.image) PrintImageScore(out, *result.image);

@@ -7,6 +7,7 @@ pettwin_add_test(app_tests scenario
     export_castor_test.cc
     export_command_test.cc
     export_stir_bids_test.cc
+    export_walk_test.cc
     export_yrt_test.cc
     hil_test.cc
     import_c3d_test.cc

@@ -2,9 +2,12 @@
 
 #include <fmt/format.h>
 #include <fmt/ostream.h>
+#include <fmt/ranges.h>
 
+#include <algorithm>
 #include <cmath>
 #include <stdexcept>
+#include <utility>
 
 #include "pettwin/common/atomic_file.h"
 #include "pettwin/common/valid.h"
@@ -32,6 +35,28 @@ std::optional<ExportFormat> ParseExportFormat(const std::string& name) {
 
 std::string ToString(ExportFormat format) {
   return ExportFormatNames()[static_cast<std::size_t>(format)];
+}
+
+bool ParseExportFormats(const std::string& text, std::vector<ExportFormat>* formats,
+                        std::string* why) {
+  std::vector<ExportFormat> parsed;
+  if (text == "all") {
+    for (const std::string& name : ExportFormatNames()) parsed.push_back(*ParseExportFormat(name));
+  } else if (text != "none") {
+    for (std::size_t begin = 0; begin <= text.size();) {
+      const std::size_t end = std::min(text.find(',', begin), text.size());
+      const std::string name = text.substr(begin, end - begin);
+      const std::optional<ExportFormat> format = ParseExportFormat(name);
+      if (!format) {
+        return Invalid(why, fmt::format("unknown format '{}' (none, all, or a list of {})", name,
+                                        fmt::join(ExportFormatNames(), ", ")));
+      }
+      parsed.push_back(*format);
+      begin = end + 1;
+    }
+  }
+  if (formats != nullptr) *formats = std::move(parsed);
+  return true;
 }
 
 bool MotionGating::Valid(std::string* why) const {
@@ -83,6 +108,23 @@ std::filesystem::path ExportRun(const std::filesystem::path& run_dir, ExportForm
              ToString(format), track.samples.size(), options.reference.Describe(),
              track.clock.Describe(), (out_dir / files.front().name).string());
   return out_dir / files.front().name;
+}
+
+nlohmann::ordered_json ExportWalkRun(const std::filesystem::path& run_dir,
+                                     const std::vector<ExportFormat>& formats, std::ostream& err) {
+  nlohmann::ordered_json exports = nlohmann::ordered_json::object();
+  for (const ExportFormat format : formats) {
+    const std::string name = ToString(format);
+    try {
+      const std::filesystem::path first =
+          ExportRun(run_dir, format, ExportOptions{}, run_dir / "exports" / name, err);
+      exports[name] = std::filesystem::relative(first, run_dir).string();
+    } catch (const std::exception& e) {
+      fmt::print(err, "pettwin run: no {} export: {}\n", name, e.what());
+      exports[name] = nullptr;
+    }
+  }
+  return exports;
 }
 
 }  // namespace pettwin::app

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "src/export/motion_track.h"
 
 namespace pettwin::app {
@@ -17,6 +19,10 @@ enum class ExportFormat { kCastor, kYrt, kStir, kBids };
 const std::vector<std::string>& ExportFormatNames();  // castor, yrt, stir, bids
 std::optional<ExportFormat> ParseExportFormat(const std::string& name);
 std::string ToString(ExportFormat format);
+// The walk key `exports`: "none", "all", or a comma list of format names; false with the reason
+// in *why for any other text.
+bool ParseExportFormats(const std::string& text, std::vector<ExportFormat>* formats,
+                        std::string* why);
 
 // One file of an export: its name in the format's folder and its whole content.
 struct ExportFile {
@@ -50,5 +56,11 @@ std::vector<ExportFile> ExportFiles(ExportFormat format, const MotionTrack& trac
 std::filesystem::path ExportRun(const std::filesystem::path& run_dir, ExportFormat format,
                                 const ExportOptions& options, const std::filesystem::path& out_dir,
                                 std::ostream& err);
+
+// A walk's own exports (key `exports`), with the default options, into run_dir/exports/FORMAT/:
+// summary.json's `exports`, each format's first file relative to run_dir, or null where the
+// export failed (the reason on `err`).
+nlohmann::ordered_json ExportWalkRun(const std::filesystem::path& run_dir,
+                                     const std::vector<ExportFormat>& formats, std::ostream& err);
 
 }  // namespace pettwin::app

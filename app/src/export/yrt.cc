@@ -16,7 +16,11 @@ std::vector<ExportFile> YrtFiles(const MotionTrack& track) {
   std::int64_t last_ms = 0;
   bool any = false;
   for (const TrackSample& s : track.samples) {
-    const std::int64_t ms = std::llround(s.listmode_time_s * 1e3);
+    // To the microsecond first, then half up to the millisecond in integers: a time on a half
+    // millisecond (where the clock fit of pulses sent on the 1 ms loop lands) then rounds the
+    // same way for every sample, not by its floating-point noise.
+    const std::int64_t shifted_us = std::llround(s.listmode_time_s * 1e6) + 500;
+    const std::int64_t ms = shifted_us >= 0 ? shifted_us / 1000 : -((999 - shifted_us) / 1000);
     // A frame starts at a whole millisecond: of two samples in the same one, the first stays.
     if (any && ms <= last_ms) continue;
     any = true;

@@ -142,6 +142,9 @@ struct Scenario {
   double fault_lost_s = 1;
   double fault_stretch_mm_per_s = 0.1;
 
+  // Walk: the motion files written into exports/FORMAT/ at the walk's end, as `pettwin export`
+  // writes them with its defaults (docs/pet-export.md#exports).
+  std::string exports = "none";  // comma list of castor, yrt, stir, bids | all | none
   // Walk: the image-domain score at the walk's end (docs/pet-export.md): the residual blur of
   // a brain-sized ellipsoid and a rod phantom's list-mode scan on a ring of detectors.
   bool image_score = false;

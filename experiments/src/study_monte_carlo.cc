@@ -157,12 +157,12 @@ void AddEncoderSources(const StudyConfig& c,
   }
 }
 
-// Runs the studies of `runs` at `todo` on `threads` threads, each building its own twin (model
-// and data) and touching nothing shared but what the lock guards. Each finished study goes to
+// Runs the studies of `runs` whose indices `pending` lists on `threads` threads, each building
+// its own twin (model and data) and touching nothing shared but what the lock guards. Each finished study goes to
 // `on_done` from the calling thread: its figures, or none where its homing or registration
 // failed; a study a stop cut short is not finished. Returns whether a stop (or an unexpected
 // error, rethrown) ended the run.
-bool RunStudies(const std::vector<MonteCarloRun>& runs, const std::vector<std::size_t>& todo,
+bool RunStudies(const std::vector<MonteCarloRun>& runs, const std::vector<std::size_t>& pending,
                 const estimator::RigGeometry& drawing, const estimator::RigGeometry& rig,
                 unsigned threads, const RunControl& control,
                 const std::function<void(std::size_t, const RunFigures&)>& on_done) {
@@ -176,8 +176,8 @@ bool RunStudies(const std::vector<MonteCarloRun>& runs, const std::vector<std::s
   RunControl study_control;
   study_control.stop_requested = [&] { return stopped.load(); };
   const auto worker = [&] {
-    for (std::size_t t = next++; t < todo.size() && !stopped; t = next++) {
-      const std::size_t j = todo[t];
+    for (std::size_t t = next++; t < pending.size() && !stopped; t = next++) {
+      const std::size_t j = pending[t];
       RunFigures result;
       try {
         const StudyResult study = RunTwinStudy(runs[j].study, drawing, rig, study_control);
@@ -211,7 +211,7 @@ bool RunStudies(const std::vector<MonteCarloRun>& runs, const std::vector<std::s
     lock.unlock();
     for (const auto& [j, figures] : handed) on_done(j, figures);
     done += handed.size();
-    control.Progress(static_cast<double>(done), static_cast<double>(todo.size()));
+    control.Progress(static_cast<double>(done), static_cast<double>(pending.size()));
     lock.lock();
   }
   lock.unlock();
@@ -271,23 +271,23 @@ MonteCarloRunsResult RunMonteCarloRuns(const StudyConfig& config,
   if (!hooks.shard.Valid(&why)) throw std::invalid_argument("shard." + why);
   MonteCarloRunsResult result;
   result.outcomes.resize(runs.size());
-  std::vector<std::size_t> todo;
+  std::vector<std::size_t> pending;
   for (std::size_t j = 0; j < runs.size(); ++j) {
     if (!hooks.shard.Owns(j)) continue;
     if (hooks.completed) result.outcomes[j] = hooks.completed(runs[j]);
     if (result.outcomes[j]) {
       ++result.resumed;
     } else {
-      todo.push_back(j);
+      pending.push_back(j);
     }
   }
-  if (todo.empty()) return result;
+  if (pending.empty()) return result;
   unsigned threads = config.monte_carlo.threads > 0
                          ? static_cast<unsigned>(config.monte_carlo.threads)
                          : std::max(1u, std::thread::hardware_concurrency());
-  threads = std::min<unsigned>(threads, static_cast<unsigned>(todo.size()));
+  threads = std::min<unsigned>(threads, static_cast<unsigned>(pending.size()));
   result.interrupted =
-      RunStudies(runs, todo, drawing, rig, threads, control,
+      RunStudies(runs, pending, drawing, rig, threads, control,
                  [&](std::size_t j, const RunFigures& figures) {
                    result.outcomes[j] = figures;
                    if (hooks.on_run) hooks.on_run(runs[j], figures);

@@ -16,6 +16,8 @@ namespace {
 using common::Invalid;
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+// How far two clocks that agree may differ by rounding (an IMU sample on a step's time).
+constexpr double kClockRoundingS = 1e-9;
 constexpr int kMaxBufferSteps = 100'000;
 
 bool IsRigid(const Eigen::Isometry3d& X) {
@@ -42,6 +44,8 @@ bool FusionConfig::Valid(std::string* why) const {
       {"no_imu_rotation_rad_sqrt_s", no_imu_rotation_rad_sqrt_s, false},
       {"string_quantum_m", string_quantum_m, false},
       {"string_model_sd_m", string_model_sd_m, true},
+      {"string_bias_sd_m", string_bias_sd_m, true},
+      {"string_bias_time_s", string_bias_time_s, false},
       {"optical_position_sd_m", optical_position_sd_m, false},
       {"optical_rotation_sd_rad", optical_rotation_sd_rad, false},
       {"initial_position_sd_m", initial_position_sd_m, false},
@@ -114,6 +118,9 @@ void FusionFilter::Initialize(double time_s, const Eigen::Isometry3d& X_world_he
   for (int block = 0; block < 5; ++block) {
     state.P.block<3, 3>(3 * block, 3 * block).diagonal().setConstant(sds[block] * sds[block]);
   }
+  // The strings' biases start at their stationary SD.
+  state.P.diagonal().segment(15, rig_.string_count()).setConstant(config_.string_bias_sd_m *
+                                                                   config_.string_bias_sd_m);
   dropped_optical_ = 0;
   slip_reference_sum_.setZero();
   slip_reference_count_ = 0;
@@ -203,8 +210,9 @@ FusionFilter::StepResult FusionFilter::Run(std::size_t index) {
 
 bool FusionFilter::ImuInStep(std::size_t index) const {
   const Record& record = records_[index];
-  return record.imu && record.imu->time_s > records_[Before(index)].time_s &&
-         record.imu->time_s <= record.time_s && record.imu->gyro_rad_s.allFinite() &&
+  return record.imu && record.imu->time_s > records_[Before(index)].time_s + kClockRoundingS &&
+         record.imu->time_s <= record.time_s + kClockRoundingS &&
+         record.imu->gyro_rad_s.allFinite() &&
          record.imu->specific_force_m_s2.allFinite();
 }
 
@@ -297,6 +305,15 @@ FusionEstimate FusionFilter::Output(const Record& record, const StepResult& resu
   out.dropped_optical = dropped_optical_;
   out.slip = slip_;
   return out;
+}
+
+double NeesPerDof(const FusionEstimate& estimate, const Eigen::Isometry3d& X_world_helmet_true) {
+  Eigen::Matrix<double, 6, 1> e;
+  e.head<3>() = X_world_helmet_true.translation() - estimate.X_world_helmet.translation();
+  const Eigen::AngleAxisd rotation(X_world_helmet_true.linear() *
+                                   estimate.X_world_helmet.linear().transpose());
+  e.tail<3>() = rotation.angle() * rotation.axis();
+  return e.dot(estimate.covariance_world.ldlt().solve(e)) / 6;
 }
 
 }  // namespace pettwin::estimator

@@ -9,14 +9,15 @@
 namespace pettwin::estimator::fusion {
 namespace {
 
-using Matrix15d = Eigen::Matrix<double, 15, 15>;
-using Vector15d = Eigen::Matrix<double, 15, 1>;
+using StateMatrix = Eigen::Matrix<double, kFusionStates, kFusionStates>;
+using StateVector = Eigen::Matrix<double, kFusionStates, 1>;
 // Error-state offsets.
 constexpr int kP = 0;
 constexpr int kTheta = 3;
 constexpr int kV = 6;
 constexpr int kGyroBias = 9;
 constexpr int kAccelBias = 12;
+constexpr int kStringBias = 15;
 
 // Up to eight rows: the strings, or the optical pose's six.
 using MeasurementMatrix = Eigen::Matrix<double, Eigen::Dynamic, 6, 0, kMaxStrings, 6>;
@@ -24,24 +25,36 @@ using MeasurementVector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, kMaxString
 using MeasurementCovariance =
     Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, kMaxStrings, kMaxStrings>;
 
-void Correct(const Vector15d& dx, State* state) {
+void Correct(const StateVector& dx, State* state) {
   state->p += dx.segment<3>(kP);
   state->R = RotationFromVector(dx.segment<3>(kTheta)) * state->R;
   state->v += dx.segment<3>(kV);
   state->gyro_bias += dx.segment<3>(kGyroBias);
   state->accel_bias += dx.segment<3>(kAccelBias);
+  state->string_bias += dx.segment<kMaxStrings>(kStringBias);
 }
 
-// The Kalman update of a measurement of the pose error alone (H acts on [dp, dtheta]):
-// y = H dx + noise of covariance `noise`. Rejected when y^T S^-1 y > gate.
-UpdateOutcome UpdatePose(const MeasurementMatrix& H, const MeasurementVector& y,
-                         const MeasurementCovariance& noise, double gate, State* state) {
+// Which string's bias each measurement row also reads (a string reading), or none (-1).
+using BiasRows = Eigen::Matrix<int, Eigen::Dynamic, 1, 0, kMaxStrings, 1>;
+
+// The Kalman update of a measurement of the pose error (H acts on [dp, dtheta]) and, for the
+// rows `bias_rows` names, of one string's bias: y = H dx + b + noise of covariance `noise`.
+// Rejected when y^T S^-1 y > gate.
+UpdateOutcome UpdatePose(const MeasurementMatrix& H, const BiasRows& bias_rows,
+                         const MeasurementVector& y, const MeasurementCovariance& noise,
+                         double gate, State* state) {
   UpdateOutcome outcome;
   outcome.dof = static_cast<int>(y.size());
-  const Eigen::Matrix<double, 15, Eigen::Dynamic, 0, 15, kMaxStrings> PHt =
+  Eigen::Matrix<double, kFusionStates, Eigen::Dynamic, 0, kFusionStates, kMaxStrings> PHt =
       state->P.leftCols<6>().lazyProduct(H.transpose());
+  for (Eigen::Index r = 0; r < bias_rows.size(); ++r) {
+    if (bias_rows(r) >= 0) PHt.col(r) += state->P.col(kStringBias + bias_rows(r));
+  }
   // Lazy products: at these sizes the general product's packing costs more than it saves.
-  const MeasurementCovariance S = H.lazyProduct(PHt.topRows<6>()) + noise;
+  MeasurementCovariance S = H.lazyProduct(PHt.topRows<6>()) + noise;
+  for (Eigen::Index r = 0; r < bias_rows.size(); ++r) {
+    if (bias_rows(r) >= 0) S.row(r) += PHt.row(kStringBias + bias_rows(r));
+  }
   const Eigen::LLT<MeasurementCovariance> llt(S);
   if (llt.info() != Eigen::Success) {
     outcome.nis = std::numeric_limits<double>::quiet_NaN();
@@ -51,8 +64,8 @@ UpdateOutcome UpdatePose(const MeasurementMatrix& H, const MeasurementVector& y,
   outcome.nis = y.dot(S_inv_y);
   if (!(outcome.nis <= gate)) return outcome;
   // K = P H^T S^-1; P -= K S K^T = P H^T S^-1 H P.
-  const Eigen::Matrix<double, Eigen::Dynamic, 15, 0, kMaxStrings, 15> S_inv_HP =
-      llt.solve(PHt.transpose());
+  const Eigen::Matrix<double, Eigen::Dynamic, kFusionStates, 0, kMaxStrings, kFusionStates>
+      S_inv_HP = llt.solve(PHt.transpose());
   Correct(PHt * S_inv_y, state);
   state->P -= PHt.lazyProduct(S_inv_HP);
   state->P = 0.5 * (state->P + state->P.transpose()).eval();
@@ -96,7 +109,7 @@ void Propagate(const FusionConfig& config, const ImuSample* imu, double dt_s, St
   Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d B = Eigen::Matrix3d::Zero();
   Eigen::Matrix3d C = Eigen::Matrix3d::Zero();
-  Vector15d q = Vector15d::Zero();  // the process noise, diagonal
+  StateVector q = StateVector::Zero();  // the process noise, diagonal
   const auto density = [dt_s](double d) { return d * d * dt_s; };
   if (imu == nullptr) {
     state->p += state->v * dt_s;
@@ -118,17 +131,27 @@ void Propagate(const FusionConfig& config, const ImuSample* imu, double dt_s, St
     q.segment<3>(kGyroBias).setConstant(density(config.gyro_bias_walk_rad_s2_sqrt_hz));
     q.segment<3>(kAccelBias).setConstant(density(config.accel_bias_walk_m_s3_sqrt_hz));
   }
+  // The strings' biases decay towards zero, with the noise that keeps their SD stationary.
+  const bool biased = config.string_bias_sd_m > 0;
+  const double decay = biased ? std::exp(-dt_s / config.string_bias_time_s) : 1;
+  if (biased) {
+    state->string_bias *= decay;
+    q.segment<kMaxStrings>(kStringBias)
+        .setConstant(config.string_bias_sd_m * config.string_bias_sd_m * (1 - decay * decay));
+  }
   // P' = F P F^T + Q by blocks: F's sparsity makes it a sixth of the dense product.
-  Matrix15d& P = state->P;
-  Matrix15d M = P;  // F P
+  StateMatrix& P = state->P;
+  StateMatrix M = P;  // F P
   M.middleRows<3>(kP) += dt_s * P.middleRows<3>(kV);
   M.middleRows<3>(kTheta).noalias() += A * P.middleRows<3>(kGyroBias);
   M.middleRows<3>(kV).noalias() += B * P.middleRows<3>(kTheta) + C * P.middleRows<3>(kAccelBias);
+  if (biased) M.middleRows<kMaxStrings>(kStringBias) *= decay;
   P = M;  // (F P) F^T
   P.middleCols<3>(kP) += dt_s * M.middleCols<3>(kV);
   P.middleCols<3>(kTheta).noalias() += M.middleCols<3>(kGyroBias) * A.transpose();
   P.middleCols<3>(kV).noalias() +=
       M.middleCols<3>(kTheta) * B.transpose() + M.middleCols<3>(kAccelBias) * C.transpose();
+  if (biased) P.middleCols<kMaxStrings>(kStringBias) *= decay;
   P.diagonal() += q;
 }
 
@@ -153,22 +176,26 @@ UpdateOutcome UpdateStrings(const RigGeometry& rig, std::span<const StringChanne
   const Matrix6d twist_from_error = ring_from_world * HelmetFromImuError(*state, X_imu_helmet);
 
   const int n = rig.string_count();
+  const bool biased = config.string_bias_sd_m > 0;
   MeasurementMatrix H(n, 6);
   MeasurementVector y(n);
+  BiasRows bias_rows(n);
   int m = 0;
   for (int i = 0; i < n; ++i) {
     if (((readings.excluded >> i) & 1u) || !std::isfinite(readings.lengths_m(i))) continue;
     H.row(m) = J.row(i) * twist_from_error;
-    y(m) = readings.lengths_m(i) - lengths(i);
+    y(m) = readings.lengths_m(i) - lengths(i) - state->string_bias(i);
+    bias_rows(m) = biased ? i : -1;
     ++m;
   }
   if (m == 0) return {false, std::numeric_limits<double>::quiet_NaN(), 0};
   H.conservativeResize(m, 6);
   y.conservativeResize(m);
+  bias_rows.conservativeResize(m);
   const double variance = config.string_quantum_m * config.string_quantum_m / 12.0 +
                           config.string_model_sd_m * config.string_model_sd_m;
   const MeasurementCovariance noise = MeasurementVector::Constant(m, variance).asDiagonal();
-  return UpdatePose(H, y, noise, gates[static_cast<std::size_t>(m)], state);
+  return UpdatePose(H, bias_rows, y, noise, gates[static_cast<std::size_t>(m)], state);
 }
 
 Eigen::Isometry3d ImuPoseAt(const State& state, const Eigen::Vector3d& rate_world_rad_s,
@@ -198,7 +225,7 @@ UpdateOutcome UpdateOptical(const FusionConfig& config, const Eigen::Isometry3d&
                                       config.optical_rotation_sd_rad);
   const MeasurementCovariance noise = G * tool_variance.asDiagonal() * G.transpose();
   const MeasurementMatrix H = HelmetFromImuError(*state, X_imu_helmet);
-  return UpdatePose(H, y, noise, gate, state);
+  return UpdatePose(H, BiasRows::Constant(6, -1), y, noise, gate, state);
 }
 
 }  // namespace pettwin::estimator::fusion

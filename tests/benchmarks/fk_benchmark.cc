@@ -181,9 +181,15 @@ enum class Optical {
 };
 
 // One FusionFilter::Step on the synthetic run of the fusion tests (2 s, started again at its
-// end), every step with the IMU and the strings.
-void FusionStep(benchmark::State& state, const RigGeometry& rig, Optical optical) {
-  const FusionConfig config = testing::SyntheticConfig();
+// end), every step with the IMU and the strings; `string_biases`: with the strings' bias states
+// of a fused walk (docs/fusion.md).
+void FusionStep(benchmark::State& state, const RigGeometry& rig, Optical optical,
+                bool string_biases = false) {
+  FusionConfig config = testing::SyntheticConfig();
+  if (string_biases) {
+    config.string_bias_sd_m = 0.2e-3;
+    config.string_bias_time_s = 0.5;
+  }
   testing::SyntheticOptions options;
   options.duration_s = 2;
   std::vector<testing::SyntheticStep> run = testing::MakeSyntheticRun(rig, config, options);
@@ -245,6 +251,12 @@ void BM_FusionStepChannels8(benchmark::State& state) {
 void BM_FusionStepDelayedOpticalChannels8(benchmark::State& state) {
   FusionStep(state, ChannelRig8(), Optical::kDelayed);
 }
+void BM_FusionStepStringBiasChannels(benchmark::State& state) {
+  FusionStep(state, ChannelRig(), Optical::kNone, true);
+}
+void BM_FusionStepStringBiasChannels8(benchmark::State& state) {
+  FusionStep(state, ChannelRig8(), Optical::kNone, true);
+}
 
 BENCHMARK(BM_ProductionFkCold);
 BENCHMARK(BM_ProductionFkWarm);
@@ -264,6 +276,8 @@ BENCHMARK(BM_EstimatorTrackChannels8);
 BENCHMARK(BM_FusionStepChannels);
 BENCHMARK(BM_FusionStepChannels8);
 BENCHMARK(BM_FusionStepDelayedOpticalChannels8);
+BENCHMARK(BM_FusionStepStringBiasChannels);
+BENCHMARK(BM_FusionStepStringBiasChannels8);
 
 }  // namespace
 }  // namespace pettwin::estimator

@@ -75,15 +75,10 @@ Track RunFilter(const RigGeometry& rig, const FusionConfig& config,
         estimate.X_world_helmet.matrix().allFinite() && estimate.covariance_world.allFinite();
     EXPECT_TRUE(finite) << "a gap at " << input.time_s << " s";
     if (!finite) return track;
-    Vector6d e;
-    e.head<3>() = step.X_world_helmet.translation() - estimate.X_world_helmet.translation();
-    const Eigen::AngleAxisd rotation(step.X_world_helmet.linear() *
-                                     estimate.X_world_helmet.linear().transpose());
-    e.tail<3>() = rotation.angle() * rotation.axis();
     track.time_s.push_back(input.time_s);
     track.error_m.push_back(
         (estimate.X_ring_helmet.translation() - step.X_ring_helmet.translation()).norm());
-    track.nees.push_back(e.dot(estimate.covariance_world.ldlt().solve(e)) / 6);
+    track.nees.push_back(NeesPerDof(estimate, step.X_world_helmet));
     track.estimates.push_back(estimate);
   }
   return track;

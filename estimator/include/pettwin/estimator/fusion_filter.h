@@ -38,6 +38,12 @@ struct FusionConfig {
   // path model leaves (channel play, stretch): as TrustConfig::model_sd_m.
   double string_quantum_m = 1.0 / kMpsCountsPerMetre;
   double string_model_sd_m = 10e-6;
+  // What the string path model leaves that changes only slowly with the pose (the as-built
+  // geometry's residual): each string's reading is offset by a bias of this stationary SD,
+  // first-order Gauss-Markov with this correlation time, which the state estimates against the
+  // optical tracker. 0: none, and the bias states stay out of every product.
+  double string_bias_sd_m = 0;
+  double string_bias_time_s = 1;
 
   TrackerMount tracker_mount = TrackerMount::kWorld;
   Eigen::Isometry3d X_mount_tracker = Eigen::Isometry3d::Identity();
@@ -69,8 +75,9 @@ struct FusionConfig {
 };
 
 // One IMU sample in the IMU frame: the mean rate and specific force over the step it belongs to,
-// (time of the step before, time of the step], where its `time_s` must lie. One that does not,
-// or has a value that is not finite, counts as missing.
+// (time of the step before, time of the step], where its `time_s` must lie, to a nanosecond
+// either way (clocks that agree up to rounding). One that does not, or has a value that is not
+// finite, counts as missing.
 struct ImuSample {
   double time_s = 0;
   Eigen::Vector3d gyro_rad_s = Eigen::Vector3d::Zero();
@@ -132,8 +139,17 @@ struct FusionEstimate {
   SlipReport slip;
 };
 
-// The filter. Its nominal state is the IMU frame's pose in the world, its velocity and the two
-// biases; the error state [dp, dtheta, dv, dbg, dba] (world frame) carries the covariance.
+// The normalized estimation error squared of `estimate`'s helmet pose against the true one, per
+// degree of freedom, with the error [dp, dtheta] of FusionEstimate::covariance_world: about 1 on
+// average when the covariance is honest.
+double NeesPerDof(const FusionEstimate& estimate, const Eigen::Isometry3d& X_world_helmet_true);
+
+// The error state: [dp, dtheta, dv, dbg, dba] and one bias per string slot.
+inline constexpr int kFusionStates = 15 + kMaxStrings;
+
+// The filter. Its nominal state is the IMU frame's pose in the world, its velocity, the two IMU
+// biases and the strings' biases; the error state [dp, dtheta, dv, dbg, dba, db_strings] (world
+// frame) carries the covariance.
 // One Step per encoder sample; a tool pose measured in the past is fused at its own step from
 // the buffer, and the steps since are replayed, so the output has no added latency.
 // Allocates only in the constructor and Initialize.
@@ -157,7 +173,10 @@ class FusionFilter {
     Eigen::Vector3d v = Eigen::Vector3d::Zero();
     Eigen::Vector3d gyro_bias = Eigen::Vector3d::Zero();
     Eigen::Vector3d accel_bias = Eigen::Vector3d::Zero();
-    Eigen::Matrix<double, 15, 15> P = Eigen::Matrix<double, 15, 15>::Zero();
+    // Of each string's reading, by rig order.
+    Eigen::Matrix<double, kMaxStrings, 1> string_bias = Eigen::Matrix<double, kMaxStrings, 1>::Zero();
+    Eigen::Matrix<double, kFusionStates, kFusionStates> P =
+        Eigen::Matrix<double, kFusionStates, kFusionStates>::Zero();
   };
 
  private:

@@ -197,16 +197,29 @@ hw::OpticalFrame TwinOpticalTracker::Capture(double now_s) {
   hw::OpticalFrame frame;
   frame.frame_number = ++frame_number_;
   frame.measured_at_s = now_s;
+  const bool occluded = Occluded(now_s);
   frame.tools.push_back(Measure(params_.helmet_tool,
-                                X_world_helmet * params_.helmet_tool.X_body_tool, X_world_tracker));
-  frame.tools.push_back(
-      Measure(params_.head_tool, X_world_head * params_.head_tool.X_body_tool, X_world_tracker));
+                                X_world_helmet * params_.helmet_tool.X_body_tool, X_world_tracker,
+                                occluded));
+  frame.tools.push_back(Measure(params_.head_tool, X_world_head * params_.head_tool.X_body_tool,
+                                X_world_tracker, occluded));
   return frame;
+}
+
+void TwinOpticalTracker::Occlude(double from_s, double until_s) {
+  occlusions_.emplace_back(from_s, until_s);
+}
+
+bool TwinOpticalTracker::Occluded(double now_s) const {
+  return std::any_of(occlusions_.begin(), occlusions_.end(), [now_s](const auto& window) {
+    return now_s >= window.first && now_s < window.second;
+  });
 }
 
 hw::ToolTransform TwinOpticalTracker::Measure(const MarkerTool& tool,
                                               const Eigen::Isometry3d& X_world_tool,
-                                              const Eigen::Isometry3d& X_world_tracker) {
+                                              const Eigen::Isometry3d& X_world_tracker,
+                                              bool occluded) {
   const Eigen::Isometry3d X_tracker_world = X_world_tracker.inverse();
   hw::ToolTransform result;
   result.handle = tool.handle;
@@ -221,6 +234,10 @@ hw::ToolTransform TwinOpticalTracker::Measure(const MarkerTool& tool,
     Eigen::Vector3d noise;
     for (int k = 0; k < 3; ++k) noise[k] = normal_(rng_);
     noise *= params_.MarkerNoiseM(distance) / std::sqrt(3.0);
+    if (occluded) {
+      ++hidden_.occluded;
+      continue;
+    }
     if (p_tracker.z() >= 0) {
       ++hidden_.behind;
       continue;

@@ -162,6 +162,30 @@ TEST_F(TwinOpticalTrackerTest, DeliversEachFrameExactlyOneLatencyAfterItWasMeasu
   }
 }
 
+TEST_F(TwinOpticalTrackerTest, AnOcclusionHidesEveryMarkerOfTheFramesMeasuredInIt) {
+  OpticalTrackerParams params;
+  params.rate_hz = 50;
+  TwinOpticalTracker tracker(twin_, params, {}, 1);
+  tracker.Occlude(10.2, 10.5);
+  tracker.Open();
+  hw::OpticalFrame frame;
+  int occluded = 0;
+  int seen = 0;
+  for (int k = 0; k <= 1000; ++k) {
+    if (tracker.Read(10.0 + k * 1e-3, &frame) != hw::TrackerStatus::kOk) continue;
+    const bool in_window = frame.measured_at_s >= 10.2 - 1e-9 && frame.measured_at_s < 10.5 - 1e-9;
+    for (const hw::ToolTransform& tool : frame.tools) {
+      EXPECT_EQ(tool.visible, !in_window) << frame.measured_at_s;
+      EXPECT_EQ(tool.markers_used, in_window ? 0 : 4) << frame.measured_at_s;
+    }
+    (in_window ? occluded : seen) += 1;
+  }
+  EXPECT_EQ(occluded, 15);  // 10.20, 10.22, ... 10.48
+  EXPECT_EQ(seen, 49 - 15);
+  EXPECT_EQ(tracker.hidden().occluded, 15u * 2u * 4u);
+  EXPECT_EQ(tracker.hidden().behind + tracker.hidden().geom + tracker.hidden().string, 0u);
+}
+
 TEST_F(TwinOpticalTrackerTest, KeepsItsRateOffTheCallersGrid) {
   // 60 Hz read at 1 kHz: each frame is taken at the first read at or after its time, so the
   // intervals are 16 or 17 ms and the count over a second is exactly 60.

@@ -6,6 +6,7 @@
 #include <functional>
 #include <random>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "pettwin/hw/optical_tracker.h"
@@ -90,8 +91,13 @@ class TwinOpticalTracker final : public hw::OpticalTracker {
     std::uint64_t behind = 0;  // behind the tracker's image plane
     std::uint64_t geom = 0;
     std::uint64_t string = 0;
+    std::uint64_t occluded = 0;  // in a window of Occlude
   };
   const Hidden& hidden() const { return hidden_; }
+
+  // An injected occlusion (someone stands between the tracker and the rig): frames measured in
+  // [from_s, until_s) see no marker. Windows add up.
+  void Occlude(double from_s, double until_s);
 
   // Where the tracker is in the world now (its mount and, on the ring, the ring's pose).
   Eigen::Isometry3d X_world_tracker() const;
@@ -99,7 +105,8 @@ class TwinOpticalTracker final : public hw::OpticalTracker {
  private:
   hw::OpticalFrame Capture(double now_s);
   hw::ToolTransform Measure(const MarkerTool& tool, const Eigen::Isometry3d& X_world_tool,
-                            const Eigen::Isometry3d& X_world_tracker);
+                            const Eigen::Isometry3d& X_world_tracker, bool occluded);
+  bool Occluded(double now_s) const;
   Eigen::Isometry3d BodyPose(int body) const;
 
   const RigTwin& twin_;
@@ -115,6 +122,7 @@ class TwinOpticalTracker final : public hw::OpticalTracker {
   std::uint64_t next_slot_ = 0;  // the frame time not yet captured, in periods from the origin
   std::uint32_t frame_number_ = 0;
   std::deque<hw::OpticalFrame> in_flight_;  // captured, not yet delivered
+  std::vector<std::pair<double, double>> occlusions_;
   Hidden hidden_;
 };
 

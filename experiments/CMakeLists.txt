@@ -19,6 +19,7 @@ add_library(pettwin_experiments
   src/twin_setup.cc
   src/twin_sweep.cc
   src/walk.cc
+  src/walk_fusion.cc
   src/walk_backends.cc
   src/walk_clock_sync.cc
 )

@@ -86,6 +86,7 @@ pettwin_add_test(experiments_tests unit
     experiments/study_test.cc
     experiments/sweep_test.cc
     experiments/twin_setup_test.cc
+    experiments/walk_fusion_test.cc
     experiments/walk_test.cc
   LIBS pettwin::experiments pettwin_test_support)
 

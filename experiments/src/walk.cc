@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 
+#include <Eigen/Eigenvalues>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -16,6 +17,7 @@
 #include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/experiments/seeds.h"
+#include "pettwin/experiments/walk_backends.h"
 #include "pettwin/imaging/image_score.h"
 
 namespace pettwin::experiments {
@@ -64,11 +66,17 @@ class WalkLoop {
   void MoveTwin(WalkSample* sample);
   void ReportFaults(const WalkSample& sample);
   control::EstimateTrust ReadAndEstimate(WalkSample* sample);
+  void StartFusion();
+  control::EstimateTrust Fuse(const control::EstimateTrust& strings, WalkSample* sample);
   void Control(const control::EstimateTrust& trust, WalkSample* sample);
   void Score(WalkSample* sample);
   void Film(const WalkSample& sample);
   void Log(WalkSample* sample, const RunControl& control);
   void Pace(double t);
+  double MotionDuration() const {
+    return config_.duration_s > 0 ? std::min(config_.duration_s, motion_.duration_s)
+                                  : motion_.duration_s;
+  }
   void ScoreFaults();
   void Finish();
   void ScoreImage(const RunControl& control);
@@ -105,6 +113,8 @@ class WalkLoop {
   std::size_t reported_faults_ = 0;
   imaging::ScanMotion scan_;  // what the image score reads, when the config asks for it
   std::optional<ClockSyncPath> clock_sync_;
+  estimator::PoseEstimate solved_;  // the strings' estimate of this cycle's frame
+  std::optional<WalkFusion> fusion_;
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
@@ -125,16 +135,52 @@ void WalkLoop::Open() {
   estimator_.emplace(rig_, conversions, setup.estimator);
   loop_.emplace(rig_, config_.predictor, config_.safety);
   paced_start_s_ = now_s_;
+  if (config_.fusion.enabled) StartFusion();
+}
+
+// The sensors open after homing, when the motion starts; on the twin they see the helmet along
+// the spline of the motion that the twin replays, with the slip and the occlusion injected.
+void WalkLoop::StartFusion() {
+  if (hardware_.tracker == nullptr) {
+    throw std::runtime_error("fusion: the hardware has no optical tracker");
+  }
+  if (hardware_.tracker->Open() != hw::TrackerStatus::kOk) {
+    throw std::runtime_error("fusion: the optical tracker did not open");
+  }
+  if (hardware_.imu != nullptr && hardware_.imu->Open() != hw::ImuStatus::kOk) {
+    throw std::runtime_error("fusion: the IMU did not open");
+  }
+  const FusionSetup& setup = config_.fusion;
+  fusion_.emplace(setup, rig_, X_world_walk_.linear() * Eigen::Vector3d(0, 0, -9.80665));
+  if (hardware_.twin_sensors == nullptr) return;
+  const double knot_s = setup.knot_interval_s;
+  std::vector<Eigen::Isometry3d> control;
+  for (long k = 0; static_cast<double>(k - 1) * knot_s <= MotionDuration(); ++k) {
+    const double t = static_cast<double>(k) * knot_s;
+    control.push_back(FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s));
+  }
+  hardware_.twin_sensors->path.Start(
+      std::make_shared<const sim::SmoothTrajectory>(0, knot_s, std::move(control)), setup.slip,
+      now_s_);
+  if (setup.occlusion_s > 0) {
+    hardware_.twin_sensors->tracker.Occlude(now_s_ + setup.occlusion_start_s,
+                                            now_s_ + setup.occlusion_start_s + setup.occlusion_s);
+  }
 }
 
 // Real hardware: one cycle per sample period of the steady clock, whatever the previous one took;
-// a replay: the logged cycle times.
+// a replay: the logged cycle times; the twin: the sample clock.
 void WalkLoop::Pace(double t) {
   if (hardware_.logged_clock) {
-    if (const std::optional<double> logged = hardware_.logged_clock()) now_s_ = *logged;
+    const std::optional<double> logged = hardware_.logged_clock();
+    now_s_ = logged ? *logged : now_s_ + dt_;
     return;
   }
-  if (!hardware_.paced) return;
+  if (!hardware_.paced) {
+    // Not summed cycle by cycle: the sensors' own clocks count from the start too.
+    now_s_ = paced_start_s_ + t;
+    return;
+  }
   const auto clock_s = [&] {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - clock_start_).count();
   };
@@ -169,7 +215,10 @@ void WalkLoop::MoveTwin(WalkSample* sample) {
   if (hardware_.twin == nullptr) return;
   const double t = sample->time_s;
   const Eigen::Isometry3d X_world_helmet =
-      X_world_walk_ * FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s);
+      X_world_walk_ *
+      (hardware_.twin_sensors != nullptr && fusion_
+           ? hardware_.twin_sensors->path.Helmet(now_s_).X
+           : FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s));
   Eigen::Isometry3d X_world_ring;
   hardware_.ring->Read(now_s_, &X_world_ring);
   hardware_.twin->twin.SetPoses(X_world_ring, X_world_ring.inverse() * X_world_helmet);
@@ -181,7 +230,8 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
   control::EstimateTrust trust;
   if (sample->delivered) {
     last_frame_ = frame_;
-    const estimator::PoseEstimate solved = estimator_->Update(frame_.counts, frame_.timestamp_s);
+    solved_ = estimator_->Update(frame_.counts, frame_.timestamp_s);
+    const estimator::PoseEstimate& solved = solved_;
     lengths_ = solved.lengths_m;
     sample->fk = solved.fk;
     result_.fk.Add(sample->fk);
@@ -204,6 +254,31 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
   }
   sample->X_ring_helmet_est = estimator_->estimate();
   sample->trust = trust;
+  return fusion_ ? Fuse(trust, sample) : trust;
+}
+
+// The fused estimate replaces the strings' for the controller: it has no gap while its
+// covariance is finite, whatever the strings' flags (the filter excludes and gates strings).
+control::EstimateTrust WalkLoop::Fuse(const control::EstimateTrust& strings, WalkSample* sample) {
+  Eigen::Isometry3d X_world_ring = Eigen::Isometry3d::Identity();
+  hardware_.robot->Read(now_s_, &X_world_ring);
+  if (sample->time_s == 0) {
+    fusion_->Start(now_s_, dt_, X_world_ring * sample->X_ring_helmet_est, X_world_ring);
+  }
+  FusionSample fused =
+      fusion_->Step(now_s_, X_world_ring, sample->delivered ? &solved_ : nullptr,
+                    hardware_.tracker, hardware_.imu);
+  fused.X_ring_helmet_strings = sample->X_ring_helmet_est;
+  sample->X_ring_helmet_est = fused.fused.X_ring_helmet;
+  control::EstimateTrust trust;
+  trust.fresh = fused.fused.X_ring_helmet.matrix().allFinite() &&
+                fused.fused.covariance_ring.allFinite();
+  trust.position_sd_m = std::sqrt(
+      fused.fused.covariance_ring.topLeftCorner<3, 3>().selfadjointView<Eigen::Lower>()
+          .eigenvalues()
+          .maxCoeff());
+  trust.newly_excluded = strings.newly_excluded;
+  sample->fusion = std::move(fused);
   return trust;
 }
 
@@ -237,6 +312,13 @@ void WalkLoop::Score(WalkSample* sample) {
     return;
   }
   const Eigen::Isometry3d& truth = sample->X_ring_helmet_true;
+  if (sample->fusion) {
+    fusion_->Score(sample->time_s, truth,
+                   hardware_.twin_sensors != nullptr
+                       ? hardware_.twin_sensors->path.SlipM(now_s_)
+                       : 0.0,
+                   &*sample->fusion);
+  }
   if (sample->trusted) {
     const estimator::PoseError error =
         estimator::ComputePoseError(sample->X_ring_helmet_est, truth);
@@ -317,6 +399,14 @@ void WalkLoop::Finish() {
     result_.out_of_range_samples = hardware_.twin->bus.out_of_range_samples();
   }
   if (clock_sync_) result_.clock_sync = clock_sync_->Finish(std::max(0, result_.samples - 1) * dt_);
+  if (fusion_) {
+    result_.fusion = fusion_->score();
+    if (hardware_.twin_sensors != nullptr) {
+      const sim::TwinOpticalTracker::Hidden& hidden = hardware_.twin_sensors->tracker.hidden();
+      result_.fusion.markers_occluded = hidden.occluded;
+      result_.fusion.markers_hidden = hidden.behind + hidden.geom + hidden.string;
+    }
+  }
 }
 
 // The image score over the trusted samples: the volume pose by pose, then the phantom's
@@ -347,9 +437,7 @@ void WalkLoop::ScoreImage(const RunControl& control) {
 WalkResult WalkLoop::Run(const RunControl& control) {
   Open();
   result_.scored = hardware_.truth != nullptr;
-  result_.motion_duration_s = config_.duration_s > 0
-                                  ? std::min(config_.duration_s, motion_.duration_s)
-                                  : motion_.duration_s;
+  result_.motion_duration_s = MotionDuration();
   result_.min_clearance_m = std::numeric_limits<double>::infinity();
   InjectFaults();
   if (config_.clock_sync.enabled) {
@@ -374,7 +462,6 @@ WalkResult WalkLoop::Run(const RunControl& control) {
     Score(&sample);
     Film(sample);
     Log(&sample, control);
-    if (!hardware_.paced) now_s_ += dt_;
   }
   Finish();
   ScoreImage(control);
@@ -412,6 +499,7 @@ bool WalkConfig::Valid(std::string* why) const {
     return common::Invalid(why, "fade_in_s: must be finite and not negative");
   }
   if (!common::PartValid("string_faults", string_faults, why)) return false;
+  if (!common::PartValid("fusion", fusion, why)) return false;
   if (image != nullptr && !common::PartValid("image", *image, why)) return false;
   return common::PartValid("clock_sync", clock_sync, why);
 }
@@ -425,16 +513,8 @@ WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& rig,
 WalkResult RunWalk(const WalkConfig& config, const estimator::RigGeometry& drawing,
                    const estimator::RigGeometry& rig, const HeadMotion& motion,
                    const RunControl& control, const WalkCallbacks& callbacks) {
-  sim::TwinRig twin(Checked(config).setup.twin, drawing, rig, TwinSeedsFor(config.setup.seed));
-  sim::SimRingRobot robot(config.servo, Eigen::Isometry3d::Identity());
-  sim::TwinGroundTruth truth(twin.twin);
-  WalkHardware hardware;
-  hardware.bus = &twin.bus;
-  hardware.robot = &robot;
-  hardware.truth = &truth;
-  hardware.twin = &twin;
-  hardware.ring = &robot;
-  return RunWalk(config, rig, motion, hardware, control, callbacks);
+  WalkBackends twin(HardwareSpec{}, Checked(config), drawing, rig);
+  return RunWalk(config, rig, motion, twin.hardware(), control, callbacks);
 }
 
 }  // namespace pettwin::experiments

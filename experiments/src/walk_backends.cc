@@ -126,6 +126,9 @@ WalkBackends::WalkBackends(const HardwareSpec& spec, const WalkConfig& config,
                            std::vector<hw::RawRecord> replay_log) {
   std::string why;
   if (!config.Valid(&why)) throw std::invalid_argument("walk: " + why);
+  if (config.fusion.enabled && spec.bus != HardwareSpec::Bus::kSim) {
+    throw std::invalid_argument("fusion: runs on the twin only so far (--backend sim)");
+  }
   hardware_.bus = BuildBus(spec, config, drawing, rig, std::move(replay_log));
   hardware_.robot = BuildRobot(spec, config.servo);
 }
@@ -141,7 +144,15 @@ hw::EncoderBus* WalkBackends::BuildBus(const HardwareSpec& spec, const WalkConfi
       truth_.emplace(twin_->twin);
       hardware_.twin = &*twin_;
       hardware_.truth = &*truth_;
-      if (spec.bus == HardwareSpec::Bus::kSim) return &twin_->bus;
+      if (spec.bus == HardwareSpec::Bus::kSim) {
+        if (config.fusion.enabled) {
+          twin_sensors_.emplace(twin_->twin, config.fusion, config.setup.seed);
+          hardware_.twin_sensors = &*twin_sensors_;
+          hardware_.tracker = &twin_sensors_->tracker;
+          hardware_.imu = &twin_sensors_->imu;
+        }
+        return &twin_->bus;
+      }
       loopback_ = std::make_unique<LockstepFpgaBus>(&twin_->bus, spec.loopback_faults);
       return loopback_.get();
     case HardwareSpec::Bus::kFpga: {
@@ -187,6 +198,10 @@ void WalkBackends::Record(hw::RawLogWriter* recorder) {
   recording_robot_ = std::make_unique<hw::RecordingRobot>(hardware_.robot, recorder);
   hardware_.bus = recording_bus_.get();
   hardware_.robot = recording_robot_.get();
+  if (hardware_.tracker != nullptr) {
+    recording_tracker_ = std::make_unique<hw::RecordingTracker>(hardware_.tracker, recorder);
+    hardware_.tracker = recording_tracker_.get();
+  }
 }
 
 }  // namespace pettwin::experiments

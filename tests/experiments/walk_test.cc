@@ -15,40 +15,13 @@
 #include "pettwin/imaging/image_score.h"
 #include "redundant_rig.h"
 #include "test_rig.h"
+#include "walk_motion.h"
 
 namespace pettwin::experiments {
 namespace {
 
-// A head swaying 90 mm peak to peak at the stride frequency, moving 40 mm fore-aft and bobbing
-// 42 mm at the step frequency, with a little turning: about the treadmill recording's largest
-// per-stride amplitudes, without its wander.
-HeadMotion Sway(double duration_s) {
-  HeadMotion motion;
-  motion.duration_s = duration_s;
-  motion.source = "sway";
-  motion.X_walk_helmet = [](double t) {
-    const double w = 2 * common::kPi * 0.82;
-    Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
-    X.translation() << 0.020 * std::sin(2 * w * t), 0.045 * std::sin(w * t),
-        0.021 * std::sin(2 * w * t + 1);
-    X.linear() = Eigen::AngleAxisd(0.045 * std::sin(w * t + 0.5), Eigen::Vector3d::UnitZ())
-                     .toRotationMatrix();
-    return X;
-  };
-  return motion;
-}
-
-// The defaults with the predictor, the loop latency and the twin's best constant offset.
-WalkConfig Config(control::PredictorKind predictor, double latency_s) {
-  WalkConfig config;
-  config.setup.estimator.start = estimator::StartPolicy::kWarm;
-  config.setup.estimator.string_offset_m = 1.5e-3;
-  config.setup.homing.string_offset_m = 1.5e-3;
-  config.predictor.kind = predictor;
-  config.predictor.horizon_s = latency_s;
-  config.servo.latency_s = latency_s;
-  return config;
-}
+using testing::Sway;
+using testing::WalkConfigWith;
 
 // Scored after the motion has faded in and the predictor has locked.
 constexpr double kSteadyAfterS = 8;
@@ -67,7 +40,7 @@ WalkResult Walk(control::PredictorKind predictor, double latency_s, Steady* stea
     steady->min_clearance_m = std::min(steady->min_clearance_m, s.clearance_m);
   };
   const estimator::RigGeometry rig = testing::NominalRig();
-  return RunWalk(Config(predictor, latency_s), rig, rig, Sway(16), RunControl{}, callbacks);
+  return RunWalk(WalkConfigWith(predictor, latency_s), rig, rig, Sway(16), RunControl{}, callbacks);
 }
 
 TEST(Walk, PredictionKeepsTheHelmetClearWhereTheFollowerTouches) {
@@ -112,7 +85,7 @@ TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
     // The estimator has the drawing, not a calibrated rig: the trust checks' noise model must
     // allow for the twin's as-built error and the channels' play, or the residual test of the
     // redundant strings fails every sample (docs/trust.md).
-    WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+    WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.05);
     config.setup.estimator.trust.model_sd_m = 0.5e-3;
     config.setup.estimator.trust.max_position_sd_m = 2e-3;
     const WalkResult r = RunWalk(config, rig, rig, Sway(3), RunControl{}, callbacks);
@@ -133,7 +106,7 @@ TEST(Walk, SevenAndEightStringRigsTrackTheTruth) {
 // shows first in the sample its callback names, on its own string only.
 TEST(Walk, InjectsTheScheduledStringFaultsAndRecordsThem) {
   const estimator::RigGeometry rig = testing::EightStringRig();
-  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+  WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.05);
   const auto run = [&](const WalkConfig& c, std::vector<WalkSample>* samples,
                        std::vector<std::pair<double, sim::StringFault>>* begun) {
     WalkCallbacks callbacks;
@@ -206,7 +179,7 @@ class SilentTruth final : public hw::GroundTruth {
 class WalkTruthTest : public ::testing::TestWithParam<int> {};
 
 TEST_P(WalkTruthTest, ScoresTheCyclesItsGroundTruthAnswers) {
-  const WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  const WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
   const estimator::RigGeometry rig = testing::NominalRig();
   WalkBackends backends(HardwareSpec{}, config, rig, rig);
   SilentTruth silent;
@@ -240,7 +213,7 @@ std::shared_ptr<const imaging::ImageScoreConfig> SmallImageScore() {
 }
 
 TEST(Walk, ScoresTheImageOverTheTrustedSamplesAtItsEnd) {
-  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
   config.image = SmallImageScore();
   const estimator::RigGeometry rig = testing::NominalRig();
   double last_done = 0;
@@ -256,9 +229,9 @@ TEST(Walk, ScoresTheImageOverTheTrustedSamplesAtItsEnd) {
   EXPECT_EQ(r.image->blur.samples, r.translation_error_m.count());
   const auto& cases = r.image->blur.cases;
   const double intrinsic = config.image->blur.intrinsic_fwhm_m;
-  EXPECT_NEAR(cases[static_cast<std::size_t>(imaging::Correction::kTruth)]
-                  .effective_fwhm_m.maxCoeff(),
-              intrinsic, 1e-5);
+  EXPECT_NEAR(
+      cases[static_cast<std::size_t>(imaging::Correction::kTruth)].effective_fwhm_m.maxCoeff(),
+      intrinsic, 1e-5);
   // The estimate's residual is the tracking error, well under a millimetre on the nominal rig.
   const double residual = cases[static_cast<std::size_t>(imaging::Correction::kEstimate)].rms_m;
   EXPECT_GT(residual, 0);
@@ -268,7 +241,7 @@ TEST(Walk, ScoresTheImageOverTheTrustedSamplesAtItsEnd) {
 }
 
 TEST(Walk, WithoutATruthScoresNoImage) {
-  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.1);
+  WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
   config.image = SmallImageScore();
   const estimator::RigGeometry rig = testing::NominalRig();
   WalkBackends backends(HardwareSpec{}, config, rig, rig);
@@ -286,8 +259,8 @@ TEST(Walk, AStopEndsTheRunWithinAHundredCycles) {
   control.on_progress = [&](double done_s, double) { last_done_s = done_s; };
   WalkCallbacks callbacks;
   callbacks.on_sample = [&](const WalkSample&) { ++samples; };
-  const WalkResult r = RunWalk(Config(control::PredictorKind::kGaitPhase, 0.1), rig, rig, Sway(10),
-                               control, callbacks);
+  const WalkResult r = RunWalk(WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1), rig, rig,
+                               Sway(10), control, callbacks);
   EXPECT_TRUE(r.interrupted);
   EXPECT_EQ(r.samples, 300);
   EXPECT_EQ(last_done_s, 0);
@@ -339,7 +312,7 @@ TEST(WalkConfig, ValidNamesThePartAndTheField) {
 // of 1 ms ticks fix the rate to some ppm only (docs/pet-export.md); a half-hour scan is tested
 // on the stream itself (tests/sim/twin/scanner_clock_test.cc).
 TEST(Walk, EmulatesTheSyncPathAndRecoversTheScannerClock) {
-  WalkConfig config = Config(control::PredictorKind::kGaitPhase, 0.05);
+  WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.05);
   config.clock_sync.enabled = true;
   config.clock_sync.scanner.offset_s = -812.3456;
   config.clock_sync.scanner.drift_ppm = 50;
@@ -358,7 +331,7 @@ TEST(Walk, EmulatesTheSyncPathAndRecoversTheScannerClock) {
   EXPECT_LT(clock.max_time_error_s, 0.5e-3);
   EXPECT_LT(std::abs(clock.drift_error_ppm), 100);
   EXPECT_LT(clock.fit.residual_max_s, 0.6e-3);
-  EXPECT_FALSE(RunWalk(Config(control::PredictorKind::kGaitPhase, 0.05), rig, rig, Sway(1),
+  EXPECT_FALSE(RunWalk(WalkConfigWith(control::PredictorKind::kGaitPhase, 0.05), rig, rig, Sway(1),
                        RunControl{})
                    .clock_sync.run);
 }
@@ -393,7 +366,7 @@ TEST(Backends, InProcessUr5MatchesTheLoopbackArmBitForBit) {
 
 TEST(HilLoopback, TheLoopOverTheWireEstimatesWhatTheInProcessLoopDoes) {
   HilLoopbackConfig config;
-  config.walk = Config(control::PredictorKind::kGaitPhase, 0.1);
+  config.walk = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
   EXPECT_FALSE(config.faults_injected());
   const estimator::RigGeometry rig = testing::NominalRig();
   int logged = 0;
@@ -415,7 +388,7 @@ TEST(HilLoopback, TheLoopOverTheWireEstimatesWhatTheInProcessLoopDoes) {
 // faulted counts, so both loops see the same faults and estimate the same.
 TEST(HilLoopback, EightStringsWithFaultsOverTheWireEstimateWhatTheInProcessLoopDoes) {
   HilLoopbackConfig config;
-  config.walk = Config(control::PredictorKind::kGaitPhase, 0.1);
+  config.walk = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
   const sim::StringFaultSizes sizes;
   config.walk.string_faults.faults = {sizes.Fault(sim::StringFaultKind::kSlip, 7, 0.1),
                                       sizes.Fault(sim::StringFaultKind::kSnag, 8, 0.2)};

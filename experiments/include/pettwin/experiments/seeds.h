@@ -21,6 +21,8 @@ enum class Stream : std::uint64_t {
   kStringFaults = 10,  // the twin's drawn string and encoder faults
   kSyncPulses = 11,    // the rig's sync pulse train to the scanner
   kScannerTags = 12,   // the emulated scanner's tag jitter and missed tags
+  kOpticalTracker = 13,  // the twin optical tracker's marker noise
+  kImu = 14,             // the twin IMU's noise and biases
 };
 
 std::uint64_t SeedFor(std::uint64_t seed, Stream stream);

@@ -18,6 +18,7 @@
 #include "pettwin/experiments/run_control.h"
 #include "pettwin/experiments/twin_setup.h"
 #include "pettwin/experiments/walk_clock_sync.h"
+#include "pettwin/experiments/walk_fusion.h"
 #include "pettwin/hw/encoder_bus.h"
 #include "pettwin/hw/ground_truth.h"
 #include "pettwin/hw/ring_robot.h"
@@ -57,6 +58,9 @@ struct WalkConfig {
   // The sync path to the scanner, emulated on the sample clock; the draws' seeds are the setup
   // seed's Stream::kSyncPulses and kScannerTags.
   ClockSyncSetup clock_sync;
+  // Enabled: the optical tracker and the IMU beside the strings, fused; the ring follows the
+  // fused estimate (docs/fusion.md, "In a walk"). The twin only so far.
+  FusionSetup fusion;
   // What the video caption names: the scenario, and the loop latency and predictor as given.
   struct Caption {
     std::string scenario;
@@ -88,6 +92,8 @@ struct WalkSample {
   bool trusted = false;          // the safety monitor trusted the estimate: it may move the ring
   control::SafetyAction action = control::SafetyAction::kWarn;
   bool predicting = false;  // the gait-phase prediction was in use
+  // A fused walk: X_ring_helmet_est is the fused estimate, and this its detail and baselines.
+  std::optional<FusionSample> fusion;
 };
 
 struct WalkResult {
@@ -139,6 +145,8 @@ struct WalkResult {
   std::shared_ptr<const imaging::ImageScore> image;
   // The scanner's clock recovered from the sync path (run: clock_sync was enabled).
   ClockSyncResult clock_sync;
+  // A fused walk: the fused estimate and its two baselines against the truth, every cycle.
+  FusionScore fusion;
 };
 
 // What a walk's loop talks to: the seam's encoder bus and ring robot, the ground truth that
@@ -160,6 +168,11 @@ struct WalkHardware {
   // Replay: each cycle's time is the logged one (a paced run's steady clock); nothing once the
   // log has no more reads.
   std::function<std::optional<double>()> logged_clock;
+  // A fused walk's optical tracker and IMU (the IMU may be null); on the twin, their models,
+  // whose helmet motion the loop starts with the walk's.
+  hw::OpticalTracker* tracker = nullptr;
+  hw::ImuSource* imu = nullptr;
+  TwinFusionSensors* twin_sensors = nullptr;
   // After each cycle's command (lockstep emulators serve it here).
   std::function<void(double now_s)> after_cycle;
 };

@@ -96,7 +96,7 @@ class LockstepUrRobot final : public hw::RingRobot {
 };
 
 // The objects behind a walk's WalkHardware for one HardwareSpec: the twin (with its ground
-// truth) where the spec has one, the servo model of the ring robot, the clients and emulators.
+// truth, and a fused walk's optical tracker and IMU) where the spec has one, the servo model of the ring robot, the clients and emulators.
 class WalkBackends {
  public:
   // Opens nothing yet (RunWalk opens the bus and robot). The twin is built from `drawing` with
@@ -124,6 +124,7 @@ class WalkBackends {
 
   std::optional<sim::TwinRig> twin_;
   std::optional<sim::TwinGroundTruth> truth_;
+  std::optional<TwinFusionSensors> twin_sensors_;
   std::optional<sim::SimRingRobot> servo_;
   std::unique_ptr<hw::FpgaUdpBus> fpga_;
   std::unique_ptr<LockstepFpgaBus> loopback_;
@@ -134,6 +135,7 @@ class WalkBackends {
   hw::RawLogWriter* recorder_ = nullptr;
   std::unique_ptr<hw::RecordingBus> recording_bus_;
   std::unique_ptr<hw::RecordingRobot> recording_robot_;
+  std::unique_ptr<hw::RecordingTracker> recording_tracker_;
   WalkHardware hardware_;
 };
 

@@ -5,6 +5,7 @@ add_library(pettwin_app
   src/cli.cc
   src/cli_cluster.cc
   src/clock_sync_report.cc
+  src/fusion_report.cc
   src/design_command.cc
   src/emulate_command.cc
   src/export/bids.cc

@@ -83,7 +83,7 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
   const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
   std::unique_ptr<hw::RawLogWriter> recorder;
   if (record) recorder = std::make_unique<hw::RawLogWriter>(dir / "raw.csv");
-  WalkLogs logs(dir, rig, recorder.get());
+  WalkLogs logs(dir, rig, recorder.get(), false);
   fmt::print(err,
              "pettwin run: hil_loopback: the in-process run, then the same loop through the "
              "emulators on 127.0.0.1\n");

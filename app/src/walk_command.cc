@@ -17,6 +17,7 @@
 #include "pettwin/sim/head_motion_processing.h"
 #include "src/clock_sync_report.h"
 #include "src/export/export.h"
+#include "src/fusion_report.h"
 #include "src/image_report.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
@@ -205,6 +206,7 @@ nlohmann::ordered_json Summary(const Scenario& scenario, const HeadMotion& motio
       {"realtime_factor", wall_time_s > 0 ? r.samples / scenario.sample_rate_hz / wall_time_s : 0},
   };
   if (r.clock_sync.run) summary["clock"] = ClockSummaryJson(r.clock_sync);
+  if (r.fusion.run) summary["fusion"] = FusionSummaryJson(r.fusion);
   if (video != nullptr) summary["video"] = VideoJson(scenario, *video, dir);
   return summary;
 }
@@ -245,6 +247,7 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
     fmt::print(out, "robot stopped       at {:.3f} s by the safety monitor\n", r.robot_stopped_s);
   }
   if (r.clock_sync.run) PrintClockSync(out, r.clock_sync);
+  if (r.fusion.run) PrintFusion(out, r.fusion);
   PrintSolves(out, r.fk);
   fmt::print(out, "{:.1f}x real time\n", realtime_factor);
 }
@@ -330,6 +333,7 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
   config.fade_in_s = scenario.motion_fade_in_s;
   config.string_faults = StringFaultsFor(scenario);
   config.clock_sync = ClockSyncFor(scenario);
+  config.fusion = FusionSetupFor(scenario);
   config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};
   if (scenario.image_score) {
     config.image = std::make_shared<const imaging::ImageScoreConfig>(ImageScoreConfigFor(scenario));
@@ -338,11 +342,12 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
 }
 
 WalkLogs::WalkLogs(const std::filesystem::path& dir, const estimator::RigGeometry& rig,
-                   hw::RawLogWriter* recorder)
-    : samples_(dir / "samples.csv", "time_s,delivered" + CountsHeader(rig) + "," +
-                                        PoseHeader("true") + "," + PoseHeader("est") + "," +
-                                        PoseHeader("ring") + "," + PoseHeader("command") +
-                                        ",clearance_mm,fk_status,action,predicting,trusted,flags"),
+                   hw::RawLogWriter* recorder, bool fused)
+    : samples_(dir / "samples.csv",
+               "time_s,delivered" + CountsHeader(rig) + "," + PoseHeader("true") + "," +
+                   PoseHeader("est") + "," + PoseHeader("ring") + "," + PoseHeader("command") +
+                   ",clearance_mm,fk_status,action,predicting,trusted,flags" +
+                   (fused ? FusionHeader() : "")),
       events_(dir / "events.csv", "time_s,condition,value,unit,action"),
       recorder_(recorder) {}
 
@@ -360,13 +365,14 @@ experiments::WalkCallbacks WalkLogs::Callbacks(std::function<void(const WalkSamp
       if ((s.trust.flags >> bit & 1u) == 0) continue;
       flags += fmt::format("{}{}", flags.empty() ? "" : "+", estimator::EstimateFlagName(bit));
     }
-    samples_.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{},{},{}", s.time_s,
+    samples_.Line(fmt::format("{:.6f},{}{},{},{},{},{},{:.4f},{},{},{},{},{}{}", s.time_s,
                               s.delivered ? 1 : 0, counts, PoseColumns(s.X_ring_helmet_true),
                               PoseColumns(s.X_ring_helmet_est), PoseColumns(s.X_world_ring),
                               PoseColumns(s.X_world_ring_command), common::MToMm(s.clearance_m),
                               s.delivered ? estimator::ToString(s.fk.status) : "dropped",
                               control::ToString(s.action), s.predicting ? 1 : 0,
-                              s.trusted ? 1 : 0, flags));
+                              s.trusted ? 1 : 0, flags,
+                              s.fusion ? FusionColumns(*s.fusion) : ""));
   };
   callbacks.on_fault = [this](double time_s, const sim::StringFault& fault) {
     events_.Line(FaultEventLine(time_s, fault));
@@ -430,7 +436,7 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                     std::ostream& out, std::ostream& err) {
   hw::RawLogWriter* const recorder = backends.recorder();
   const hw::RawLogReplay* const replay = backends.replay();
-  WalkLogs logs(dir, rig, recorder);
+  WalkLogs logs(dir, rig, recorder, scenario.fusion);
   ReplayCheck check;
   experiments::WalkCallbacks callbacks = logs.Callbacks([&](const WalkSample& s) {
     if (replay != nullptr) check.Compare(*replay, s);

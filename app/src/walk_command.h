@@ -39,8 +39,9 @@ experiments::RunControl MotionProgress(Progress& progress, const char* what);
 // records, each estimate also goes to the raw stream's `recorder`.
 class WalkLogs {
  public:
+  // `fused`: samples.csv has the fusion columns (fusion_report.h).
   WalkLogs(const std::filesystem::path& dir, const estimator::RigGeometry& rig,
-           hw::RawLogWriter* recorder);
+           hw::RawLogWriter* recorder, bool fused);
   // `also`, if set, sees each sample before it is logged. The callbacks refer to this object.
   experiments::WalkCallbacks Callbacks(std::function<void(const WalkSample&)> also = {});
 

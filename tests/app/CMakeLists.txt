@@ -9,6 +9,7 @@ pettwin_add_test(app_tests scenario
     export_stir_bids_test.cc
     export_walk_test.cc
     export_yrt_test.cc
+    fusion_walk_test.cc
     hand_eye_command_test.cc
     hil_test.cc
     hostile_input_test.cc

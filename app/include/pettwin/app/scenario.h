@@ -173,6 +173,24 @@ struct Scenario {
   double clock_match_tolerance_ms = 2;
   double clock_max_drift_ppm = 500;
 
+  // Walk: the optical tracker and the IMU beside the strings, fused (docs/fusion.md, "In a
+  // walk"; the sensors' defaults in docs/sensors.md). Twin only.
+  bool fusion = false;
+  double tracker_rate_hz = 60;
+  double tracker_latency_ms = 30;
+  double tracker_noise_near_mm = 0.05;
+  double tracker_noise_far_mm = 0.25;
+  std::string tracker_mount = "room";  // room | ring
+  double tracker_occlusion_start_s = 0;  // of motion
+  double tracker_occlusion_s = 0;        // 0: none
+  bool imu = true;                       // false: the filter propagates without it
+  double slip_mm = 0;                    // the helmet's slip on the head, down and back; 0: none
+  double slip_start_s = 0;               // of motion
+  double slip_duration_s = 1;
+  double motion_knot_ms = 1000.0 / 60;   // the helmet spline's knot interval
+  double fusion_string_bias_mm = 0.2;    // the strings' slowly varying error the filter estimates
+  double fusion_string_bias_s = 0.5;     // its correlation time
+
   // hil_loopback: faults the emulated FPGA board injects in its replies (sim/fpga_emulator.h).
   double fpga_drop = 0;
   double fpga_truncate = 0;

@@ -5,7 +5,6 @@ add_library(pettwin_app
   src/cli.cc
   src/cli_cluster.cc
   src/clock_sync_report.cc
-  src/fusion_report.cc
   src/design_command.cc
   src/emulate_command.cc
   src/export/bids.cc
@@ -15,6 +14,7 @@ add_library(pettwin_app
   src/export/motion_track.cc
   src/export/stir.cc
   src/export/yrt.cc
+  src/fusion_report.cc
   src/hardware_backends.cc
   src/hil_loopback.cc
   src/gnuplot.cc

@@ -9,9 +9,11 @@
 #include <cmath>
 #include <functional>
 #include <string>
+#include <vector>
 
 #include "pettwin/experiments/walk.h"
 #include "pettwin/experiments/walk_backends.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 #include "walk_motion.h"
 
@@ -37,7 +39,8 @@ struct FusedRun {
   int optical_fused_in_occlusion = 0;
 };
 
-FusedRun RunFused(const WalkConfig& config) {
+FusedRun RunFused(const WalkConfig& config,
+                  const estimator::RigGeometry& rig = pettwin::testing::NominalRig()) {
   FusedRun run;
   WalkCallbacks callbacks;
   callbacks.on_sample = [&](const WalkSample& s) {
@@ -54,7 +57,6 @@ FusedRun RunFused(const WalkConfig& config) {
       ++run.optical_fused_in_occlusion;
     }
   };
-  const estimator::RigGeometry rig = pettwin::testing::NominalRig();
   run.result = RunWalk(config, rig, rig, testing::Sway(kDurationS), RunControl{}, callbacks);
   return run;
 }
@@ -98,6 +100,34 @@ TEST(FusedWalk, AStringBrokenHalfwayLeavesNoGapAndNoMoreErrorThanOpticalAlone) {
   EXPECT_LE(s.fused_m.rms(), s.optical_m.rms());
   // The strings alone lose the pose with the string.
   EXPECT_GT(s.strings_m.rms(), 10 * s.fused_m.rms());
+}
+
+// Eight strings: the filter leaves out what fault detection excludes. Where it excludes the
+// broken string, the other seven stay in the update; where it excludes another one (on this
+// fixture and motion it excludes string 4 whichever string breaks: docs/trust.md), the broken
+// string spoils the update, the gate rejects it and the optical tracker carries the pose.
+TEST(FusedWalk, OnEightStringsTheFilterFollowsFaultDetectionsExclusion) {
+  const auto broken = [](int id) {
+    WalkConfig config = FusedConfig();
+    config.string_faults.faults = {
+        sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kBroken, id, kEventS)};
+    return RunFused(config, pettwin::testing::EightStringRig());
+  };
+  const FusedRun isolated = broken(4);
+  ASSERT_EQ(isolated.result.excluded_strings, std::vector<int>{4});
+  const FusionScore& s = isolated.result.fusion;
+  EXPECT_EQ(isolated.gaps, 0);
+  EXPECT_EQ(isolated.result.lost_s, 0);
+  RecordProperty("fused_rms_mm", std::to_string(s.fused_m.rms() * 1e3));
+  RecordProperty("optical_rms_mm", std::to_string(s.optical_m.rms() * 1e3));
+  EXPECT_EQ(s.strings_rejected, 0);
+  EXPECT_LE(s.fused_m.rms(), 0.7 * s.optical_m.rms());
+
+  const FusedRun misplaced = broken(3);
+  ASSERT_EQ(misplaced.result.excluded_strings, std::vector<int>{4});
+  EXPECT_EQ(misplaced.gaps, 0);
+  EXPECT_GT(misplaced.result.fusion.strings_rejected, 1000);
+  EXPECT_LE(misplaced.result.fusion.fused_m.rms(), misplaced.result.fusion.optical_m.rms());
 }
 
 TEST(FusedWalk, TheTrackerOccludedForTwoSecondsLeavesNoGapAndNoMoreErrorThanStringsAlone) {

@@ -102,32 +102,30 @@ TEST(FusedWalk, AStringBrokenHalfwayLeavesNoGapAndNoMoreErrorThanOpticalAlone) {
   EXPECT_GT(s.strings_m.rms(), 10 * s.fused_m.rms());
 }
 
-// Eight strings: the filter leaves out what fault detection excludes. Where it excludes the
-// broken string, the other seven stay in the update; where it excludes another one (on this
-// fixture and motion it excludes string 4 whichever string breaks: docs/trust.md), the broken
-// string spoils the update, the gate rejects it and the optical tracker carries the pose.
+// Eight strings: the filter leaves out what fault detection excludes, and keeps the rest. On
+// this uncalibrated fixture and motion, fault detection excludes string 4 with no fault at all
+// (docs/trust.md): the seven others stay in the update. Break string 3 as well and its reading
+// spoils the update, which the gate rejects, and the optical tracker carries the pose.
 TEST(FusedWalk, OnEightStringsTheFilterFollowsFaultDetectionsExclusion) {
-  const auto broken = [](int id) {
-    WalkConfig config = FusedConfig();
-    config.string_faults.faults = {
-        sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kBroken, id, kEventS)};
-    return RunFused(config, pettwin::testing::EightStringRig());
-  };
-  const FusedRun isolated = broken(4);
-  ASSERT_EQ(isolated.result.excluded_strings, std::vector<int>{4});
-  const FusionScore& s = isolated.result.fusion;
-  EXPECT_EQ(isolated.gaps, 0);
-  EXPECT_EQ(isolated.result.lost_s, 0);
+  const FusedRun clean = RunFused(FusedConfig(), pettwin::testing::EightStringRig());
+  ASSERT_EQ(clean.result.excluded_strings, std::vector<int>{4});
+  const FusionScore& s = clean.result.fusion;
+  EXPECT_EQ(clean.gaps, 0);
+  EXPECT_EQ(clean.result.lost_s, 0);
   RecordProperty("fused_rms_mm", std::to_string(s.fused_m.rms() * 1e3));
+  RecordProperty("strings_rms_mm", std::to_string(s.strings_m.rms() * 1e3));
   RecordProperty("optical_rms_mm", std::to_string(s.optical_m.rms() * 1e3));
   EXPECT_EQ(s.strings_rejected, 0);
-  EXPECT_LE(s.fused_m.rms(), 0.7 * s.optical_m.rms());
+  EXPECT_LE(s.fused_m.rms(), 0.7 * Better(s));
 
-  const FusedRun misplaced = broken(3);
-  ASSERT_EQ(misplaced.result.excluded_strings, std::vector<int>{4});
-  EXPECT_EQ(misplaced.gaps, 0);
-  EXPECT_GT(misplaced.result.fusion.strings_rejected, 1000);
-  EXPECT_LE(misplaced.result.fusion.fused_m.rms(), misplaced.result.fusion.optical_m.rms());
+  WalkConfig config = FusedConfig();
+  config.string_faults.faults = {
+      sim::StringFaultSizes{}.Fault(sim::StringFaultKind::kBroken, 3, kEventS)};
+  const FusedRun broken = RunFused(config, pettwin::testing::EightStringRig());
+  ASSERT_EQ(broken.result.excluded_strings, std::vector<int>{4});
+  EXPECT_EQ(broken.gaps, 0);
+  EXPECT_GT(broken.result.fusion.strings_rejected, 1000);
+  EXPECT_LE(broken.result.fusion.fused_m.rms(), broken.result.fusion.optical_m.rms());
 }
 
 TEST(FusedWalk, TheTrackerOccludedForTwoSecondsLeavesNoGapAndNoMoreErrorThanStringsAlone) {

@@ -14,6 +14,15 @@
 namespace pettwin::app {
 namespace {
 
+// A fused walk's tracker link, null otherwise.
+nlohmann::ordered_json TrackerLinkJson(const experiments::HilLoopbackResult& r) {
+  if (!r.tracker_link) return nullptr;
+  const hw::NdiLinkHealth& t = *r.tracker_link;
+  return {{"frames", t.frames},       {"repeats", t.repeats},
+          {"timeouts", t.timeouts},   {"bad_replies", t.bad_replies},
+          {"disconnects", t.disconnects}};
+}
+
 nlohmann::ordered_json HilJson(const experiments::HilLoopbackResult& r) {
   const hw::LinkHealth& link = r.walk.bus_health;
   const hw::UrLinkHealth& arm = r.robot_link;
@@ -34,6 +43,7 @@ nlohmann::ordered_json HilJson(const experiments::HilLoopbackResult& r) {
         {"timeouts", arm.timeouts},
         {"disconnects", arm.disconnects},
         {"scripts_sent", arm.scripts_sent}}},
+      {"tracker_link", TrackerLinkJson(r)},
       {"faults_injected",
        {{"dropped", board.dropped},
         {"truncated", board.truncated},
@@ -44,13 +54,14 @@ nlohmann::ordered_json HilJson(const experiments::HilLoopbackResult& r) {
   };
 }
 
-// Without injected faults the loopback estimates must equal the in-process ones.
+// Without injected faults the loopback estimates must equal the in-process ones, unless the walk
+// is fused: its tool poses cross the NDI link rounded.
 int Verdict(const experiments::HilLoopbackConfig& config, const experiments::HilLoopbackResult& r,
             std::ostream& out, std::ostream& err) {
   fmt::print(out, "hil loopback        {} cycles, largest difference {:.3g} mm {:.3g} deg\n",
              r.cycles, common::MToMm(r.max_translation_difference_m),
              common::RadToDeg(r.max_rotation_difference_rad));
-  if (!r.identical() && !config.faults_injected()) {
+  if (!r.identical() && !config.faults_injected() && !config.walk.fusion.enabled) {
     fmt::print(err,
                "pettwin run: hil_loopback: with no faults injected the loopback estimates differ "
                "from the in-process ones\n");
@@ -83,7 +94,7 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
   const estimator::RigGeometry drawing = TwinDrawing(scenario, rig);
   std::unique_ptr<hw::RawLogWriter> recorder;
   if (record) recorder = std::make_unique<hw::RawLogWriter>(dir / "raw.csv");
-  WalkLogs logs(dir, rig, recorder.get(), false);
+  WalkLogs logs(dir, rig, recorder.get(), scenario.fusion);
   fmt::print(err,
              "pettwin run: hil_loopback: the in-process run, then the same loop through the "
              "emulators on 127.0.0.1\n");

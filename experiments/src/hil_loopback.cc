@@ -94,6 +94,9 @@ HilLoopbackResult RunHilLoopback(const HilLoopbackConfig& config,
   result.rtt_p99_s = bus.client().RoundTripQuantile(0.99);
   result.robot_link = loopback.loopback_robot()->client().client().health();
   result.board = bus.board_stats();
+  if (loopback.loopback_tracker() != nullptr) {
+    result.tracker_link = loopback.loopback_tracker()->client().health();
+  }
   return result;
 }
 

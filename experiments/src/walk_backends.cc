@@ -9,6 +9,24 @@ namespace {
 
 // How long the lockstep board waits for a request the client has already sent.
 constexpr double kLockstepServeS = 0.1;
+// How long the lockstep tracker client waits for its reply: a timeout would leave the emulator
+// reading the twin while the loop moves it, so far beyond any load.
+constexpr double kLockstepReplyS = 5.0;
+
+hw::NdiTrackerOptions LockstepNdiClient(std::uint16_t port, double latency_s) {
+  hw::NdiTrackerOptions options;
+  options.host = "127.0.0.1";
+  options.port = port;
+  options.latency_s = latency_s;
+  options.reply_timeout_s = kLockstepReplyS;
+  return options;
+}
+
+sim::NdiEmulatorOptions LockstepNdiEmulator(const std::vector<int>& handles) {
+  sim::NdiEmulatorOptions options;
+  options.handles = handles;
+  return options;
+}
 
 }  // namespace
 
@@ -46,6 +64,28 @@ hw::BusStatus LockstepFpgaBus::Preload(int channel, std::int32_t counts) {
   const hw::BusStatus status = client_->Preload(channel, counts);
   if (status == hw::BusStatus::kOk) board_.ServeOne(kLockstepServeS);
   return status;
+}
+
+LockstepNdiTracker::LockstepNdiTracker(hw::OpticalTracker* twin_tracker,
+                                       const std::vector<int>& handles, double latency_s)
+    : emulator_(twin_tracker, LockstepNdiEmulator(handles),
+                [this] { return clock_s_.load(); }),
+      client_(std::make_unique<hw::NdiTcpTracker>(LockstepNdiClient(emulator_.port(), latency_s))) {
+}
+
+hw::TrackerStatus LockstepNdiTracker::Open() {
+  emulator_.Start();
+  return client_->Open();
+}
+
+hw::TrackerStatus LockstepNdiTracker::Read(double now_s, hw::OpticalFrame* frame) {
+  clock_s_ = now_s;
+  return client_->Read(now_s, frame);
+}
+
+void LockstepNdiTracker::Close() {
+  client_->Close();
+  emulator_.Stop();
 }
 
 std::string HardwareSpec::backend_text() const {
@@ -126,8 +166,10 @@ WalkBackends::WalkBackends(const HardwareSpec& spec, const WalkConfig& config,
                            std::vector<hw::RawRecord> replay_log) {
   std::string why;
   if (!config.Valid(&why)) throw std::invalid_argument("walk: " + why);
-  if (config.fusion.enabled && spec.bus != HardwareSpec::Bus::kSim) {
-    throw std::invalid_argument("fusion: runs on the twin only so far (--backend sim)");
+  if (config.fusion.enabled && spec.bus != HardwareSpec::Bus::kSim &&
+      spec.bus != HardwareSpec::Bus::kLoopback) {
+    throw std::invalid_argument(
+        "fusion: runs on the twin only so far (--backend sim, or kind hil_loopback)");
   }
   hardware_.bus = BuildBus(spec, config, drawing, rig, std::move(replay_log));
   hardware_.robot = BuildRobot(spec, config.servo);
@@ -144,14 +186,20 @@ hw::EncoderBus* WalkBackends::BuildBus(const HardwareSpec& spec, const WalkConfi
       truth_.emplace(twin_->twin);
       hardware_.twin = &*twin_;
       hardware_.truth = &*truth_;
-      if (spec.bus == HardwareSpec::Bus::kSim) {
-        if (config.fusion.enabled) {
-          twin_sensors_.emplace(twin_->twin, config.fusion, config.setup.seed);
-          hardware_.twin_sensors = &*twin_sensors_;
-          hardware_.tracker = &twin_sensors_->tracker;
-          hardware_.imu = &twin_sensors_->imu;
-        }
-        return &twin_->bus;
+      if (config.fusion.enabled) {
+        twin_sensors_.emplace(twin_->twin, config.fusion, config.setup.seed);
+        hardware_.twin_sensors = &*twin_sensors_;
+        hardware_.tracker = &twin_sensors_->tracker;
+        hardware_.imu = &twin_sensors_->imu;  // no wire protocol: the twin's IMU in-process
+      }
+      if (spec.bus == HardwareSpec::Bus::kSim) return &twin_->bus;
+      if (config.fusion.enabled) {
+        const sim::OpticalTrackerParams& tracker = config.fusion.tracker;
+        loopback_tracker_ = std::make_unique<LockstepNdiTracker>(
+            &twin_sensors_->tracker,
+            std::vector<int>{tracker.helmet_tool.handle, tracker.head_tool.handle},
+            tracker.latency_s);
+        hardware_.tracker = loopback_tracker_.get();
       }
       loopback_ = std::make_unique<LockstepFpgaBus>(&twin_->bus, spec.loopback_faults);
       return loopback_.get();

@@ -128,6 +128,21 @@ TEST(FusionWalkCommand, AHardwareBackendIsRefusedBeforeAnythingIsWritten) {
   EXPECT_FALSE(std::filesystem::exists(out));
 }
 
+TEST(FusionWalkCommand, HilLoopbackReadsTheTrackerOverTheNdiLink) {
+  testing::TempDir dir;
+  const auto result =
+      RunPettwin({"run", PETTWIN_SCENARIOS_DIR "/hil_loopback.yaml", "--out", dir.path().string(),
+                  "--set", "fusion=true", "--set", "duration_s=3"});
+  ASSERT_EQ(result.exit_code, kExitOk) << result.err;
+  const nlohmann::json summary = nlohmann::json::parse(ReadText(dir.path() / "summary.json"));
+  const nlohmann::json& link = summary["hil"]["tracker_link"];
+  EXPECT_NEAR(link["frames"].get<double>(), 180, 1);
+  EXPECT_EQ(link["timeouts"], 0);
+  EXPECT_EQ(link["bad_replies"], 0);
+  EXPECT_EQ(summary["fusion"]["sensors"]["optical_frames"], link["frames"]);
+  EXPECT_TRUE(ReadText(dir.path() / "samples.csv").find(",sensors,") != std::string::npos);
+}
+
 TEST(FusionWalkCommand, TheShippedScenarioIsValid) {
   if (!std::filesystem::is_directory(PETTWIN_SHARED_DATA_DIR)) {
     GTEST_SKIP() << "no reference recordings at " PETTWIN_SHARED_DATA_DIR;

@@ -11,6 +11,7 @@
 #include <string>
 #include <vector>
 
+#include "pettwin/experiments/hil_loopback.h"
 #include "pettwin/experiments/walk.h"
 #include "pettwin/experiments/walk_backends.h"
 #include "redundant_rig.h"
@@ -172,16 +173,48 @@ TEST(FusedWalk, WithoutTheImuTheEstimateHasNoGap) {
   EXPECT_LE(run.result.fusion.fused_m.rms(), run.result.fusion.strings_m.rms());
 }
 
+// The tracker on the wire: the twin's tracker behind the NDI emulator, read by the NDI client,
+// with the FPGA and UR links of kind hil_loopback. The tool poses cross as float32, so the fused
+// estimate differs by a rounding; the ring follows it, so the two runs' relative poses drift
+// apart a little and their estimates with them. Their errors against the truth stay the same.
+TEST(FusedWalk, OverTheNdiLinkEstimatesAsWellAsInProcess) {
+  HilLoopbackConfig config;
+  config.walk = FusedConfig();
+  const estimator::RigGeometry rig = pettwin::testing::NominalRig();
+  const HilLoopbackResult r = RunHilLoopback(config, rig, rig, testing::Sway(6), RunControl{});
+  ASSERT_TRUE(r.tracker_link);
+  EXPECT_EQ(r.cycles, r.reference_cycles);
+  EXPECT_NEAR(static_cast<double>(r.tracker_link->frames), 360, 1);
+  EXPECT_EQ(r.tracker_link->timeouts, 0u);
+  EXPECT_EQ(r.tracker_link->bad_replies, 0u);
+  RecordProperty("max_difference_mm", std::to_string(r.max_translation_difference_m * 1e3));
+  EXPECT_GT(r.max_translation_difference_m, 0);
+  EXPECT_LT(r.max_translation_difference_m, 0.2e-3);
+
+  HardwareSpec in_process;
+  in_process.robot = HardwareSpec::Robot::kInProcessUr5;
+  WalkBackends backends(in_process, config.walk, rig, rig);
+  const WalkResult reference =
+      RunWalk(config.walk, rig, testing::Sway(6), backends.hardware(), RunControl{});
+  const double wire = r.walk.fusion.fused_m.rms();
+  RecordProperty("fused_rms_mm", std::to_string(wire * 1e3));
+  RecordProperty("in_process_fused_rms_mm", std::to_string(reference.fusion.fused_m.rms() * 1e3));
+  EXPECT_NEAR(wire, reference.fusion.fused_m.rms(), 0.01 * wire);
+  EXPECT_LE(wire, 0.7 * Better(r.walk.fusion));
+}
+
 TEST(FusedWalk, RunsOnTheTwinOnly) {
   const estimator::RigGeometry rig = pettwin::testing::NominalRig();
-  HardwareSpec spec;
-  spec.bus = HardwareSpec::Bus::kFpga;
-  spec.fpga_ip = "127.0.0.1";
-  try {
-    WalkBackends backends(spec, FusedConfig(), rig, rig);
-    FAIL() << "a fused walk on the FPGA backend was accepted";
-  } catch (const std::invalid_argument& e) {
-    EXPECT_NE(std::string(e.what()).find("fusion"), std::string::npos) << e.what();
+  for (const HardwareSpec::Bus bus : {HardwareSpec::Bus::kFpga, HardwareSpec::Bus::kReplay}) {
+    HardwareSpec spec;
+    spec.bus = bus;
+    spec.fpga_ip = "127.0.0.1";
+    try {
+      WalkBackends backends(spec, FusedConfig(), rig, rig);
+      ADD_FAILURE() << "a fused walk on " << spec.backend_text() << " was accepted";
+    } catch (const std::invalid_argument& e) {
+      EXPECT_NE(std::string(e.what()).find("fusion"), std::string::npos) << e.what();
+    }
   }
 }
 

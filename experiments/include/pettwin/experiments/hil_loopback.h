@@ -1,19 +1,22 @@
 #pragma once
 
 #include <cstddef>
+#include <optional>
 #include <string>
 
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/run_control.h"
 #include "pettwin/experiments/walk.h"
+#include "pettwin/hw/ndi_tracker.h"
 #include "pettwin/hw/raw_log.h"
 #include "pettwin/hw/ur_realtime.h"
 #include "pettwin/sim/fpga_emulator.h"
 
 namespace pettwin::experiments {
 
-// kind hil_loopback: a walk, and the faults the emulated board injects (none: the two runs must
-// agree bit for bit).
+// kind hil_loopback: a walk, and the faults the emulated board injects (none, and no fusion: the
+// two runs must agree bit for bit; a fused walk's tool poses cross the NDI link as float32 and
+// without their measured time, so its two runs differ by what that rounds).
 struct HilLoopbackConfig {
   WalkConfig walk;
   sim::FpgaFaults faults;
@@ -34,6 +37,7 @@ struct HilLoopbackResult {
   double rtt_p99_s = 0;
   hw::UrLinkHealth robot_link;
   sim::FpgaEmulatorStats board;  // what the emulated board served and injected
+  std::optional<hw::NdiLinkHealth> tracker_link;  // a fused walk: the NDI client's
 
   bool identical() const {
     return max_translation_difference_m == 0 && max_rotation_difference_rad == 0 &&

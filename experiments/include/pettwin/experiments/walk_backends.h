@@ -1,5 +1,6 @@
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <filesystem>
 #include <memory>
@@ -10,9 +11,11 @@
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/walk.h"
 #include "pettwin/hw/fpga_udp_bus.h"
+#include "pettwin/hw/ndi_tracker.h"
 #include "pettwin/hw/raw_log.h"
 #include "pettwin/hw/ur_realtime.h"
 #include "pettwin/sim/fpga_emulator.h"
+#include "pettwin/sim/ndi_emulator.h"
 #include "pettwin/sim/ring_robot_model.h"
 #include "pettwin/sim/twin_encoder_bus.h"
 #include "pettwin/sim/ur_emulator.h"
@@ -95,6 +98,27 @@ class LockstepUrRobot final : public hw::RingRobot {
   std::unique_ptr<hw::UrRingRobot> client_;
 };
 
+// The NDI client and an in-process NDI emulator serving `twin_tracker` on 127.0.0.1: each read
+// sets the emulator's clock to the loop's and waits for the reply, so the twin's tracker is read
+// only while the loop waits for it. The binary BX replies carry the tool poses as float32
+// (docs/hardware.md), so the frames are the twin's to that precision.
+class LockstepNdiTracker final : public hw::OpticalTracker {
+ public:
+  // `latency_s`: the twin tracker's, which the client takes off the read's time.
+  LockstepNdiTracker(hw::OpticalTracker* twin_tracker, const std::vector<int>& handles,
+                     double latency_s);
+  hw::TrackerStatus Open() override;
+  hw::TrackerStatus Read(double now_s, hw::OpticalFrame* frame) override;
+  void Close() override;
+
+  const hw::NdiTcpTracker& client() const { return *client_; }
+
+ private:
+  std::atomic<double> clock_s_{0};
+  sim::NdiEmulator emulator_;
+  std::unique_ptr<hw::NdiTcpTracker> client_;
+};
+
 // The objects behind a walk's WalkHardware for one HardwareSpec: the twin (with its ground
 // truth, and a fused walk's optical tracker and IMU) where the spec has one, the servo model of the ring robot, the clients and emulators.
 class WalkBackends {
@@ -115,6 +139,7 @@ class WalkBackends {
   hw::RawLogWriter* recorder() { return recorder_; }
   LockstepFpgaBus* loopback() { return loopback_.get(); }
   LockstepUrRobot* loopback_robot() { return loopback_robot_.get(); }
+  LockstepNdiTracker* loopback_tracker() { return loopback_tracker_.get(); }
 
  private:
   hw::EncoderBus* BuildBus(const HardwareSpec& spec, const WalkConfig& config,
@@ -130,6 +155,7 @@ class WalkBackends {
   std::unique_ptr<LockstepFpgaBus> loopback_;
   std::unique_ptr<hw::UrRingRobot> ur_;
   std::unique_ptr<LockstepUrRobot> loopback_robot_;
+  std::unique_ptr<LockstepNdiTracker> loopback_tracker_;
   std::unique_ptr<sim::InProcessUr5> in_process_ur5_;
   std::unique_ptr<hw::RawLogReplay> replay_;
   hw::RawLogWriter* recorder_ = nullptr;

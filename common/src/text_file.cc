@@ -56,22 +56,32 @@ bool ReadLine(std::istream& in, std::string* line, const std::string& where, lon
   return true;
 }
 
-std::string ReadTextFile(const std::filesystem::path& path, std::size_t max_bytes) {
+std::string ReadTextFile(const std::filesystem::path& path, std::size_t max_bytes,
+                         const StopRequest& stop) {
+  constexpr std::size_t kChunkBytes = std::size_t{1} << 24;  // 16 MiB: a poll each few ms
   std::ifstream in;
   OpenTextFile(path, &in, max_bytes);
-  std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+  const std::string step = "reading " + path.string();
+  std::string text;
+  while (in && text.size() <= max_bytes) {
+    ThrowIfStopped(stop, step.c_str());
+    const std::size_t size = text.size();
+    text.resize(size + kChunkBytes);
+    in.read(text.data() + size, static_cast<std::streamsize>(kChunkBytes));
+    text.resize(size + static_cast<std::size_t>(in.gcount()));
+  }
   if (in.bad()) Fail(path.string(), std::string("cannot read: ") + std::strerror(errno));
   // A file that grew past the bound while it was read.
   if (text.size() > max_bytes) Fail(path.string(), "larger than the bound it was opened with");
   std::size_t start = 0;
   for (long line = 1; start < text.size(); ++line) {
-    std::size_t stop = text.find('\n', start);
-    if (stop == std::string::npos) stop = text.size();
-    if (stop - start > kMaxLineBytes) {
+    std::size_t end = text.find('\n', start);
+    if (end == std::string::npos) end = text.size();
+    if (end - start > kMaxLineBytes) {
       Fail(path.string() + ":" + std::to_string(line),
            "line longer than " + std::to_string(kMaxLineBytes >> 20) + " MiB");
     }
-    start = stop + 1;
+    start = end + 1;
   }
   return text;
 }

@@ -7,6 +7,8 @@
 #include <stdexcept>
 #include <string>
 
+#include "pettwin/common/stop.h"
+
 // Reading the text files users and devices hand over (scenarios, rigs, recordings, logs) with
 // bounds, so a FIFO, /dev/zero or a file without line breaks is refused instead of filling memory.
 namespace pettwin::common {
@@ -29,8 +31,9 @@ void OpenTextFile(const std::filesystem::path& path, std::ifstream* in,
 // "where:line_number" for a line longer than kMaxLineBytes.
 bool ReadLine(std::istream& in, std::string* line, const std::string& where, long line_number);
 
-// The whole file, opened by OpenTextFile, each line within kMaxLineBytes.
+// The whole file, opened by OpenTextFile, each line within kMaxLineBytes. Read in chunks that
+// poll `stop` (Stopped: "reading PATH"): a file at the bound takes seconds.
 std::string ReadTextFile(const std::filesystem::path& path,
-                         std::size_t max_bytes = kMaxTextFileBytes);
+                         std::size_t max_bytes = kMaxTextFileBytes, const StopRequest& stop = {});
 
 }  // namespace pettwin::common

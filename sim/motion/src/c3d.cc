@@ -287,7 +287,8 @@ C3dInfo ReadC3dInfo(const std::filesystem::path& path) {
   return info;
 }
 
-std::vector<C3dPoint> ReadC3dPoints(const C3dInfo& info, const std::vector<int>& indices) {
+std::vector<C3dPoint> ReadC3dPoints(const C3dInfo& info, const std::vector<int>& indices,
+                                    const common::StopRequest& stop) {
   for (const int k : indices) {
     if (k < 0 || static_cast<std::size_t>(k) >= info.labels.size()) {
       throw HeadMotionError(
@@ -301,7 +302,9 @@ std::vector<C3dPoint> ReadC3dPoints(const C3dInfo& info, const std::vector<int>&
   points.reserve(info.frame_count * indices.size());
   const std::size_t word = info.float_points() ? 4 : 2;
   const double residual_scale = std::abs(info.scale);
+  const std::string step = "reading " + info.file;
   for (std::size_t frame = 0; frame < info.frame_count; ++frame) {
+    if (frame % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, step.c_str());
     const std::uint64_t base = info.data_offset + frame * info.frame_bytes;
     std::vector<std::uint8_t> raw(static_cast<std::size_t>(info.frame_bytes));
     in.read(reinterpret_cast<char*>(raw.data()), static_cast<std::streamsize>(raw.size()));

@@ -54,7 +54,8 @@ bool C3dOptions::Valid(std::string* why) const {
   return true;
 }
 
-HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& options) {
+HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& options,
+                         const common::StopRequest& stop) {
   const std::string file = path.string();
   if (std::string why; !options.Valid(&why)) throw HeadMotionError(file + ": " + why);
   const C3dInfo info = ReadC3dInfo(path);
@@ -62,13 +63,15 @@ HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& op
   const std::vector<int> head =
       markers::FindHeadMarkers(info.labels, options.markers, file, 0, &names);
   CheckUnique(info, names);
-  const std::vector<C3dPoint> points = ReadC3dPoints(info, head);
+  const std::vector<C3dPoint> points = ReadC3dPoints(info, head, stop);
   markers::CheckFrameCount(info.frame_count, options.skip_frames, file, 0);
 
   std::vector<markers::LabFrame> frames;
   std::size_t gap_start = 0;  // the first occluded frame of the current run
   bool in_gap = false;
+  const std::string step = "reading " + file;
   for (std::size_t f = static_cast<std::size_t>(options.skip_frames); f < info.frame_count; ++f) {
+    if (f % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, step.c_str());
     const auto first = points.begin() + static_cast<std::ptrdiff_t>(f * head.size());
     const bool visible = std::none_of(first, first + static_cast<std::ptrdiff_t>(head.size()),
                                       [](const C3dPoint& p) { return p.occluded; });

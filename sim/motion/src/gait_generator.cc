@@ -3,11 +3,13 @@
 #include <algorithm>
 #include <array>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <stdexcept>
 #include <string>
 #include <utility>
 
+#include "pettwin/common/stop.h"
 #include "pettwin/common/units.h"
 #include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose.h"
@@ -16,6 +18,8 @@ namespace pettwin::sim {
 namespace {
 
 constexpr int kAxes = 6;  // ap, ml, v, roll, pitch, yaw
+// What common::Stopped says.
+constexpr char kGenerateStep[] = "generating the head motion";
 
 // The standard distributions' algorithms differ between standard libraries; these do not, so a
 // seed gives the same trajectory everywhere.
@@ -70,6 +74,34 @@ struct Stride {
   std::array<double, kAxes> gain;
 };
 
+// The strides, each of its own duration and gains, to beyond the record's end.
+std::vector<Stride> DrawStrides(const GaitParams& params, std::mt19937_64& rng) {
+  const double stride_s = 120.0 / params.cadence_steps_per_min;
+  std::vector<Stride> strides;
+  for (double t = 0; t <= params.duration_s + stride_s;) {
+    Stride s{t, stride_s * std::max(0.5, 1 + params.cadence_jitter * Normal(rng)), {}};
+    for (double& g : s.gain) g = std::max(0.0, 1 + params.amplitude_jitter * Normal(rng));
+    strides.push_back(s);
+    t += s.duration_s;
+  }
+  return strides;
+}
+
+// Adds the wander `wander_m` (a column a sample; `lo` and `hi` its rows' extremes) to the
+// samples' positions, scaled to the peak-to-peak `pp_mm`.
+void AddWander(const Eigen::Matrix3Xd& wander_m, const Eigen::Vector3d& lo,
+               const Eigen::Vector3d& hi, const Eigen::Vector3d& pp_mm,
+               const common::StopRequest& stop, std::vector<HeadSample>* samples) {
+  Eigen::Vector3d gain;
+  for (int a = 0; a < 3; ++a) gain[a] = hi[a] > lo[a] ? pp_mm[a] * 1e-3 / (hi[a] - lo[a]) : 0;
+  for (std::size_t i = 0; i < samples->size(); ++i) {
+    if (i % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kGenerateStep);
+    for (int a = 0; a < 3; ++a) {
+      (*samples)[i].p_m[a] += gain[a] * wander_m(a, static_cast<Eigen::Index>(i));
+    }
+  }
+}
+
 }  // namespace
 
 bool GaitParams::Valid(std::string* why) const {
@@ -112,7 +144,7 @@ bool GaitParams::Valid(std::string* why) const {
                      [why](const auto& axis) { return AxisValid(*axis.first, axis.second, why); });
 }
 
-HeadTrajectory GenerateGait(const GaitParams& params) {
+HeadTrajectory GenerateGait(const GaitParams& params, const common::StopRequest& stop) {
   std::string why;
   if (!params.Valid(&why)) throw std::invalid_argument("gait: " + why);
   const std::array<const GaitAxis*, kAxes> axes = {&params.ap_mm,     &params.ml_mm,
@@ -135,20 +167,18 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
       axis.push_back({f, 2 * common::kPi * Uniform(rng)});
     }
   }
-  const double stride_s = 120.0 / params.cadence_steps_per_min;
-  std::vector<Stride> strides;
-  for (double t = 0; t <= params.duration_s + stride_s;) {
-    Stride s{t, stride_s * std::max(0.5, 1 + params.cadence_jitter * Normal(rng)), {}};
-    for (double& g : s.gain) g = std::max(0.0, 1 + params.amplitude_jitter * Normal(rng));
-    strides.push_back(s);
-    t += s.duration_s;
-  }
+  const std::vector<Stride> strides = DrawStrides(params, rng);
 
   const auto count = static_cast<std::size_t>(std::floor(params.duration_s * params.rate_hz)) + 1;
-  std::vector<HeadSample> samples(count);
+  // Reserved, not filled: the pages are touched in the loop, which polls the stop.
+  std::vector<HeadSample> samples;
+  samples.reserve(count);
   Eigen::Matrix3Xd wander_m(3, static_cast<Eigen::Index>(count));
+  Eigen::Vector3d wander_lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  Eigen::Vector3d wander_hi = -wander_lo;
   std::size_t stride = 0;
   for (std::size_t i = 0; i < count; ++i) {
+    if (i % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kGenerateStep);
     const double t = static_cast<double>(i) / params.rate_hz;
     while (stride + 1 < strides.size() && strides[stride + 1].start_s <= t) ++stride;
     const Stride& s = strides[stride];
@@ -173,8 +203,10 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
       for (const Component& c : wander[a])
         w += std::sin(2 * common::kPi * c.f_hz * t + c.phase_rad);
       wander_m(a, static_cast<Eigen::Index>(i)) = w;
+      wander_lo[a] = std::min(wander_lo[a], w);
+      wander_hi[a] = std::max(wander_hi[a], w);
     }
-    HeadSample& out = samples[i];
+    HeadSample& out = samples.emplace_back();
     out.t_s = t;
     out.p_m = Eigen::Vector3d(v[0], v[1], v[2]) * 1e-3;
     if (!params.treadmill) out.p_m.x() += params.speed_m_s * t;
@@ -184,13 +216,7 @@ HeadTrajectory GenerateGait(const GaitParams& params) {
     pose.yaw = v[5] * common::kPi / 180;
     out.q = Eigen::Quaterniond(estimator::ToIsometry(pose).linear());
   }
-  const Eigen::Vector3d wander_pp = wander_m.rowwise().maxCoeff() - wander_m.rowwise().minCoeff();
-  for (int a = 0; a < 3; ++a) {
-    const double gain = wander_pp[a] > 0 ? params.wander_pp_mm[a] * 1e-3 / wander_pp[a] : 0;
-    for (std::size_t i = 0; i < count; ++i) {
-      samples[i].p_m[a] += gain * wander_m(a, static_cast<Eigen::Index>(i));
-    }
-  }
+  AddWander(wander_m, wander_lo, wander_hi, params.wander_pp_mm, stop, &samples);
   return HeadTrajectory(std::move(samples));
 }
 

@@ -78,9 +78,9 @@ Eigen::Isometry3d HeadTrajectory::At(double t_s) const {
   return X;
 }
 
-HeadTrajectory ReadHeadCsv(const std::filesystem::path& path) {
+HeadTrajectory ReadHeadCsv(const std::filesystem::path& path, const common::StopRequest& stop) {
   const std::string file = path.string();
-  const std::vector<std::string> lines = text::ReadLines(path);
+  const std::vector<std::string> lines = text::ReadLines(path, stop);
   std::size_t index = 0;
   while (index < lines.size() && !lines[index].empty() && lines[index][0] == '#') ++index;
   if (index == lines.size()) {
@@ -99,6 +99,7 @@ HeadTrajectory ReadHeadCsv(const std::filesystem::path& path) {
 
   std::vector<HeadSample> samples;
   for (++index; index < lines.size(); ++index) {
+    text::PollStop(stop, index, file);
     const int line = static_cast<int>(index) + 1;
     if (lines[index].empty()) throw HeadMotionError(file, line, 1, "empty line");
     const std::vector<std::string_view> fields = text::Split(lines[index], ',');

@@ -307,9 +307,10 @@ Eigen::Isometry3d LocalTransform(const Joint& joint, const std::vector<double>& 
 
 }  // namespace
 
-HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& options) {
+HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& options,
+                         const common::StopRequest& stop) {
   const std::string file = path.string();
-  const std::vector<std::string> lines = text::ReadLines(path);
+  const std::vector<std::string> lines = text::ReadLines(path, stop);
   const TrcHeader header = ParseTrcHeader(lines, file);
   std::vector<std::string> names;
   const std::vector<int> head =
@@ -320,6 +321,7 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
   std::vector<markers::LabFrame> frames;
   int blank_line = 0;  // a blank line after data started: only the end may follow
   for (std::size_t index = 5; index < lines.size(); ++index) {
+    text::PollStop(stop, index, file);
     const int line = static_cast<int>(index) + 1;
     if (text::Trim(lines[index]).empty()) {
       if (!frames.empty() && blank_line == 0) blank_line = line;
@@ -383,12 +385,13 @@ HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& op
   return markers::ToWalkingFrame(frames, options.lab_up, options.lab_forward, file);
 }
 
-HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options) {
+HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options,
+                         const common::StopRequest& stop) {
   const std::string file = path.string();
   if (!(std::isfinite(options.m_per_unit) && options.m_per_unit > 0)) {
     throw HeadMotionError(file, 0, 0, "the unit scale must be positive");
   }
-  const std::vector<std::string> lines = text::ReadLines(path);
+  const std::vector<std::string> lines = text::ReadLines(path, stop);
   BvhHeaderParser parser(lines, file);
   parser.Parse();
   const std::vector<Joint>& joints = parser.joints();
@@ -421,6 +424,7 @@ HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& op
   std::vector<double> values(static_cast<std::size_t>(parser.channel_count()));
   int frame = 0;
   for (std::size_t index = parser.first_frame_line(); index < lines.size(); ++index) {
+    text::PollStop(stop, index, file);
     const int line = static_cast<int>(index) + 1;
     const std::vector<std::string_view> fields = text::SplitWhitespace(lines[index]);
     if (fields.empty()) {

@@ -6,12 +6,18 @@
 #include <cmath>
 #include <stdexcept>
 
+#include "pettwin/common/stop.h"
 #include "pettwin/common/units.h"
 #include "pettwin/common/valid.h"
 #include "pettwin/estimator/pose.h"
 
 namespace pettwin::sim {
 namespace {
+
+// The steps' names in what common::Stopped says.
+constexpr char kDetrendStep[] = "detrending the head motion";
+constexpr char kOrientationStep[] = "removing the head motion's mean orientation";
+constexpr char kResampleStep[] = "resampling the head motion";
 
 // One second-order section, transposed direct form II, a0 = 1.
 struct Biquad {
@@ -87,11 +93,12 @@ Eigen::Quaterniond MeanRotation(const std::vector<HeadSample>& samples) {
 
 }  // namespace
 
-HeadTrajectory Detrend(const HeadTrajectory& trajectory) {
+HeadTrajectory Detrend(const HeadTrajectory& trajectory, const common::StopRequest& stop) {
   std::vector<HeadSample> samples = trajectory.samples();
   std::vector<double> t;
   for (const HeadSample& s : samples) t.push_back(s.t_s);
   for (int axis = 0; axis < 3; ++axis) {
+    common::ThrowIfStopped(stop, kDetrendStep);
     std::vector<double> x;
     for (const HeadSample& s : samples) x.push_back(s.p_m[axis]);
     RemoveLine(t, &x);
@@ -100,10 +107,12 @@ HeadTrajectory Detrend(const HeadTrajectory& trajectory) {
   return HeadTrajectory(std::move(samples));
 }
 
-Eigen::Matrix3Xd UnwrappedAngles(const HeadTrajectory& trajectory) {
+Eigen::Matrix3Xd UnwrappedAngles(const HeadTrajectory& trajectory,
+                                 const common::StopRequest& stop) {
   const std::vector<HeadSample>& samples = trajectory.samples();
   Eigen::Matrix3Xd angles(3, static_cast<Eigen::Index>(samples.size()));
   for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (i % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kOrientationStep);
     const estimator::PoseXyzZyx p = estimator::ToXyzZyx(Pose(samples[i]));
     const Eigen::Index c = static_cast<Eigen::Index>(i);
     angles.col(c) << p.roll, p.pitch, p.yaw;
@@ -117,11 +126,13 @@ Eigen::Matrix3Xd UnwrappedAngles(const HeadTrajectory& trajectory) {
   return angles;
 }
 
-HeadTrajectory RemoveMeanOrientation(const HeadTrajectory& trajectory) {
-  const Eigen::Matrix3Xd angles = UnwrappedAngles(trajectory);
+HeadTrajectory RemoveMeanOrientation(const HeadTrajectory& trajectory,
+                                     const common::StopRequest& stop) {
+  const Eigen::Matrix3Xd angles = UnwrappedAngles(trajectory, stop);
   const Eigen::Vector3d mean = angles.rowwise().mean();
   std::vector<HeadSample> samples = trajectory.samples();
   for (std::size_t i = 0; i < samples.size(); ++i) {
+    if (i % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kOrientationStep);
     const Eigen::Vector3d a = angles.col(static_cast<Eigen::Index>(i)) - mean;
     estimator::PoseXyzZyx pose;
     pose.roll = a[0];
@@ -204,7 +215,8 @@ bool ResampleOptions::Valid(double record_duration_s, std::string* why) const {
   return true;
 }
 
-HeadTrajectory Resample(const HeadTrajectory& trajectory, const ResampleOptions& options) {
+HeadTrajectory Resample(const HeadTrajectory& trajectory, const ResampleOptions& options,
+                        const common::StopRequest& stop) {
   std::string why;
   if (!options.Valid(trajectory.duration_s(), &why)) {
     throw std::invalid_argument("resample: " + why);
@@ -212,9 +224,12 @@ HeadTrajectory Resample(const HeadTrajectory& trajectory, const ResampleOptions&
   const double t0 = trajectory.samples().front().t_s;
   const double steps = ResampleSteps(trajectory.duration_s(), options.rate_hz);
   const auto last = static_cast<std::size_t>(steps);
-  std::vector<HeadSample> samples(last + 1);
+  // Reserved, not filled: the pages are touched in the loop, which polls the stop.
+  std::vector<HeadSample> samples;
+  samples.reserve(last + 1);
   for (std::size_t k = 0; k <= last; ++k) {
-    HeadSample& s = samples[k];
+    if (k % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kResampleStep);
+    HeadSample& s = samples.emplace_back();
     s.t_s = t0 + static_cast<double>(k) / options.rate_hz;
     const Eigen::Isometry3d X = trajectory.At(s.t_s);
     s.p_m = X.translation();
@@ -224,19 +239,21 @@ HeadTrajectory Resample(const HeadTrajectory& trajectory, const ResampleOptions&
   if (options.filter == ResampleFilter::kNone) return HeadTrajectory(std::move(samples));
 
   const Eigen::Quaterniond mean = MeanRotation(samples);
-  std::vector<std::vector<double>> series(6, std::vector<double>(samples.size()));
+  std::vector<std::vector<double>> series(6);
+  for (std::vector<double>& s : series) s.reserve(samples.size());
   for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (k % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kResampleStep);
     const Eigen::AngleAxisd r(mean.conjugate() * samples[k].q);
     const Eigen::Vector3d v = r.angle() * r.axis();
-    for (int i = 0; i < 3; ++i) {
-      series[static_cast<std::size_t>(i)][k] = samples[k].p_m[i];
-      series[static_cast<std::size_t>(i) + 3][k] = v[i];
-    }
+    for (int i = 0; i < 3; ++i) series[static_cast<std::size_t>(i)].push_back(samples[k].p_m[i]);
+    for (int i = 0; i < 3; ++i) series[static_cast<std::size_t>(i) + 3].push_back(v[i]);
   }
   for (std::vector<double>& s : series) {
+    common::ThrowIfStopped(stop, kResampleStep);
     s = LowPassZeroPhase(s, options.rate_hz, options.cutoff_hz, options.order);
   }
   for (std::size_t k = 0; k < samples.size(); ++k) {
+    if (k % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, kResampleStep);
     Eigen::Vector3d v;
     for (int i = 0; i < 3; ++i) {
       samples[k].p_m[i] = series[static_cast<std::size_t>(i)][k];

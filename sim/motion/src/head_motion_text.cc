@@ -12,24 +12,31 @@
 
 namespace pettwin::sim::text {
 
-std::vector<std::string> ReadLines(const std::filesystem::path& path) {
+std::vector<std::string> ReadLines(const std::filesystem::path& path,
+                                   const common::StopRequest& stop) {
   std::string text;
   try {
-    text = common::ReadTextFile(path);
+    text = common::ReadTextFile(path, common::kMaxTextFileBytes, stop);
   } catch (const common::TextFileError& e) {
     throw HeadMotionError(e.what());
   }
+  const std::string file = path.string();
   std::vector<std::string> lines;
   std::size_t start = 0;
   while (start < text.size()) {
+    PollStop(stop, lines.size(), file);
     std::size_t end = text.find('\n', start);
     if (end == std::string::npos) end = text.size();
-    std::size_t stop = end;
-    if (stop > start && text[stop - 1] == '\r') --stop;
-    lines.emplace_back(text, start, stop - start);
+    std::size_t last = end;  // past the line's last character
+    if (last > start && text[last - 1] == '\r') --last;
+    lines.emplace_back(text, start, last - start);
     start = end + 1;
   }
   return lines;
+}
+
+void PollStop(const common::StopRequest& stop, std::size_t line, const std::string& file) {
+  if (line % common::kStopPollEvery == 0) common::ThrowIfStopped(stop, ("reading " + file).c_str());
 }
 
 std::string_view Trim(std::string_view text) {

@@ -8,11 +8,17 @@
 #include <string_view>
 #include <vector>
 
+#include "pettwin/common/stop.h"
+
 namespace pettwin::sim::text {
 
 // The file's lines without their terminators; LF, CRLF and a mix of both are accepted. Throws
-// HeadMotionError when the file cannot be read.
-std::vector<std::string> ReadLines(const std::filesystem::path& path);
+// HeadMotionError when the file cannot be read, common::Stopped when `stop` asks.
+std::vector<std::string> ReadLines(const std::filesystem::path& path,
+                                   const common::StopRequest& stop);
+
+// Throws common::Stopped ("reading FILE") when `stop` asks, every common::kStopPollEvery lines.
+void PollStop(const common::StopRequest& stop, std::size_t line, const std::string& file);
 
 std::string_view Trim(std::string_view text);  // spaces, tabs and CR at both ends
 

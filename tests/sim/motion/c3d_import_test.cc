@@ -160,5 +160,15 @@ TEST_F(C3dImport, MarkersByNameUnitsAndTheDefaultZUp) {
             std::string::npos);
 }
 
+TEST_F(C3dImport, StopsWhenAskedNamingTheFile) {
+  WriteBytes(path_, C3dBytes(HeadSpec(20)));
+  try {
+    ImportC3d(path_, YUp(), [] { return true; });
+    ADD_FAILURE() << "no stop";
+  } catch (const common::Stopped& stopped) {
+    EXPECT_EQ(stopped.what(), "reading " + path_.string());
+  }
+}
+
 }  // namespace
 }  // namespace pettwin::sim

@@ -163,5 +163,31 @@ TEST(GaitGenerator, RejectsUnusableParameters) {
   rejects([](GaitParams& p) { p.amplitude_jitter = 0.9; });
 }
 
+TEST(GaitGenerator, PollsTheStopAsItGoesAndStopsWhenAsked) {
+  GaitParams params;
+  params.duration_s = 300;  // 300001 samples: five polls in each of the two passes
+  const std::size_t polls_expected =
+      2 * ((300001 + common::kStopPollEvery - 1) / common::kStopPollEvery);
+  std::size_t polls = 0;
+  const HeadTrajectory polled = GenerateGait(params, [&] {
+    ++polls;
+    return false;
+  });
+  EXPECT_EQ(polls, polls_expected);
+  // Polling changes nothing of the trajectory.
+  const HeadTrajectory plain = GenerateGait(params);
+  ASSERT_EQ(polled.samples().size(), plain.samples().size());
+  EXPECT_EQ(polled.samples().back().p_m, plain.samples().back().p_m);
+
+  polls = 0;
+  try {
+    GenerateGait(params, [&] { return ++polls == 3; });
+    ADD_FAILURE() << "no stop";
+  } catch (const common::Stopped& stopped) {
+    EXPECT_STREQ(stopped.what(), "generating the head motion");
+  }
+  EXPECT_EQ(polls, 3u) << "stopped at the poll that asked";
+}
+
 }  // namespace
 }  // namespace pettwin::sim

@@ -303,6 +303,28 @@ TEST(ImportBvh, SmallHierarchyGivesTheHandComputedPose) {
   EXPECT_LT((Rotation(head.samples()[1]) - pitched_down).norm(), 1e-12);
 }
 
+TEST(Import, TrcAndBvhStopWhenAskedNamingTheFile) {
+  TempDir dir;
+  const auto trc = dir.path() / "walk.trc";
+  const auto bvh = dir.path() / "walk.bvh";
+  WriteText(trc, TrcText(OpenSimHeadTrc(10)));
+  WriteText(bvh, kSmallBvh);
+  const common::StopRequest now = [] { return true; };
+  const auto stopped_reading = [](const std::filesystem::path& path, const auto& import) {
+    try {
+      import();
+      ADD_FAILURE() << path << ": no stop";
+    } catch (const common::Stopped& stopped) {
+      EXPECT_EQ(stopped.what(), "reading " + path.string());
+    }
+  };
+  stopped_reading(trc, [&] { ImportTrc(trc, {}, now); });
+  stopped_reading(bvh, [&] { ImportBvh(bvh, {}, now); });
+  // A stop that never asks changes nothing.
+  EXPECT_EQ(ImportTrc(trc, {}, [] { return false; }).samples().back().p_m,
+            ImportTrc(trc).samples().back().p_m);
+}
+
 TEST(ImportBvh, BadFilesNameFileLineAndField) {
   TempDir dir;
   const auto path = dir.path() / "bad.bvh";

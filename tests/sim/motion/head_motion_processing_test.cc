@@ -193,6 +193,39 @@ TEST(Resample, RejectsBadOptions) {
       std::invalid_argument);
 }
 
+// Each step polls the stop as it goes: a stop that never asks changes nothing, one that asks
+// ends the step with common::Stopped naming it.
+TEST(HeadMotionProcessing, EachStepStopsWhenAsked) {
+  const HeadTrajectory source = SixtyHertzRecord();
+  const ResampleOptions fine{
+      .rate_hz = 10000, .filter = ResampleFilter::kButterworth, .cutoff_hz = 6, .order = 4};
+  std::size_t polls = 0;
+  const common::StopRequest never = [&] {
+    ++polls;
+    return false;
+  };
+  const HeadTrajectory polled = Resample(source, fine, never);
+  // Every kStopPollEvery samples in the resampling, the filter's input and its output, and
+  // once before each of the six filtered series.
+  const std::size_t per_pass =
+      (polled.samples().size() + common::kStopPollEvery - 1) / common::kStopPollEvery;
+  EXPECT_EQ(polls, 3 * per_pass + 6);
+  EXPECT_EQ(polled.samples().back().p_m, Resample(source, fine).samples().back().p_m);
+
+  const common::StopRequest now = [] { return true; };
+  const auto stops = [](const auto& step, const char* name) {
+    try {
+      step();
+      ADD_FAILURE() << name << ": no stop";
+    } catch (const common::Stopped& stopped) {
+      EXPECT_STREQ(stopped.what(), name);
+    }
+  };
+  stops([&] { Resample(source, fine, now); }, "resampling the head motion");
+  stops([&] { Detrend(source, now); }, "detrending the head motion");
+  stops([&] { RemoveMeanOrientation(source, now); }, "removing the head motion's mean orientation");
+}
+
 TEST(PeakToPeak, MeasuresDetrendedPositionsAndAngles) {
   std::vector<HeadSample> samples;
   for (int i = 0; i <= 1000; ++i) {

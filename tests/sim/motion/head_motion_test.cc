@@ -76,6 +76,32 @@ TEST(HeadCsv, WriteThenReadGivesTheSameTrajectory) {
   EXPECT_EQ(std::distance(std::filesystem::directory_iterator(dir.path()), {}), 1);
 }
 
+// The reader polls the stop as it reads the file, splits its lines and parses them.
+TEST(HeadCsv, ReadingStopsWhenAsked) {
+  TempDir dir;
+  std::vector<HeadSample> samples;
+  for (int i = 0; i < 70000; ++i) samples.push_back({0.001 * i, Eigen::Vector3d(0, 0, 0.001 * i)});
+  const auto path = dir.path() / "head.csv";
+  WriteHeadCsv(path, HeadTrajectory(samples), {});
+  std::size_t polls = 0;
+  const HeadTrajectory read = ReadHeadCsv(path, [&] {
+    ++polls;
+    return false;
+  });
+  EXPECT_EQ(read.samples().size(), samples.size());
+  // One chunk of the file, lines 0 and 65536 split, line 65536 parsed.
+  EXPECT_EQ(polls, 4u);
+  for (const std::size_t asked : {1u, 3u, 4u}) {
+    std::size_t poll = 0;
+    try {
+      ReadHeadCsv(path, [&] { return ++poll == asked; });
+      ADD_FAILURE() << "no stop at poll " << asked;
+    } catch (const common::Stopped& stopped) {
+      EXPECT_EQ(stopped.what(), "reading " + path.string());
+    }
+  }
+}
+
 TEST(HeadCsv, AcceptsCrlf) {
   TempDir dir;
   const auto path = dir.path() / "crlf.csv";

@@ -8,6 +8,8 @@
 #include <string_view>
 #include <vector>
 
+#include "pettwin/common/stop.h"
+
 // The C3D motion-capture file (C3D.org's user guide; docs/head-motion.md): 512-byte blocks, a
 // header block, a parameter section of groups and parameters, then the 3D points and analog
 // samples of each frame. A strict reader: every inconsistency throws HeadMotionError naming the
@@ -72,8 +74,10 @@ struct C3dPoint {
 C3dInfo ReadC3dInfo(const std::filesystem::path& path);
 
 // The points `indices` (into info.labels) on every frame: element frame * indices.size() + j.
-// Visible points must have finite coordinates. Throws HeadMotionError.
-std::vector<C3dPoint> ReadC3dPoints(const C3dInfo& info, const std::vector<int>& indices);
+// Visible points must have finite coordinates. Throws HeadMotionError, and common::Stopped
+// ("reading PATH") when `stop` asks (polled every common::kStopPollEvery frames).
+std::vector<C3dPoint> ReadC3dPoints(const C3dInfo& info, const std::vector<int>& indices,
+                                    const common::StopRequest& stop = {});
 
 // A 4-byte float of `processor` at `bytes` (VAX F for DEC). Throws std::domain_error for a VAX
 // reserved operand (sign set, exponent 0).

@@ -7,6 +7,7 @@
 
 #include "pettwin/sim/head_motion.h"
 
+#include "pettwin/common/stop.h"
 #include "pettwin/common/units.h"
 
 // Synthetic head motion of treadmill (or overground) walking: cyclic motion at the step and
@@ -79,7 +80,8 @@ struct GaitParams {
 };
 
 // The helmet trajectory from t = 0 to duration_s at rate_hz. Throws std::invalid_argument on
-// parameters it cannot use (Valid()), naming the field.
-HeadTrajectory GenerateGait(const GaitParams& params);
+// parameters it cannot use (Valid()), naming the field, and common::Stopped when `stop` asks
+// (polled every common::kStopPollEvery samples).
+HeadTrajectory GenerateGait(const GaitParams& params, const common::StopRequest& stop = {});
 
 }  // namespace pettwin::sim

@@ -7,6 +7,8 @@
 #include <string>
 #include <vector>
 
+#include "pettwin/common/stop.h"
+
 // Head-motion sources for replay: the helmet pose over time in the walking frame, the project's
 // CSV format, importers (head_motion_import.h), processing (head_motion_processing.h) and the
 // synthetic gait generator (gait_generator.h). Eigen only: nothing here needs MuJoCo.
@@ -60,8 +62,10 @@ class HeadTrajectory {
 // `t_s,x_mm,y_mm,z_mm,qw,qx,qy,qz`, one sample per line.
 inline constexpr const char* kHeadCsvHeader = "t_s,x_mm,y_mm,z_mm,qw,qx,qy,qz";
 
-// Strict reader: throws HeadMotionError naming file, line and field.
-HeadTrajectory ReadHeadCsv(const std::filesystem::path& path);
+// Strict reader: throws HeadMotionError naming file, line and field. The readers of head motion
+// (this one, head_motion_import.h) poll `stop` as they read and throw common::Stopped
+// ("reading PATH") when it asks: a file at the size bound takes tens of seconds.
+HeadTrajectory ReadHeadCsv(const std::filesystem::path& path, const common::StopRequest& stop = {});
 
 // The file's text: each comment line prefixed with "# ", then the header and the samples with
 // enough digits to read back to 1 us, 0.1 um and 1e-9.

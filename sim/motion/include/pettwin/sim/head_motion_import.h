@@ -38,7 +38,8 @@ struct TrcOptions {
 // head markers. Head frame, three markers: left = R->L temple, forward = left x (top - temple
 // midpoint), up = forward x left. Four markers: left from the right to the left midpoints,
 // forward from the back to the front midpoints, made orthogonal to left.
-HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& options = {});
+HeadTrajectory ImportTrc(const std::filesystem::path& path, const TrcOptions& options = {},
+                         const common::StopRequest& stop = {});
 
 // The deepest joint hierarchy ImportBvh reads (a human skeleton is about 10 levels deep).
 inline constexpr int kMaxBvhDepth = 256;
@@ -58,7 +59,8 @@ struct BvhOptions {
 // rotation channels compose in the order listed. Head point: the midpoint of the head joint's
 // origin and its End Site by forward kinematics; head frame: the joint's global rotation with
 // the local axes of `options`.
-HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options = {});
+HeadTrajectory ImportBvh(const std::filesystem::path& path, const BvhOptions& options = {},
+                         const common::StopRequest& stop = {});
 
 struct C3dOptions {
   std::vector<std::string> markers;                   // as TrcOptions
@@ -76,6 +78,7 @@ struct C3dOptions {
 // C3D file (c3d.h): the points named by `options` (the marker sets of ImportTrc), in POINT:UNITS,
 // time = frame index / POINT:RATE. A frame with a head marker occluded (negative residual) is
 // left out; occluded frames at the start and end are cut. Head point and frame as ImportTrc.
-HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& options = {});
+HeadTrajectory ImportC3d(const std::filesystem::path& path, const C3dOptions& options = {},
+                         const common::StopRequest& stop = {});
 
 }  // namespace pettwin::sim

@@ -276,30 +276,32 @@ int CalibrationStepCount(const Scenario& s) {
 int RunCalibrationScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
                            const std::filesystem::path& dir, std::ostream& out, std::ostream& err) {
   const auto started = std::chrono::steady_clock::now();
+  experiments::RunControl control;
+  control.stop_requested = [] { return InterruptGuard::requested(); };
   const CalibrationProcedureResult run = experiments::RunCalibrationProcedure(
-      CalibrationProcedureConfigFor(scenario), TwinDrawing(scenario, rig), rig, {});
+      CalibrationProcedureConfigFor(scenario), TwinDrawing(scenario, rig), rig, control);
   fmt::print(err,
              "pettwin run: calibration motion: {} published + {} designed + {} held-out poses\n",
              run.published.commanded, run.designed.commanded, run.holdout.commanded);
+  const double wall_time_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
+  Json summary = {{"scenario", scenario.name},
+                  {"kind", ToString(scenario.kind)},
+                  {"seed", scenario.seed},
+                  {"status", run.interrupted ? "interrupted" : "complete"},
+                  {"wall_time_s", wall_time_s}};
   if (run.interrupted) {
-    fmt::print(err, "pettwin run: calibration interrupted\n");
+    WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
+    fmt::print(err, "pettwin run: calibration interrupted by signal {}\n",
+               InterruptGuard::signal_number());
     return kExitInterrupted;
   }
   WriteDataAndRigs(run, dir);
   WriteHoldoutErrors(run, scenario.holdout_poses, dir);
-  const double wall_time_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - started).count();
-  const Json summary = {
-      {"scenario", scenario.name},
-      {"kind", ToString(scenario.kind)},
-      {"seed", scenario.seed},
-      {"status", "complete"},
-      {"wall_time_s", wall_time_s},
-      {"homing", run.homing_report},
-      {"string_offset_mm", scenario.string_offset_mm},
-      {"undelivered_poses", run.undelivered()},
-      {"calibration", CalibrationJson(run)},
-  };
+  summary["homing"] = run.homing_report;
+  summary["string_offset_mm"] = scenario.string_offset_mm;
+  summary["undelivered_poses"] = run.undelivered();
+  summary["calibration"] = CalibrationJson(run);
   WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
   PrintTables(scenario, run, out);
   fmt::print(err, "pettwin run: calibration in {:.1f} s\n", wall_time_s);

@@ -8,10 +8,12 @@
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/common/quote.h"
+#include "pettwin/common/stop.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "src/cli_cluster.h"
 #include "src/commands.h"
 #include "src/export/export_command.h"
+#include "src/output_files.h"
 
 namespace pettwin::app {
 namespace {
@@ -559,6 +561,11 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
 
   try {
     return DispatchCommand(parsed, out, err);
+  } catch (const common::Stopped& e) {
+    // A stop signal in a step before anything was written (validate, import).
+    fmt::print(err, "pettwin: interrupted by signal {} while {}; nothing written\n",
+               InterruptGuard::signal_number(), e.what());
+    return kExitInterrupted;
   } catch (const estimator::RigGeometryError& e) {
     fmt::print(err, "pettwin: rig geometry: {}\n", common::Shortened(e.what()));
   } catch (const ScenarioError& e) {

@@ -88,7 +88,6 @@ int RunHilLoopbackScenario(const Scenario& scenario, const estimator::RigGeometr
              "pettwin run: hil_loopback: the in-process run, then the same loop through the "
              "emulators on 127.0.0.1\n");
   Progress progress(err);
-  const InterruptGuard interrupts;
   experiments::HilLoopbackResult result;
   try {
     result = experiments::RunHilLoopback(config, drawing, rig, motion,

@@ -14,6 +14,7 @@
 #include "pettwin/sim/head_motion_import.h"
 #include "pettwin/sim/head_motion_processing.h"
 #include "src/commands.h"
+#include "src/output_files.h"
 #include "src/parse_number.h"
 
 namespace pettwin::app {
@@ -149,12 +150,12 @@ sim::HeadTrajectory Load(const ImportOptions& o, const std::string& format) {
     params.duration_s = o.duration_s.value_or(params.duration_s);
     params.rate_hz = o.rate_hz.value_or(params.rate_hz);
     try {
-      return sim::GenerateGait(params);
+      return sim::GenerateGait(params, InterruptGuard::requested);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
   }
-  if (format == "csv") return sim::ReadHeadCsv(o.file);
+  if (format == "csv") return sim::ReadHeadCsv(o.file, InterruptGuard::requested);
 
   const Eigen::Vector3d up = !o.up.empty()     ? ParseAxis(o.up, "--up")
                              : format == "c3d" ? Eigen::Vector3d::UnitZ()
@@ -173,12 +174,12 @@ sim::HeadTrajectory Load(const ImportOptions& o, const std::string& format) {
     if (std::string why; !c3d.Valid(&why)) {
       throw UsageError(fmt::format("--max-gap-ms {}: {}", o.max_gap_ms.value_or(0), why));
     }
-    return sim::ImportC3d(o.file, c3d);
+    return sim::ImportC3d(o.file, c3d, InterruptGuard::requested);
   }
   if (format == "trc") {
     auto trc = LabOptions<sim::TrcOptions>(o, up, forward);
     trc.markers = ParseMarkers(o.markers);
-    return sim::ImportTrc(o.file, trc);
+    return sim::ImportTrc(o.file, trc, InterruptGuard::requested);
   }
   auto bvh = LabOptions<sim::BvhOptions>(o, up, forward);
   bvh.head_joint = o.head_joint.value_or(bvh.head_joint);
@@ -186,7 +187,7 @@ sim::HeadTrajectory Load(const ImportOptions& o, const std::string& format) {
     throw UsageError("--units-scale must be positive");
   }
   bvh.m_per_unit = o.units_scale.value_or(bvh.m_per_unit);
-  return sim::ImportBvh(o.file, bvh);
+  return sim::ImportBvh(o.file, bvh, InterruptGuard::requested);
 }
 
 // The source through the processing steps, in the order docs/head-motion.md gives; `steps`
@@ -205,7 +206,7 @@ sim::HeadTrajectory Process(const ImportOptions& o, std::vector<std::string>* st
                                      o.seed.value_or(sim::GaitParams{}.seed), head.duration_s())
                        : fmt::format("source: {} ({})", o.file.filename().string(), format));
   if (o.remove_mean_orientation) {
-    head = sim::RemoveMeanOrientation(head);
+    head = sim::RemoveMeanOrientation(head, InterruptGuard::requested);
     steps->push_back("mean orientation removed (per ZYX angle)");
   }
   if (offset_m) {
@@ -213,7 +214,7 @@ sim::HeadTrajectory Process(const ImportOptions& o, std::vector<std::string>* st
     steps->push_back("helmet offset " + o.helmet_offset_mm + " mm in the head frame");
   }
   if (o.detrend) {
-    head = sim::Detrend(head);
+    head = sim::Detrend(head, InterruptGuard::requested);
     steps->push_back("detrended (least-squares line per axis)");
   }
   // Synthetic samples are generated at the rate. A filter needs an even grid: without --rate-hz
@@ -226,7 +227,7 @@ sim::HeadTrajectory Process(const ImportOptions& o, std::vector<std::string>* st
     resample.cutoff_hz = o.cutoff_hz.value_or(resample.cutoff_hz);
     resample.order = o.filter_order.value_or(resample.order);
     try {
-      head = sim::Resample(head, resample);
+      head = sim::Resample(head, resample, InterruptGuard::requested);
     } catch (const std::invalid_argument& e) {
       throw UsageError(e.what());
     }
@@ -244,7 +245,11 @@ int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream&
   std::optional<sim::HeadTrajectory> head;
   try {
     std::vector<std::string> steps;
-    head = Process(options, &steps);
+    {
+      // Reading and processing poll a stop signal: it ends them before anything is written.
+      const InterruptGuard interrupts;
+      head = Process(options, &steps);
+    }
     sim::WriteHeadCsv(options.out, *head, steps);
   } catch (const UsageError& e) {
     fmt::print(err, "pettwin import: {}\n", e.what());

@@ -29,6 +29,7 @@ std::string TwinMjcf(const Scenario& scenario, const estimator::RigGeometry& rig
 }  // namespace
 
 int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream&) {
+  const InterruptGuard interrupts;  // making the head motion can take long: a stop ends it
   const Scenario scenario = ResolveScenario(options);
   const estimator::RigGeometry rig = estimator::LoadRigGeometry(RigPath(scenario));
   CheckRigs(scenario, rig, true);

@@ -12,18 +12,21 @@ namespace pettwin::app {
 namespace {
 
 volatile std::sig_atomic_t g_signal = 0;
+int g_guards = 0;  // the guards alive
 
 extern "C" void OnSignal(int signal_number) { g_signal = signal_number; }
 
 }  // namespace
 
 InterruptGuard::InterruptGuard() {
+  if (g_guards++ > 0) return;
   g_signal = 0;
   std::signal(SIGINT, OnSignal);
   std::signal(SIGTERM, OnSignal);
 }
 
 InterruptGuard::~InterruptGuard() {
+  if (--g_guards > 0) return;
   std::signal(SIGINT, SIG_DFL);
   std::signal(SIGTERM, SIG_DFL);
 }

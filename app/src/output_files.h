@@ -9,7 +9,9 @@ namespace pettwin::app {
 using common::WriteFileAtomically;
 
 // SIGINT and SIGTERM set the flag instead of killing the process while this object lives, so a
-// run can close its logs and say it was interrupted.
+// run can close its logs and say it was interrupted. Guards nest: the outermost one clears the
+// flag and installs the handlers, and restores the defaults when it goes, so a command that runs
+// another (a sweep its points) keeps a signal that came between them.
 class InterruptGuard {
  public:
   InterruptGuard();

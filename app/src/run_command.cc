@@ -7,6 +7,7 @@
 
 #include "pettwin/app/cli.h"
 #include "pettwin/common/quote.h"
+#include "pettwin/common/stop.h"
 #include "pettwin/common/units.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/experiments/sweep.h"
@@ -145,8 +146,10 @@ int ReportSweep(const Scenario& scenario, const experiments::SweepResult& result
   if (video) ReportVideo(err, scenario, *video, dir, result.interrupted);
   if (no_frames) fmt::print(err, "pettwin run: no video: the run stopped before its first frame\n");
   if (result.interrupted) {
-    fmt::print(err, "pettwin run: interrupted by signal {} after {} steps\n",
-               InterruptGuard::signal_number(), result.steps);
+    fmt::print(err, "pettwin run: interrupted by signal {} {}\n", InterruptGuard::signal_number(),
+               result.steps == 0 && result.samples == 0
+                   ? std::string("during setup, before the first sample")
+                   : fmt::format("after {} steps", result.steps));
     return kExitInterrupted;
   }
   fmt::print(err, "pettwin run: {} steps, {} samples in {:.3f} s\n", result.steps, result.samples,
@@ -174,7 +177,6 @@ int RunSweepScenario(const Scenario& scenario, const estimator::RigGeometry& rig
   }
 
   Progress progress(err);
-  const InterruptGuard interrupts;
   experiments::RunControl control;
   control.on_progress = [&](double done, double total) {
     progress.Update(
@@ -240,13 +242,12 @@ void ApplyVideoFlags(const VideoFlags& flags, Scenario* scenario) {
   }
 }
 
-// The run of the scenario's kind into `dir`, which gets scenario.resolved.yaml first.
+// The run of the scenario's kind into `dir`, which holds scenario.resolved.yaml already.
 int RunInFolder(const Scenario& scenario, const estimator::RigGeometry& rig,
                 const std::optional<HeadMotion>& motion, std::optional<ScenarioBackends>& backends,
                 const HardwareSpec& spec, const RunOptions& options,
                 const std::optional<experiments::Shard>& shard, const std::filesystem::path& dir, std::optional<sim::VideoRecorder>& video,
                 std::ostream& out, std::ostream& err) {
-  WriteFileAtomically(dir / "scenario.resolved.yaml", ToYaml(scenario));
   if (scenario.kind == ScenarioKind::kHilLoopback) {
     return RunHilLoopbackScenario(scenario, rig, *motion, options.record, dir, out, err);
   }
@@ -319,7 +320,10 @@ sim::RenderSettings RenderSettingsFor(const Scenario& scenario, const estimator:
 }
 
 int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) {
-  // Everything the run reads is checked before anything is written.
+  // From here on a stop signal ends the run when the step it came in polls it, setup included.
+  const InterruptGuard interrupts;
+  // Everything the run reads is checked before anything is written, but for the head motion
+  // (below).
   Scenario scenario = ResolveScenario(options);
   const HardwareSpec spec = ParseHardware(options.backend, options.robot);
   // Safe by default: on a real board or robot an untrusted estimate stops the robot unless the
@@ -328,10 +332,8 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
       spec.bus == HardwareSpec::Bus::kFpga || spec.robot == HardwareSpec::Robot::kUr;
   if (hardware && !scenario.keys_given.contains("safety_action")) scenario.safety_action = "stop";
   const estimator::RigGeometry rig = LoadEstimatorRig(scenario);
-  std::optional<HeadMotion> motion;
-  if (IsWalkKind(scenario.kind)) motion = LoadHeadMotion(scenario);
   CheckRigs(scenario, rig, spec.bus == HardwareSpec::Bus::kSim);
-  if (!motion && (!spec.sim() || options.record)) {
+  if (!IsWalkKind(scenario.kind) && (!spec.sim() || options.record)) {
     throw ScenarioError("--backend, --robot and --record: kind " + ToString(scenario.kind) +
                         " runs on the twin only; kind walk runs on any backend");
   }
@@ -376,9 +378,20 @@ int RunCommand(const RunOptions& options, std::ostream& out, std::ostream& err) 
     video.emplace(sim::VideoOptions{folder.Within(*options.video), scenario.video_fps,
                                     RenderSettingsFor(scenario, rig)});
   }
-  const int code =
-      RunInFolder(scenario, rig, motion, backends, spec, options, shard, folder.path(), video, out,
-                  err);
+  WriteFileAtomically(folder.path() / "scenario.resolved.yaml", ToYaml(scenario));
+  // The head motion is made once the run's folder exists: making it can take long, and a stop
+  // then leaves the folder, which says so. Bad input found in it still leaves nothing
+  // (~RunFolder).
+  std::optional<HeadMotion> motion;
+  try {
+    if (IsWalkKind(scenario.kind)) motion = LoadHeadMotion(scenario);
+  } catch (const common::Stopped& stopped) {
+    const int code = ReportStoppedSetup(scenario, folder.path(), stopped.what(), err);
+    folder.Place(err);
+    return code;
+  }
+  const int code = RunInFolder(scenario, rig, motion, backends, spec, options, shard, folder.path(),
+                               video, out, err);
   folder.Place(err);
   return code;
 }

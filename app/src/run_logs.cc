@@ -119,4 +119,17 @@ int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
   return kExitFailed;
 }
 
+int ReportStoppedSetup(const Scenario& scenario, const std::filesystem::path& dir,
+                       const std::string& step, std::ostream& err) {
+  const nlohmann::ordered_json summary = {{"scenario", scenario.name},
+                                          {"kind", ToString(scenario.kind)},
+                                          {"seed", scenario.seed},
+                                          {"status", "interrupted"},
+                                          {"setup_step", step}};
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
+  fmt::print(err, "pettwin run: interrupted by signal {} during setup, while {}\n",
+             InterruptGuard::signal_number(), step);
+  return kExitInterrupted;
+}
+
 }  // namespace pettwin::app

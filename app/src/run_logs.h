@@ -64,4 +64,9 @@ void ReportVideo(std::ostream& err, const Scenario& scenario, const sim::VideoRe
 int ReportFailure(const Scenario& scenario, const std::filesystem::path& dir,
                   const std::string& what, std::ostream& err, const std::string& extra = "");
 
+// A run that a stop signal ended in its setup, in `step` ("generating the head motion"), before
+// its first sample: the summary says it was interrupted and where. Returns kExitInterrupted.
+int ReportStoppedSetup(const Scenario& scenario, const std::filesystem::path& dir,
+                       const std::string& step, std::ostream& err);
+
 }  // namespace pettwin::app

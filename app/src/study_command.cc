@@ -111,7 +111,6 @@ nlohmann::ordered_json ShardJson(const experiments::Shard& shard,
 int RunLaterShard(const Scenario& scenario, const estimator::RigGeometry& rig,
                   const StudyRunOptions& options, std::ostream& err) {
   Progress progress(err);
-  const InterruptGuard interrupts;
   const experiments::StudyConfig config = StudyConfigFor(scenario);
   const std::vector<experiments::MonteCarloRun> runs = experiments::MonteCarloRuns(config);
   experiments::MonteCarloRunsResult done;
@@ -177,7 +176,6 @@ int RunStudyScenario(const Scenario& scenario, const estimator::RigGeometry& rig
   const std::filesystem::path& dir = options.dir;
   StepsLog steps(dir / "study_steps.csv");
   Progress progress(err);
-  const InterruptGuard interrupts;
   experiments::RunControl control;
   control.on_progress = [&](double done, double total) {
     progress.Update(done, total, "readings");

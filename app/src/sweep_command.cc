@@ -174,6 +174,7 @@ void WriteIndex(const std::filesystem::path& dir, const SweepOptions& options,
 }  // namespace
 
 int SweepCommand(const SweepOptions& options, std::ostream& out, std::ostream& err) {
+  const InterruptGuard interrupts;  // also between the points' runs, which nest their own
   if (options.grid.empty()) throw ScenarioError("sweep: give at least one --grid key=values");
   const experiments::Shard shard =
       options.shard.empty() ? experiments::Shard{} : ParseShard(options.shard);

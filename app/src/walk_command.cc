@@ -264,14 +264,14 @@ std::string FormatOf(const Scenario& scenario) {
                            "csv, trc, bvh or c3d");
 }
 
-sim::HeadTrajectory ReadMotionFile(const Scenario& scenario) {
+sim::HeadTrajectory ReadMotionFile(const Scenario& scenario, const common::StopRequest& stop) {
   const std::string format = FormatOf(scenario);
-  if (format == "csv") return sim::ReadHeadCsv(scenario.motion);
-  if (format == "trc") return sim::ImportTrc(scenario.motion);
-  if (format == "bvh") return sim::ImportBvh(scenario.motion);
+  if (format == "csv") return sim::ReadHeadCsv(scenario.motion, stop);
+  if (format == "trc") return sim::ImportTrc(scenario.motion, {}, stop);
+  if (format == "bvh") return sim::ImportBvh(scenario.motion, {}, stop);
   sim::C3dOptions c3d;
   c3d.max_gap_s = scenario.motion_max_gap_ms * 1e-3;
-  return sim::ImportC3d(scenario.motion, c3d);
+  return sim::ImportC3d(scenario.motion, c3d, stop);
 }
 
 }  // namespace
@@ -286,9 +286,10 @@ sim::GaitParams GaitParamsFor(const Scenario& scenario) {
 }
 
 HeadMotion LoadHeadMotion(const Scenario& scenario) {
+  const common::StopRequest stop = [] { return InterruptGuard::requested(); };
   auto trajectory = std::make_shared<sim::HeadTrajectory>([&] {
-    if (IsSyntheticMotion(scenario)) return sim::GenerateGait(GaitParamsFor(scenario));
-    const sim::HeadTrajectory raw = ReadMotionFile(scenario);
+    if (IsSyntheticMotion(scenario)) return sim::GenerateGait(GaitParamsFor(scenario), stop);
+    const sim::HeadTrajectory raw = ReadMotionFile(scenario, stop);
     // A treadmill-equivalent replay: progression and mean orientation removed.
     sim::ResampleOptions resample;
     resample.rate_hz = scenario.sample_rate_hz;
@@ -301,7 +302,7 @@ HeadMotion LoadHeadMotion(const Scenario& scenario) {
       throw ScenarioError("motion: " + scenario.motion.string() + ": resample." + why +
                           " (sample_rate_hz)");
     }
-    return sim::Resample(sim::RemoveMeanOrientation(sim::Detrend(raw)), resample);
+    return sim::Resample(sim::RemoveMeanOrientation(sim::Detrend(raw, stop), stop), resample, stop);
   }());
   HeadMotion motion;
   motion.duration_s = trajectory->duration_s();
@@ -404,8 +405,10 @@ int ReportWalk(const WalkReport& report, const std::filesystem::path& dir, std::
     ReportVideo(err, scenario, *report.video, dir, result.interrupted);
   }
   if (result.interrupted) {
-    fmt::print(err, "pettwin run: interrupted by signal {} at {:.3f} s of motion\n",
-               InterruptGuard::signal_number(), result.samples / scenario.sample_rate_hz);
+    fmt::print(err, "pettwin run: interrupted by signal {} {}\n", InterruptGuard::signal_number(),
+               result.samples == 0 ? std::string("during setup, before the first sample")
+                                   : fmt::format("at {:.3f} s of motion",
+                                                 result.samples / scenario.sample_rate_hz));
     return kExitInterrupted;
   }
   if (report.verdict) {
@@ -445,7 +448,6 @@ int RunWalkScenario(const Scenario& scenario, const estimator::RigGeometry& rig,
   callbacks.on_image_progress = [&progress](double done, double total) {
     progress.Update(done, total, "image score steps");
   };
-  const InterruptGuard interrupts;
   WalkResult result;
   try {
     result = experiments::RunWalk(WalkConfigFor(scenario), rig, motion, backends.hardware(),

@@ -27,7 +27,8 @@ using experiments::WalkSample;
 experiments::WalkConfig WalkConfigFor(const Scenario& scenario);
 
 // The head motion a walk scenario names, loaded and resampled to its sample rate. Throws
-// std::runtime_error naming the file, line and column of bad input.
+// std::runtime_error naming the file, line and column of bad input, and common::Stopped when
+// SIGINT or SIGTERM came while an InterruptGuard lives.
 HeadMotion LoadHeadMotion(const Scenario& scenario);
 // The gait generator's parameters of a walk on `motion: synthetic`.
 sim::GaitParams GaitParamsFor(const Scenario& scenario);

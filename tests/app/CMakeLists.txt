@@ -20,6 +20,7 @@ pettwin_add_test(app_tests scenario
     render_command_test.cc
     run_command_test.cc
     run_output_test.cc
+    stop_signal_test.cc
     shard_merge_test.cc
     sweep_submit_test.cc
     scenario_test.cc

@@ -104,16 +104,9 @@ TEST(RunOutput, SigtermAtTheHighestSampleRateEndsTheRunWithinASecond) {
   // 1e4 Hz, the twin's limit: homing alone reads ten thousand samples.
   testing::TempDir dir;
   const auto out = dir.path() / "out";
-  const pid_t child = fork();
+  const pid_t child =
+      testing::StartPettwin({"run", "--out", out.string(), "--set", "sample_rate_hz=1e4"});
   ASSERT_GE(child, 0);
-  if (child == 0) {
-    const int null = open("/dev/null", O_WRONLY);
-    dup2(null, 1);
-    dup2(null, 2);
-    execl(PETTWIN_CLI, PETTWIN_CLI, "run", "--out", out.c_str(), "--set", "sample_rate_hz=1e4",
-          static_cast<char*>(nullptr));
-    _exit(127);
-  }
   // Stopped during homing, and once more during the sweep.
   const auto started = std::chrono::steady_clock::now();
   while (testing::SizeOfRunFile(out / "scenario.resolved.yaml") == 0 &&
@@ -121,14 +114,8 @@ TEST(RunOutput, SigtermAtTheHighestSampleRateEndsTheRunWithinASecond) {
     std::this_thread::sleep_for(std::chrono::milliseconds(1));
   }
   std::this_thread::sleep_for(std::chrono::milliseconds(300));
-  kill(child, SIGTERM);
-  const auto signalled = std::chrono::steady_clock::now();
-  int status = 0;
-  waitpid(child, &status, 0);
-  const double stop_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - signalled).count();
-  ASSERT_TRUE(WIFEXITED(status));
-  EXPECT_EQ(WEXITSTATUS(status), kExitInterrupted);
+  double stop_s = 0;
+  EXPECT_EQ(testing::TerminateAndWait(child, &stop_s), kExitInterrupted);
   // A second on an idle machine; the margin is for a loaded one.
   EXPECT_LT(stop_s, 3.0);
   EXPECT_EQ(SummaryIn(out)["status"], "interrupted");

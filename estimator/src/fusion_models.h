@@ -1,7 +1,8 @@
 #pragma once
 
 // The fusion filter's process and measurement models (docs/fusion.md), apart from its buffer.
-// Error state [dp, dtheta, dv, dbg, dba], world frame: X_true = (exp(dtheta) R, p + dp).
+// Error state [dp, dtheta, dv, dbg, dba, db_strings], world frame:
+// X_true = (exp(dtheta) R, p + dp).
 
 #include <span>
 

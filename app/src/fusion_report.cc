@@ -48,6 +48,13 @@ experiments::FusionSetup FusionSetupFor(const Scenario& scenario) {
   setup.occlusion_start_s = scenario.tracker_occlusion_start_s;
   setup.occlusion_s = scenario.tracker_occlusion_s;
   setup.imu_enabled = scenario.imu;
+  setup.imu.rate_hz = scenario.imu_rate_hz;
+  setup.imu.gyro.noise_density = common::DegToRad(scenario.imu_gyro_noise_dps_sqrt_hz);
+  setup.imu.gyro.bias_sd = common::DegToRad(scenario.imu_gyro_bias_dps);
+  setup.imu.gyro.bias_walk = scenario.imu_gyro_bias_walk_rad_s_sqrt_s;
+  setup.imu.accel.noise_density = common::GToMS2(scenario.imu_accel_noise_ug_sqrt_hz * 1e-6);
+  setup.imu.accel.bias_sd = common::GToMS2(scenario.imu_accel_bias_mg * 1e-3);
+  setup.imu.accel.bias_walk = scenario.imu_accel_bias_walk_m_s2_sqrt_s;
   if (scenario.slip_mm != 0) {
     sim::HelmetSlipParams slip;
     slip.start_s = scenario.slip_start_s;

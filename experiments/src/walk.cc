@@ -151,7 +151,7 @@ void WalkLoop::StartFusion() {
     throw std::runtime_error("fusion: the IMU did not open");
   }
   const FusionSetup& setup = config_.fusion;
-  fusion_.emplace(setup, rig_, X_world_walk_.linear() * Eigen::Vector3d(0, 0, -9.80665));
+  fusion_.emplace(setup, rig_, X_world_walk_.linear() * Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2));
   if (hardware_.twin_sensors == nullptr) return;
   const double knot_s = setup.knot_interval_s;
   std::vector<Eigen::Isometry3d> control;

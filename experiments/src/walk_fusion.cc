@@ -5,6 +5,7 @@
 #include <limits>
 #include <utility>
 
+#include "pettwin/common/units.h"
 #include "pettwin/common/valid.h"
 #include "pettwin/experiments/seeds.h"
 
@@ -57,7 +58,8 @@ bool FusionSetup::Valid(std::string* why) const {
   if (!(std::isfinite(occlusion_s) && occlusion_s >= 0)) {
     return common::Invalid(why, "occlusion_s: must be finite and not negative");
   }
-  return common::PartValid("filter", FilterConfigFor(*this, Eigen::Vector3d(0, 0, -9.80665)), why);
+  return common::PartValid(
+      "filter", FilterConfigFor(*this, Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2)), why);
 }
 
 estimator::FusionConfig FilterConfigFor(const FusionSetup& setup,
@@ -115,7 +117,7 @@ TwinFusionSensors::TwinFusionSensors(const sim::RigTwin& twin, const FusionSetup
           SeedFor(seed, Stream::kOpticalTracker)),
       imu(
           setup.imu, [this](double now_s) { return path.Helmet(now_s); },
-          Eigen::Vector3d(0, 0, -9.80665), SeedFor(seed, Stream::kImu)) {}
+          Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2), SeedFor(seed, Stream::kImu)) {}
 
 WalkFusion::WalkFusion(const FusionSetup& setup, const estimator::RigGeometry& rig,
                        const Eigen::Vector3d& gravity_world_m_s2)

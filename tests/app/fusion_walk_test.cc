@@ -97,8 +97,8 @@ TEST(FusionWalkCommand, TheSummaryReportsTheSlipAndWhenItWasSeen) {
 }
 
 TEST(FusionWalkCommand, ValidateFindsABadSensorKeyAsRunDoes) {
-  for (const std::string set :
-       {"tracker_rate_hz=0", "tracker_latency_ms=2000", "slip_mm=25", "motion_knot_ms=0"}) {
+  for (const std::string set : {"tracker_rate_hz=0", "tracker_latency_ms=2000", "slip_mm=25",
+                                "motion_knot_ms=0", "imu_rate_hz=5000", "imu_accel_bias_mg=-1"}) {
     testing::TempDir dir;
     const auto validate = RunPettwin({"validate", PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml",
                                       "--set", "fusion=true", "--set", set});

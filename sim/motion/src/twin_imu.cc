@@ -9,7 +9,6 @@
 namespace pettwin::sim {
 namespace {
 
-constexpr double kStandardGravityM_S2 = 9.80665;
 // Beyond these the triad is broken or uncalibrated, and the small-angle model no longer holds.
 constexpr double kMaxScaleError = 0.05;
 constexpr double kMaxMisalignmentRad = 0.05;
@@ -63,9 +62,9 @@ InertialTriadParams ImuParams::DefaultGyro() {
 
 InertialTriadParams ImuParams::DefaultAccel() {
   InertialTriadParams a;
-  a.noise_density = 190e-6 * kStandardGravityM_S2;  // BMI088: 160 (x, y), 190 (z) ug/sqrt(Hz)
-  a.bias_walk = 1e-4;                               // not in the data sheet: docs/sensors.md
-  a.bias_sd = 20e-3 * kStandardGravityM_S2;         // BMI088: zero-g offset 20 mg
+  a.noise_density = common::GToMS2(190e-6);  // BMI088: 160 (x, y), 190 (z) ug/sqrt(Hz)
+  a.bias_walk = 1e-4;                        // not in the data sheet: docs/sensors.md
+  a.bias_sd = common::GToMS2(20e-3);         // BMI088: zero-g offset 20 mg
   a.scale_error = Eigen::Vector3d(-1.5e-3, 1e-3, 2e-3);
   a.misalignment_rad = Eigen::Vector3d(-0.8e-3, 1e-3, 0.5e-3);
   return a;

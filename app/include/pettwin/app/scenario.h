@@ -184,6 +184,15 @@ struct Scenario {
   double tracker_occlusion_start_s = 0;  // of motion
   double tracker_occlusion_s = 0;        // 0: none
   bool imu = true;                       // false: the filter propagates without it
+  // The IMU's datasheet figures (defaults: the Bosch BMI088, docs/sensors.md); the filter is
+  // told the same.
+  double imu_rate_hz = 1000;
+  double imu_gyro_noise_dps_sqrt_hz = 0.014;
+  double imu_gyro_bias_dps = 1;
+  double imu_gyro_bias_walk_rad_s_sqrt_s = 2e-5;
+  double imu_accel_noise_ug_sqrt_hz = 190;
+  double imu_accel_bias_mg = 20;
+  double imu_accel_bias_walk_m_s2_sqrt_s = 1e-4;
   double slip_mm = 0;                    // the helmet's slip on the head, down and back; 0: none
   double slip_start_s = 0;               // of motion
   double slip_duration_s = 1;

@@ -5,6 +5,7 @@
 #include <string>
 #include <vector>
 
+#include "pettwin/common/units.h"
 #include "pettwin/estimator/encoder_conversion.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/estimator/string_path.h"
@@ -27,7 +28,7 @@ struct FusionConfig {
   double accel_noise_m_s2_sqrt_hz = 1.5e-3;  // about 150 ug/sqrt(Hz)
   double gyro_bias_walk_rad_s2_sqrt_hz = 1e-5;
   double accel_bias_walk_m_s3_sqrt_hz = 1e-4;
-  Eigen::Vector3d gravity_world_m_s2 = Eigen::Vector3d(0, 0, -9.80665);
+  Eigen::Vector3d gravity_world_m_s2 = Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2);
   Eigen::Isometry3d X_helmet_imu = Eigen::Isometry3d::Identity();
   // Without an IMU sample the helmet moves at constant velocity, changed by a white
   // acceleration of this density, and its rotation is a random walk of this density.

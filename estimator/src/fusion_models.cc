@@ -220,9 +220,12 @@ UpdateOutcome UpdateOptical(const FusionConfig& config, const Eigen::Isometry3d&
   Matrix6d G = Matrix6d::Identity();
   G.topRightCorner<3, 3>() = -Skew(X_world_tool.linear() * X_tool_helmet.translation());
   Vector6d tool_variance;
-  tool_variance.head<3>().setConstant(config.optical_position_sd_m * config.optical_position_sd_m);
-  tool_variance.tail<3>().setConstant(config.optical_rotation_sd_rad *
-                                      config.optical_rotation_sd_rad);
+  const double position_sd =
+      tool.position_sd_m > 0 ? tool.position_sd_m : config.optical_position_sd_m;
+  const double rotation_sd =
+      tool.rotation_sd_rad > 0 ? tool.rotation_sd_rad : config.optical_rotation_sd_rad;
+  tool_variance.head<3>().setConstant(position_sd * position_sd);
+  tool_variance.tail<3>().setConstant(rotation_sd * rotation_sd);
   const MeasurementCovariance noise = G * tool_variance.asDiagonal() * G.transpose();
   const MeasurementMatrix H = HelmetFromImuError(*state, X_imu_helmet);
   return UpdatePose(H, BiasRows::Constant(6, -1), y, noise, gate, state);

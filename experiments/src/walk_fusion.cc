@@ -1,9 +1,12 @@
 #include "pettwin/experiments/walk_fusion.h"
 
 #include <Eigen/Eigenvalues>
+#include <algorithm>
+#include <bit>
 #include <cmath>
 #include <limits>
 #include <utility>
+#include <vector>
 
 #include "pettwin/common/units.h"
 #include "pettwin/common/valid.h"
@@ -14,16 +17,16 @@ namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
-// The per-axis SDs of a tool pose fitted to markers of per-axis SD `sd_m` each: the rotation's
-// from the information the markers' spread about their centroid gives (its worst axis), the
-// origin's from the centroid's and the rotation's through the origin's offset from it.
-std::pair<double, double> ToolPoseSd(const sim::MarkerTool& tool, double sd_m) {
+// The per-axis SDs of a tool pose fitted to `markers` of per-axis SD `sd_m` each: the
+// rotation's from the information the markers' spread about their centroid gives (its worst
+// axis), the origin's from the centroid's and the rotation's through the origin's offset from it.
+ToolPoseNoise MarkerFitSd(const std::vector<Eigen::Vector3d>& markers, double sd_m) {
   Eigen::Vector3d centroid = Eigen::Vector3d::Zero();
-  for (const Eigen::Vector3d& m : tool.markers_m) centroid += m;
-  const auto n = static_cast<double>(tool.markers_m.size());
+  for (const Eigen::Vector3d& m : markers) centroid += m;
+  const auto n = static_cast<double>(markers.size());
   centroid /= n;
   Eigen::Matrix3d information = Eigen::Matrix3d::Zero();
-  for (const Eigen::Vector3d& m : tool.markers_m) {
+  for (const Eigen::Vector3d& m : markers) {
     const Eigen::Vector3d r = m - centroid;
     information += r.squaredNorm() * Eigen::Matrix3d::Identity() - r * r.transpose();
   }
@@ -33,13 +36,45 @@ std::pair<double, double> ToolPoseSd(const sim::MarkerTool& tool, double sd_m) {
   return {std::sqrt(position_var), std::sqrt(rotation_var)};
 }
 
+// The per-axis SD of a marker at the helmet tool's start, from the tracker's noise law: the
+// helmet and the ring start at the world's origin.
+double MarkerSdAtStart(const sim::OpticalTrackerParams& tracker) {
+  const double distance_m =
+      (tracker.X_mount_tracker.inverse() * tracker.helmet_tool.X_body_tool.translation()).norm();
+  return tracker.MarkerNoiseM(distance_m) / std::sqrt(3.0);
+}
+
 estimator::ImuSample ImuSampleOf(const hw::ImuFrame& frame) {
   return {frame.timestamp_s, frame.gyro_rad_s, frame.accel_m_s2};
 }
 
 std::optional<estimator::ToolPose> ToolPoseOf(const hw::OpticalFrame& frame, std::size_t tool) {
   if (tool >= frame.tools.size() || !frame.tools[tool].visible) return std::nullopt;
-  return estimator::ToolPose{frame.measured_at_s, frame.tools[tool].X_tracker_tool};
+  estimator::ToolPose pose;
+  pose.measured_at_s = frame.measured_at_s;
+  pose.X_tracker_tool = frame.tools[tool].X_tracker_tool;
+  return pose;
+}
+
+// The worst SDs of a fit to `used` of the tool's markers, over every such subset; a fit to all
+// of them is the config's.
+std::vector<ToolPoseNoise> SdByMarkersUsed(const sim::OpticalTrackerParams& tracker) {
+  const std::vector<Eigen::Vector3d>& markers = tracker.helmet_tool.markers_m;
+  const auto n = static_cast<unsigned>(markers.size());
+  std::vector<ToolPoseNoise> worst(n, ToolPoseNoise{0, 0});
+  const double sd_m = MarkerSdAtStart(tracker);
+  for (std::uint32_t mask = 0; mask < (1u << n) - 1; ++mask) {
+    const auto used = static_cast<unsigned>(std::popcount(mask));
+    if (used < 3) continue;
+    std::vector<Eigen::Vector3d> subset;
+    for (unsigned i = 0; i < n; ++i) {
+      if ((mask >> i & 1u) != 0) subset.push_back(markers[i]);
+    }
+    const ToolPoseNoise sd = MarkerFitSd(subset, sd_m);
+    worst[used].position_m = std::max(worst[used].position_m, sd.position_m);
+    worst[used].rotation_rad = std::max(worst[used].rotation_rad, sd.rotation_rad);
+  }
+  return worst;
 }
 
 }  // namespace
@@ -78,13 +113,9 @@ estimator::FusionConfig FilterConfigFor(const FusionSetup& setup,
                                                                    : estimator::TrackerMount::kRing;
   config.X_mount_tracker = tracker.X_mount_tracker;
   config.X_helmet_tool = tracker.helmet_tool.X_body_tool;
-  // The helmet and the ring start at the world's origin.
-  const double distance_m =
-      (tracker.X_mount_tracker.inverse() * tracker.helmet_tool.X_body_tool.translation()).norm();
-  const auto [position_sd, rotation_sd] =
-      ToolPoseSd(tracker.helmet_tool, tracker.MarkerNoiseM(distance_m) / std::sqrt(3.0));
-  config.optical_position_sd_m = position_sd;
-  config.optical_rotation_sd_rad = rotation_sd;
+  const ToolPoseNoise sd = MarkerFitSd(tracker.helmet_tool.markers_m, MarkerSdAtStart(tracker));
+  config.optical_position_sd_m = sd.position_m;
+  config.optical_rotation_sd_rad = sd.rotation_rad;
   // Tool poses arrive a latency late: the buffer holds twice that, at the IMU's rate at most.
   config.buffer_steps = std::max(
       config.buffer_steps, static_cast<int>(std::ceil(2 * tracker.latency_s * setup.imu.rate_hz)));
@@ -123,7 +154,8 @@ WalkFusion::WalkFusion(const FusionSetup& setup, const estimator::RigGeometry& r
                        const Eigen::Vector3d& gravity_world_m_s2)
     : fused_(rig, FilterConfigFor(setup, gravity_world_m_s2)),
       optical_(rig, FilterConfigFor(setup, gravity_world_m_s2)),
-      imu_enabled_(setup.imu_enabled) {
+      imu_enabled_(setup.imu_enabled),
+      sd_by_markers_used_(SdByMarkersUsed(setup.tracker)) {
   score_.run = true;
 }
 
@@ -149,6 +181,13 @@ FusionSample WalkFusion::Step(double now_s, const Eigen::Isometry3d& X_world_rin
     sample.optical_frame = true;
     ++score_.optical_frames;
     input.helmet_tool = ToolPoseOf(frame_, 0);
+    // A pose fitted to fewer markers than the tool has is noisier than the config says.
+    const auto used =
+        static_cast<std::size_t>(frame_.tools.empty() ? 0 : frame_.tools[0].markers_used);
+    if (input.helmet_tool && used < sd_by_markers_used_.size()) {
+      input.helmet_tool->position_sd_m = sd_by_markers_used_[used].position_m;
+      input.helmet_tool->rotation_sd_rad = sd_by_markers_used_[used].rotation_rad;
+    }
     input.head_tool = ToolPoseOf(frame_, 1);
   }
   sample.X_ring_helmet_optical = optical_.Step(input).X_ring_helmet;  // no strings

@@ -396,5 +396,32 @@ TEST(FusionConfig, ValidNamesTheField) {
   }
 }
 
+// A tool pose that carries its own noise (a fit to fewer markers) is fused with it: the same
+// 0.3 mm offset moves the estimate by most of it at the config's noise, by far less at thirty
+// times that.
+TEST(FusionFilter, AToolPoseWithItsOwnNoiseIsWeightedByIt) {
+  const RigGeometry rig = testing::NominalRig();
+  const FusionConfig config;
+  const auto moved_m = [&](double position_sd_m) {
+    FusionFilter filter(rig, config);
+    filter.Initialize(0, Eigen::Isometry3d::Identity(), Eigen::Isometry3d::Identity());
+    FusionInput input;
+    input.time_s = 0.001;
+    filter.Step(input);
+    input.time_s = 0.002;
+    ToolPose tool;
+    tool.measured_at_s = input.time_s;
+    tool.X_tracker_tool = Eigen::Translation3d(0.3e-3, 0, 0) * Eigen::Isometry3d::Identity();
+    tool.position_sd_m = position_sd_m;
+    input.helmet_tool = tool;
+    return filter.Step(input).X_world_helmet.translation().x();
+  };
+  const double by_config = moved_m(0);
+  const double noisier = moved_m(30 * config.optical_position_sd_m);
+  EXPECT_GT(by_config, 0.9 * 0.3e-3);
+  EXPECT_GT(noisier, 0);
+  EXPECT_LT(noisier, 0.2 * by_config);
+}
+
 }  // namespace
 }  // namespace pettwin::estimator

@@ -244,9 +244,12 @@ inline std::vector<SyntheticStep> MakeSyntheticRun(const estimator::RigGeometry&
       next_frame_s += 1.0 / options.optical_rate_hz;
     }
     if (!pending.empty() && pending.front().at_s + options.optical_latency_s <= t) {
-      step.input.helmet_tool =
-          estimator::ToolPose{pending.front().at_s, pending.front().helmet_tool};
-      step.input.head_tool = estimator::ToolPose{pending.front().at_s, pending.front().head_tool};
+      step.input.helmet_tool.emplace();
+      step.input.helmet_tool->measured_at_s = pending.front().at_s;
+      step.input.helmet_tool->X_tracker_tool = pending.front().helmet_tool;
+      step.input.head_tool.emplace();
+      step.input.head_tool->measured_at_s = pending.front().at_s;
+      step.input.head_tool->X_tracker_tool = pending.front().head_tool;
       pending.erase(pending.begin());
     }
   }

@@ -93,10 +93,13 @@ struct StringReadings {
   std::uint32_t excluded = 0;
 };
 
-// A tool's pose as the tracker measured it, at the time its markers were seen.
+// A tool's pose as the tracker measured it, at the time its markers were seen, and its noise
+// per axis where it is not the config's (a pose fitted to fewer markers): 0 takes the config's.
 struct ToolPose {
   double measured_at_s = 0;
   Eigen::Isometry3d X_tracker_tool = Eigen::Isometry3d::Identity();
+  double position_sd_m = 0;
+  double rotation_sd_rad = 0;
 };
 
 // What one 1 kHz step brings; the tool poses are those that arrived since the last step.

@@ -5,6 +5,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "pettwin/estimator/fusion_filter.h"
 #include "pettwin/estimator/pose_error.h"
@@ -111,6 +112,12 @@ struct FusionScore {
   double nees_mean() const { return nees_samples > 0 ? nees_sum / nees_samples : 0; }
 };
 
+// A tool pose's noise per axis, of its origin and its rotation.
+struct ToolPoseNoise {
+  double position_m = 0;
+  double rotation_rad = 0;
+};
+
 // The fused filter and the optical-alone one (the same filter without the strings), stepped
 // once per cycle from what the sensors gave.
 class WalkFusion {
@@ -139,6 +146,9 @@ class WalkFusion {
   hw::OpticalFrame frame_;
   hw::ImuFrame imu_frame_;
   bool imu_enabled_ = true;
+  // By the markers a helmet tool pose was fitted to, below all of them: the noise it is fused
+  // with (the worst subset's).
+  std::vector<ToolPoseNoise> sd_by_markers_used_;
 };
 
 }  // namespace pettwin::experiments

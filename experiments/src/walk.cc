@@ -151,7 +151,8 @@ void WalkLoop::StartFusion() {
     throw std::runtime_error("fusion: the IMU did not open");
   }
   const FusionSetup& setup = config_.fusion;
-  fusion_.emplace(setup, rig_, X_world_walk_.linear() * Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2));
+  fusion_.emplace(setup, rig_,
+                  X_world_walk_.linear() * Eigen::Vector3d(0, 0, -common::kStandardGravityM_S2));
   if (hardware_.twin_sensors == nullptr) return;
   const double knot_s = setup.knot_interval_s;
   std::vector<Eigen::Isometry3d> control;
@@ -215,10 +216,9 @@ void WalkLoop::MoveTwin(WalkSample* sample) {
   if (hardware_.twin == nullptr) return;
   const double t = sample->time_s;
   const Eigen::Isometry3d X_world_helmet =
-      X_world_walk_ *
-      (hardware_.twin_sensors != nullptr && fusion_
-           ? hardware_.twin_sensors->path.Helmet(now_s_).X
-           : FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s));
+      X_world_walk_ * (hardware_.twin_sensors != nullptr
+                           ? hardware_.twin_sensors->path.Helmet(now_s_).X
+                           : FadeIn(X_walk_start_, motion_.X_walk_helmet(t), t, config_.fade_in_s));
   Eigen::Isometry3d X_world_ring;
   hardware_.ring->Read(now_s_, &X_world_ring);
   hardware_.twin->twin.SetPoses(X_world_ring, X_world_ring.inverse() * X_world_helmet);
@@ -265,18 +265,17 @@ control::EstimateTrust WalkLoop::Fuse(const control::EstimateTrust& strings, Wal
   if (sample->time_s == 0) {
     fusion_->Start(now_s_, dt_, X_world_ring * sample->X_ring_helmet_est, X_world_ring);
   }
-  FusionSample fused =
-      fusion_->Step(now_s_, X_world_ring, sample->delivered ? &solved_ : nullptr,
-                    hardware_.tracker, hardware_.imu);
+  FusionSample fused = fusion_->Step(now_s_, X_world_ring, sample->delivered ? &solved_ : nullptr,
+                                     hardware_.tracker, hardware_.imu);
   fused.X_ring_helmet_strings = sample->X_ring_helmet_est;
   sample->X_ring_helmet_est = fused.fused.X_ring_helmet;
   control::EstimateTrust trust;
-  trust.fresh = fused.fused.X_ring_helmet.matrix().allFinite() &&
-                fused.fused.covariance_ring.allFinite();
-  trust.position_sd_m = std::sqrt(
-      fused.fused.covariance_ring.topLeftCorner<3, 3>().selfadjointView<Eigen::Lower>()
-          .eigenvalues()
-          .maxCoeff());
+  trust.fresh =
+      fused.fused.X_ring_helmet.matrix().allFinite() && fused.fused.covariance_ring.allFinite();
+  trust.position_sd_m = std::sqrt(fused.fused.covariance_ring.topLeftCorner<3, 3>()
+                                      .selfadjointView<Eigen::Lower>()
+                                      .eigenvalues()
+                                      .maxCoeff());
   trust.newly_excluded = strings.newly_excluded;
   sample->fusion = std::move(fused);
   return trust;
@@ -313,11 +312,10 @@ void WalkLoop::Score(WalkSample* sample) {
   }
   const Eigen::Isometry3d& truth = sample->X_ring_helmet_true;
   if (sample->fusion) {
-    fusion_->Score(sample->time_s, truth,
-                   hardware_.twin_sensors != nullptr
-                       ? hardware_.twin_sensors->path.SlipM(now_s_)
-                       : 0.0,
-                   &*sample->fusion);
+    fusion_->Score(
+        sample->time_s, truth,
+        hardware_.twin_sensors != nullptr ? hardware_.twin_sensors->path.SlipM(now_s_) : 0.0,
+        &*sample->fusion);
   }
   if (sample->trusted) {
     const estimator::PoseError error =
@@ -369,8 +367,8 @@ void WalkLoop::ScoreFaults() {
   std::vector<bool> explained(detections_.size(), false);
   for (std::size_t f = 0; f < faults.size(); ++f) {
     const double from = faults[f].start_s;
-    const double until = f + 1 < faults.size() ? faults[f + 1].start_s
-                                               : std::numeric_limits<double>::infinity();
+    const double until =
+        f + 1 < faults.size() ? faults[f + 1].start_s : std::numeric_limits<double>::infinity();
     bool detected = false;
     for (std::size_t d = 0; d < detections_.size(); ++d) {
       if (detections_[d].time_s < from || detections_[d].time_s >= until) continue;

@@ -173,12 +173,10 @@ FusionSample WalkFusion::Step(double now_s, const Eigen::Isometry3d& X_world_rin
   input.time_s = now_s;
   input.X_world_ring = X_world_ring;
   if (imu != nullptr && imu->Read(now_s, &imu_frame_) == hw::ImuStatus::kOk) {
-    sample.imu_sample = true;
     ++score_.imu_samples;
     if (imu_enabled_) input.imu = ImuSampleOf(imu_frame_);
   }
   if (tracker != nullptr && tracker->Read(now_s, &frame_) == hw::TrackerStatus::kOk) {
-    sample.optical_frame = true;
     ++score_.optical_frames;
     input.helmet_tool = ToolPoseOf(frame_, 0);
     // A pose fitted to fewer markers than the tool has is noisier than the config says.

@@ -6,11 +6,11 @@
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <set>
-#include <sstream>
 #include <string>
 #include <vector>
 
 #include "cli_runner.h"
+#include "export_readers.h"
 #include "pettwin/app/cli.h"
 
 namespace pettwin::app {
@@ -28,13 +28,6 @@ testing::CliResult RunFused(const testing::TempDir& dir, std::vector<std::string
     args.push_back(set);
   }
   return RunPettwin(args);
-}
-
-std::vector<std::string> Split(const std::string& line) {
-  std::vector<std::string> fields;
-  std::stringstream in(line);
-  for (std::string field; std::getline(in, field, ',');) fields.push_back(field);
-  return fields;
 }
 
 TEST(FusionWalkCommand, WritesTheFusionSummaryAndTheFusedColumns) {
@@ -58,10 +51,9 @@ TEST(FusionWalkCommand, WritesTheFusionSummaryAndTheFusedColumns) {
   EXPECT_NEAR(f["sensors"]["optical_frames"].get<int>(), 360, 2);
   EXPECT_EQ(f["sensors"]["imu_samples"], summary["samples"]);
 
-  std::stringstream samples(ReadText(dir.path() / "samples.csv"));
-  std::string line;
-  std::getline(samples, line);
-  const std::vector<std::string> header = Split(line);
+  const std::vector<std::string> lines = testing::Lines(dir.path() / "samples.csv");
+  ASSERT_FALSE(lines.empty());
+  const std::vector<std::string> header = testing::Split(lines.front(), ',');
   const auto column = [&](const std::string& name) {
     return std::find(header.begin(), header.end(), name) - header.begin();
   };
@@ -71,8 +63,9 @@ TEST(FusionWalkCommand, WritesTheFusionSummaryAndTheFusedColumns) {
   }
   std::set<std::string> sensors;
   int rows = 0;
-  while (std::getline(samples, line)) {
-    const std::vector<std::string> fields = Split(line);
+  for (std::size_t k = 1; k < lines.size(); ++k) {
+    const std::string& line = lines[k];
+    const std::vector<std::string> fields = testing::Split(line, ',');
     ASSERT_EQ(fields.size(), header.size()) << line;
     sensors.insert(fields[static_cast<std::size_t>(column("sensors"))]);
     EXPECT_GT(std::stod(fields[static_cast<std::size_t>(column("sd_x_mm"))]), 0);

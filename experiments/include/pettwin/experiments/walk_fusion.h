@@ -84,8 +84,6 @@ struct FusionSample {
   estimator::FusionEstimate fused;
   Eigen::Isometry3d X_ring_helmet_strings = Eigen::Isometry3d::Identity();  // PoseEstimator
   Eigen::Isometry3d X_ring_helmet_optical = Eigen::Isometry3d::Identity();  // filter, no strings
-  bool optical_frame = false;  // a tracker frame arrived
-  bool imu_sample = false;
   double nees = 0;         // of the fused estimate, per dof (NaN: no truth)
   double true_slip_m = 0;  // the twin's slip of the helmet on the head (0: no truth)
 };

@@ -201,6 +201,7 @@ Spec LoadSpec(const std::filesystem::path& path) {
   Section o(top.Child("objective"), "objective", file);
   o.Number("condition_target", 1, &c.objective.condition_target);
   o.Number("error_per_length_target", 1, &c.objective.error_per_length_target);
+  o.Number("isolation_target", 1, &c.objective.isolation_target);
   o.Finish();
   Section f(top.Child("effort"), "effort", file);
   experiments::DesignEffort& effort = c.effort;
@@ -234,6 +235,8 @@ nlohmann::ordered_json FiguresJson(const RigFigures& f, const estimator::RigGeom
   j["mean_condition"] = f.mean_condition;
   j["smallest_singular_value"] = f.smallest_singular_value;
   j["max_position_error_per_length"] = f.max_position_error_per_length;
+  j["min_fault_isolation"] = f.min_fault_isolation;
+  j["mean_fault_isolation"] = f.mean_fault_isolation;
   j["worst_pose"] = PoseJson(f.worst_pose);
   j["uniqueness_poses"] = f.uniqueness_poses;
   j["second_solutions"] = f.second_solutions;
@@ -261,16 +264,18 @@ nlohmann::ordered_json FiguresJson(const RigFigures& f, const estimator::RigGeom
   j["targets_met"] = {{"condition", f.worst_condition <= c.objective.condition_target},
                       {"position_error_per_length",
                        f.max_position_error_per_length <= c.objective.error_per_length_target},
+                      {"isolation", f.mean_fault_isolation >= c.objective.isolation_target},
                       {"unique", f.second_solutions == 0}};
   return j;
 }
 
 void WriteSamples(const std::filesystem::path& path, const RigFigures& f) {
   std::string text = PoseHeader("pose") +
-                     ",condition,position_error_per_length,uniqueness_tested,second_solution_mm\n";
+                     ",condition,position_error_per_length,fault_isolation,uniqueness_tested,"
+                     "second_solution_mm\n";
   for (const auto& s : f.samples) {
-    text += fmt::format("{},{:.6g},{:.6g},{},{:.6g}\n", PoseColumns(s.X_ring_helmet),
-                        s.condition_number, s.position_error_per_length,
+    text += fmt::format("{},{:.6g},{:.6g},{:.6g},{},{:.6g}\n", PoseColumns(s.X_ring_helmet),
+                        s.condition_number, s.position_error_per_length, s.fault_isolation,
                         s.uniqueness_tested ? 1 : 0, s.second_solution_m * 1e3);
   }
   WriteFileAtomically(path, text);
@@ -357,11 +362,13 @@ std::string RegionTable(const RigFigures& f, const GeometryDesignConfig& c) {
 
 void PrintFigures(std::ostream& out, const char* which, const RigFigures& f) {
   fmt::print(out,
-             "{:9} worst condition {:10.2f}  mean {:8.2f}  error/length {:8.3f}  second "
-             "solutions {:3}/{:3} (furthest {:.3f} mm)  MC rms {:.4f} mm (max {:.4f}, {} failed)\n",
+             "{:9} worst condition {:10.2f}  mean {:8.2f}  error/length {:8.3f}  isolation {:.3f} "
+             "(mean {:.3f})  "
+             "second solutions {:3}/{:3} (furthest {:.3f} mm)  MC rms {:.4f} mm (max {:.4f}, {} "
+             "failed)\n",
              which, f.worst_condition, f.mean_condition, f.max_position_error_per_length,
-             f.second_solutions, f.uniqueness_poses, f.second_solution_m * 1e3, f.mc_rms_m * 1e3,
-             f.mc_max_m * 1e3, f.mc_failures);
+             f.min_fault_isolation, f.mean_fault_isolation, f.second_solutions, f.uniqueness_poses,
+             f.second_solution_m * 1e3, f.mc_rms_m * 1e3, f.mc_max_m * 1e3, f.mc_failures);
   if (!f.margins.violated.empty()) {
     std::string names;
     for (const auto& name : f.margins.violated) names += (names.empty() ? "" : ", ") + name;

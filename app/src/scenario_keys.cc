@@ -176,6 +176,8 @@ const std::vector<Field>& Fields() {
       Number("string_offset_mm", &Scenario::string_offset_mm,
              {"string_offset_m", "string_offset_mm"}),
       Number("trust_model_sd_mm", &Scenario::trust_model_sd_mm, {"trust.model_sd_m"}),
+      Number("trust_suspect_separation_mm", &Scenario::trust_suspect_separation_mm,
+             {"trust.suspect_separation_m"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),

@@ -94,8 +94,28 @@ Vector6d MotionPredictor::Ago(double ago_s) const {
   return (1 - fraction) * at(k) + fraction * at(k + 1);
 }
 
-void MotionPredictor::Add(const Vector6d& y) {
-  ring_[count_ % ring_.size()] = y;
+void MotionPredictor::Add(const Vector6d& y, bool seen) {
+  const auto back = [&](std::size_t n) -> Vector6d& {
+    return ring_[(count_ - 1 - n) % ring_.size()];
+  };
+  if (seen) {
+    const std::size_t held = std::min(count_, ring_.size() - 1);
+    const std::size_t gap = std::min(unseen_, held);
+    // Each unseen sample moves towards this one by its share of the gap.
+    if (gap > 0) {
+      const Vector6d miss = y - back(0);
+      for (std::size_t n = 0; n < gap; ++n) {
+        back(n) += miss * (static_cast<double>(gap - n) / static_cast<double>(gap + 1));
+      }
+    }
+    unseen_ = 0;
+    ring_[count_ % ring_.size()] = y;
+  } else {
+    ++unseen_;
+    const double T = period_s_;
+    ring_[count_ % ring_.size()] =
+        locked() ? Vector6d(back(0) + Ago(T - params_.sample_period_s) - Ago(T)) : y;
+  }
   ++count_;
   if (params_.kind != PredictorKind::kGaitPhase) return;
   if (static_cast<double>(++since_update_) * params_.sample_period_s + 1e-12 <

@@ -19,7 +19,7 @@ Eigen::Isometry3d RingCompensator::Update(const Eigen::Isometry3d& X_world_ring,
   const Eigen::AngleAxisd relative(R_world_reference_->transpose() * X_world_helmet.linear());
   Vector6d y;
   y << X_world_helmet.translation(), relative.angle() * relative.axis();
-  predictor_.Add(y);
+  predictor_.Add(y, fresh);
   const Vector6d ahead = predictor_.Predict();
   Eigen::Isometry3d X_world_helmet_ahead = Eigen::Isometry3d::Identity();
   X_world_helmet_ahead.translation() = ahead.head<3>();

@@ -1,6 +1,7 @@
 #include "pettwin/control/safety_monitor.h"
 
 #include <algorithm>
+#include <bit>
 #include <cmath>
 #include <stdexcept>
 
@@ -19,6 +20,15 @@ Enum Parse(std::string_view name, const std::array<Enum, N>& values, const char*
     if (name == ToString(value)) return value;
   }
   throw std::invalid_argument("'" + std::string(name) + "': expected " + expected);
+}
+
+// Outside the accurate region the estimate is still usable, only less accurate; an excluded or
+// a suspect string leaves an estimate the other strings make. Those are logged, and the loop
+// carries on.
+bool Acts(SafetyCondition condition) {
+  return condition != SafetyCondition::kAccurateRegion &&
+         condition != SafetyCondition::kStringExcluded &&
+         condition != SafetyCondition::kStringSuspect;
 }
 
 }  // namespace
@@ -55,6 +65,8 @@ std::string_view ToString(SafetyCondition condition) {
       return "string_fault";
     case SafetyCondition::kStringExcluded:
       return "string_excluded";
+    case SafetyCondition::kStringSuspect:
+      return "string_suspect";
   }
   return "unknown";
 }
@@ -69,6 +81,8 @@ std::string_view SafetyEventUnit(SafetyCondition condition) {
       return "";
     case SafetyCondition::kStringExcluded:
       return "string";
+    case SafetyCondition::kStringSuspect:
+      return "strings";
     default:
       return "mm";
   }
@@ -185,10 +199,9 @@ SafetyMonitor::SafetyMonitor(const estimator::RigGeometry& rig, const SafetyPara
 }
 
 bool SafetyMonitor::estimate_trusted() const {
-  for (SafetyCondition c :
-       {SafetyCondition::kEstimateInvalid, SafetyCondition::kImplausibleJump,
-        SafetyCondition::kIllConditioned, SafetyCondition::kAmbiguousBranch,
-        SafetyCondition::kStringFault, SafetyCondition::kStringRange}) {
+  for (SafetyCondition c : {SafetyCondition::kEstimateInvalid, SafetyCondition::kImplausibleJump,
+                            SafetyCondition::kIllConditioned, SafetyCondition::kAmbiguousBranch,
+                            SafetyCondition::kStringFault, SafetyCondition::kStringRange}) {
     if (active_[static_cast<std::size_t>(c)]) return false;
   }
   return true;
@@ -205,9 +218,8 @@ void SafetyMonitor::Raise(SafetyCondition condition, bool active, double value, 
   const auto i = static_cast<std::size_t>(condition);
   if (active && !active_[i]) {
     ++counts_[i];
-    const bool acts = condition != SafetyCondition::kAccurateRegion &&
-                      condition != SafetyCondition::kStringExcluded;
-    events->push_back({time_s, condition, value, acts ? params_.action : SafetyAction::kWarn});
+    events->push_back(
+        {time_s, condition, value, Acts(condition) ? params_.action : SafetyAction::kWarn});
   }
   active_[i] = active;
 }
@@ -220,8 +232,7 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
   const auto flagged = [&](std::uint32_t flags) { return estimate_valid && (trust.flags & flags); };
   const double moved_mm =
       have_previous_ ? common::MToMm((X.translation() - previous_.translation()).norm()) : 0;
-  Raise(SafetyCondition::kImplausibleJump, flagged(estimator::kFlagStep), moved_mm, time_s,
-        events);
+  Raise(SafetyCondition::kImplausibleJump, flagged(estimator::kFlagStep), moved_mm, time_s, events);
   Raise(SafetyCondition::kIllConditioned, flagged(estimator::kFlagIllConditioned),
         common::MToMm(trust.position_sd_m), time_s, events);
   Raise(SafetyCondition::kAmbiguousBranch,
@@ -231,11 +242,14 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
         trust.newly_excluded >= 0 ? rig_.strings[static_cast<std::size_t>(trust.newly_excluded)].id
                                   : 0,
         time_s, events);
+  Raise(SafetyCondition::kStringSuspect, estimate_valid && trust.suspects != 0,
+        std::popcount(trust.suspects), time_s, events);
 
   const int n = rig_.string_count();
   double shortest = std::numeric_limits<double>::infinity();
   double longest = 0;
   for (int i = 0; i < n && i < lengths_m.size(); ++i) {
+    if ((trust.excluded >> i & 1u) != 0) continue;
     shortest = std::min(shortest, lengths_m[i]);
     longest = std::max(longest, lengths_m[i]);
   }
@@ -282,11 +296,8 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
     have_previous_ = true;
   }
 
-  // Outside the accurate region the estimate is still usable, only less accurate: logged, and
-  // the loop carries on.
   for (int c = 0; c < kSafetyConditionCount; ++c) {
-    if (active_[static_cast<std::size_t>(c)] &&
-        static_cast<SafetyCondition>(c) != SafetyCondition::kAccurateRegion) {
+    if (active_[static_cast<std::size_t>(c)] && Acts(static_cast<SafetyCondition>(c))) {
       return params_.action;
     }
   }

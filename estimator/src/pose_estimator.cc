@@ -55,6 +55,9 @@ bool TrustConfig::Valid(std::string* why) const {
   if (!(model_sd_m >= 0 && std::isfinite(model_sd_m))) {
     return common::Invalid(why, "model_sd_m: must be zero or positive");
   }
+  if (!(suspect_separation_m >= 0 && std::isfinite(suspect_separation_m))) {
+    return common::Invalid(why, "suspect_separation_m: must be zero or positive");
+  }
   if (!(false_alarm_probability > 0 && false_alarm_probability < 0.5)) {
     return common::Invalid(why, "false_alarm_probability: must lie in (0, 0.5)");
   }
@@ -116,7 +119,8 @@ double PoseEstimator::ReadingSd() const {
     min_counts_per_m = std::min(min_counts_per_m, conversions_[s.channel].counts_per_m);
   }
   const double quantum_m = 1 / min_counts_per_m;
-  return std::sqrt(quantum_m * quantum_m / 12 + config_.trust.model_sd_m * config_.trust.model_sd_m);
+  return std::sqrt(quantum_m * quantum_m / 12 +
+                   config_.trust.model_sd_m * config_.trust.model_sd_m);
 }
 
 StringVector PoseEstimator::Active(const StringVector& lengths_m) const {
@@ -141,8 +145,7 @@ std::uint32_t PoseEstimator::StepFlags(const Eigen::Isometry3d& X, double time_s
   const double noise_m = t.noise_sigmas * std::sqrt(2.0) * position_sd_m;
   const double dt = std::max(time_s - last_trusted_->time_s, 0.0);
   const Eigen::Vector3d step = X.translation() - last_trusted_->X.translation();
-  const double turn =
-      Eigen::AngleAxisd(last_trusted_->X.linear().transpose() * X.linear()).angle();
+  const double turn = Eigen::AngleAxisd(last_trusted_->X.linear().transpose() * X.linear()).angle();
   if (step.norm() > t.max_speed_m_s * dt + noise_m ||
       turn > t.max_rotation_rate_rad_s * dt + noise_m / kRotationScaleM) {
     return kFlagStep;
@@ -183,36 +186,62 @@ PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active
 
 bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
   const StringVector active = Active(lengths_m);
-  int candidate = -1;
-  Eigen::Isometry3d X_candidate;
-  FkSummary fk_candidate;
+  struct Explanation {
+    int k = 0;  // active index of the string left out
+    Eigen::Isometry3d X;
+    FkSummary fk;
+  };
+  std::array<Explanation, kMaxStrings> explanations;
+  int count = 0;
   for (int k = 0; k < active_count_; ++k) {
     StringVector without(active_count_ - 1);
     for (int j = 0, m = 0; j < active_count_; ++j) {
       if (j != k) without[m++] = active[j];
     }
-    Eigen::Isometry3d X;
-    const FkSummary fk = leave_one_out_[static_cast<std::size_t>(k)]->Solve(without, estimate_, &X);
-    if (!fk.converged() || !leave_one_out_tests_[static_cast<std::size_t>(k)].Passes(fk.residual_m)) {
-      continue;
+    Explanation& e = explanations[static_cast<std::size_t>(count)];
+    e.k = k;
+    e.fk = leave_one_out_[static_cast<std::size_t>(k)]->Solve(without, estimate_, &e.X);
+    if (e.fk.converged() &&
+        leave_one_out_tests_[static_cast<std::size_t>(k)].Passes(e.fk.residual_m)) {
+      ++count;
     }
-    if (candidate >= 0) return false;  // two strings explain it: which is faulty is not known
-    candidate = k;
-    X_candidate = X;
-    fk_candidate = fk;
   }
-  if (candidate < 0) return false;
-  int string = -1;
+  if (count == 0) return false;
+  std::array<int, kMaxStrings> string_of_active{};
   for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
-    if ((excluded_ >> i & 1u) != 0) continue;
-    if (k++ == candidate) string = i;
+    if ((excluded_ >> i & 1u) == 0) string_of_active[static_cast<std::size_t>(k++)] = i;
   }
-  excluded_ |= 1u << string;
-  BuildSolvers();
-  out->newly_excluded = string;
-  out->excluded = excluded_;
-  out->fk = fk_candidate;
-  out->X_ring_helmet_solved = X_candidate;
+  const auto string_of = [&](const Explanation& e) {
+    return string_of_active[static_cast<std::size_t>(e.k)];
+  };
+  if (count == 1) {
+    const Explanation& e = explanations[0];
+    excluded_ |= 1u << string_of(e);
+    BuildSolvers();
+    out->newly_excluded = string_of(e);
+    out->excluded = excluded_;
+    out->fk = e.fk;
+    out->X_ring_helmet_solved = e.X;
+    return true;
+  }
+  // Several strings explain it: which is faulty is not known, but the pose may be, where every
+  // explanation puts it. The one nearest the last estimate is taken, so that the estimate does
+  // not jump from one to another.
+  const Explanation* nearest = &explanations[0];
+  for (int a = 0; a < count; ++a) {
+    const Explanation& e = explanations[static_cast<std::size_t>(a)];
+    out->suspects |= 1u << string_of(e);
+    if (PoseSeparation(e.X, estimate_) < PoseSeparation(nearest->X, estimate_)) nearest = &e;
+    for (int b = 0; b < a; ++b) {
+      if (PoseSeparation(e.X, explanations[static_cast<std::size_t>(b)].X) >
+          config_.trust.suspect_separation_m) {
+        out->suspects = 0;
+        return false;
+      }
+    }
+  }
+  out->fk = nearest->fk;
+  out->X_ring_helmet_solved = nearest->X;
   return true;
 }
 

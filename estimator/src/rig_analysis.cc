@@ -1,6 +1,8 @@
 #include "pettwin/estimator/rig_analysis.h"
 
+#include <Eigen/QR>
 #include <Eigen/SVD>
+#include <algorithm>
 #include <cmath>
 #include <limits>
 
@@ -20,6 +22,7 @@ PoseConditioning AnalyzeConditioning(const RigGeometry& rig, const Eigen::Isomet
   const Eigen::VectorXd& sigma = svd.singularValues();
   PoseConditioning result;
   result.smallest_singular_value = sigma[5];
+  result.fault_isolation = FaultIsolation(J);
   if (!(sigma[5] > 0)) {
     result.condition_number = std::numeric_limits<double>::infinity();
     result.position_error_per_length = std::numeric_limits<double>::infinity();
@@ -33,6 +36,26 @@ PoseConditioning AnalyzeConditioning(const RigGeometry& rig, const Eigen::Isomet
   result.position_error_per_length =
       Eigen::JacobiSVD<Eigen::MatrixXd>(position_rows).singularValues()[0];
   return result;
+}
+
+double FaultIsolation(const InverseJacobian& J) {
+  const int n = static_cast<int>(J.rows());
+  if (n < kMinStrings + 2) return 0;
+  const Eigen::MatrixXd J_dense = J;
+  const Eigen::HouseholderQR<Eigen::MatrixXd> qr(J_dense);
+  const Eigen::MatrixXd Q = qr.householderQ() * Eigen::MatrixXd::Identity(n, 6);
+  const Eigen::MatrixXd P = Eigen::MatrixXd::Identity(n, n) - Q * Q.transpose();
+  double smallest = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i == j) continue;
+      // |P e_i|^2 sin^2 = |P e_i|^2 - (P e_i . P e_j)^2 / |P e_j|^2, and P e_i . P e_j = P_ij.
+      const double pjj = P(j, j);
+      const double left = pjj > 0 ? P(i, i) - P(i, j) * P(i, j) / pjj : P(i, i);
+      smallest = std::min(smallest, std::sqrt(std::max(left, 0.0)));
+    }
+  }
+  return smallest;
 }
 
 double PoseSeparation(const Eigen::Isometry3d& a, const Eigen::Isometry3d& b,

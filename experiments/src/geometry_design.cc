@@ -200,13 +200,25 @@ double Score(const RigGeometry& rig, const GeometryDesignConfig& config,
     for (const auto& [name, amount] : Violations(margins, config.constraints)) violation += amount;
   }
   if (violation > 0) return kInfeasible * (1 + violation);
-  double worst = 0, sum = 0;
+  const DesignObjective& o = config.objective;
+  const bool isolating = o.isolation_target > 0 && rig.string_count() >= estimator::kMinStrings + 2;
+  double worst = 0, sum = 0, isolation = 0;
   for (const auto& X : poses) {
-    const double score = PoseScore(rig, X, config.objective);
+    const double score = PoseScore(rig, X, o);
     worst = std::max(worst, score);
     sum += score;
+    if (isolating) {
+      estimator::StringVector lengths;
+      estimator::InverseJacobian J;
+      estimator::StringLengthsAndJacobian(rig, X, &lengths, &J);
+      isolation += estimator::FaultIsolation(J);
+    }
   }
-  return worst + 0.1 * sum / static_cast<double>(poses.size());
+  const double n = static_cast<double>(poses.size());
+  // The mean: two strings' fault signatures may cross somewhere in any workspace, so the worst
+  // pose says little.
+  if (isolating) worst = std::max(worst, isolation > 0 ? o.isolation_target * n / isolation : 1e12);
+  return worst + 0.1 * sum / n;
 }
 
 bool InBox(const Eigen::Isometry3d& X, double half_m, double half_rad) {
@@ -357,7 +369,8 @@ RigFigures Analyze(const RigGeometry& rig, const GeometryDesignConfig& config,
   const std::vector<Eigen::Isometry3d> poses = AnalysisPoses(config);
   StaticMargins(rig, config.constraints, &f.margins);
   f.smallest_singular_value = std::numeric_limits<double>::infinity();
-  double sum = 0;
+  f.min_fault_isolation = std::numeric_limits<double>::infinity();
+  double sum = 0, isolation_sum = 0;
   for (const auto& X : poses) {
     if (control.StopRequested()) {
       f.interrupted = true;
@@ -369,6 +382,7 @@ RigFigures Analyze(const RigGeometry& rig, const GeometryDesignConfig& config,
     sample.X_ring_helmet = X;
     sample.condition_number = c.condition_number;
     sample.position_error_per_length = c.position_error_per_length;
+    sample.fault_isolation = c.fault_isolation;
     f.samples.push_back(sample);
     if (c.condition_number > f.worst_condition) {
       f.worst_condition = c.condition_number;
@@ -378,10 +392,13 @@ RigFigures Analyze(const RigGeometry& rig, const GeometryDesignConfig& config,
     f.smallest_singular_value = std::min(f.smallest_singular_value, c.smallest_singular_value);
     f.max_position_error_per_length =
         std::max(f.max_position_error_per_length, c.position_error_per_length);
+    f.min_fault_isolation = std::min(f.min_fault_isolation, c.fault_isolation);
+    isolation_sum += c.fault_isolation;
     control.Progress(++*progress, total);
   }
   f.poses = static_cast<int>(poses.size());
   f.mean_condition = sum / f.poses;
+  f.mean_fault_isolation = isolation_sum / f.poses;
   for (const auto& [name, amount] : Violations(f.margins, config.constraints)) {
     f.margins.violated.push_back(name);
   }
@@ -496,6 +513,10 @@ bool DesignObjective::Valid(std::string* why) const {
   }
   if (!(error_per_length_target > 0 && std::isfinite(error_per_length_target))) {
     return Invalid(why, "error_per_length_target: must be positive");
+  }
+  // The residual part of a unit error is at most 1.
+  if (!(isolation_target >= 0 && isolation_target < 1)) {
+    return Invalid(why, "isolation_target: must lie in [0, 1)");
   }
   return true;
 }

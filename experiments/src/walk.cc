@@ -239,7 +239,9 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
     trust.flags = solved.flags;
     trust.position_sd_m = solved.position_sd_m;
     trust.newly_excluded = solved.newly_excluded;
-    const bool fault = (solved.flags & estimator::kFlagFault) != 0;
+    trust.excluded = solved.excluded;
+    trust.suspects = solved.suspects;
+    const bool fault = (solved.flags & estimator::kFlagFault) != 0 || solved.suspects != 0;
     if (solved.newly_excluded >= 0) {
       const int id = rig_.strings[static_cast<std::size_t>(solved.newly_excluded)].id;
       result_.excluded_strings.push_back(id);
@@ -277,6 +279,8 @@ control::EstimateTrust WalkLoop::Fuse(const control::EstimateTrust& strings, Wal
                                       .eigenvalues()
                                       .maxCoeff());
   trust.newly_excluded = strings.newly_excluded;
+  trust.excluded = strings.excluded;
+  trust.suspects = strings.suspects;
   sample->fusion = std::move(fused);
   return trust;
 }

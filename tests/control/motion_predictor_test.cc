@@ -89,6 +89,34 @@ TEST(MotionPredictor, ConstantVelocityIsExactOnARamp) {
   EXPECT_LT((predictor.Predict() - rate * 0.15).norm(), 1e-12);
 }
 
+// A 0.4 s hold, as while the estimate is distrusted: the held samples hold the last seen
+// pose. Scored over the 3 s after it, while the cycles the prediction averages still span it.
+double RmsAfterAHold(bool tell_the_hold) {
+  MotionPredictor predictor{PredictorParams{}};
+  constexpr double kHoldFrom = 12, kHoldUntil = 12.4;
+  double sum = 0;
+  int n = 0;
+  Vector6d seen = Gait(0);
+  for (int k = 0; k <= 15400; ++k) {
+    const double t = k * 1e-3;
+    const bool held = t >= kHoldFrom && t < kHoldUntil;
+    if (!held) seen = Gait(t);
+    predictor.Add(seen, !(held && tell_the_hold));
+    if (t < kHoldUntil) continue;
+    sum += (predictor.Predict() - Gait(t + 0.1)).head<3>().squaredNorm();
+    ++n;
+  }
+  return std::sqrt(sum / n);
+}
+
+TEST(MotionPredictor, AHoldLeavesNoStepInTheHistory) {
+  const double bridged = RmsAfterAHold(true);
+  const double stepped = RmsAfterAHold(false);
+  const double unbroken = Score(PredictorKind::kGaitPhase, 0.1).rms_m;
+  EXPECT_LT(bridged, 0.5 * stepped) << bridged << " vs " << stepped;
+  EXPECT_LT(bridged, 4 * unbroken) << bridged << " vs " << unbroken;
+}
+
 TEST(MotionPredictor, AperiodicMotionDoesNotLock) {
   PredictorParams params;
   MotionPredictor predictor(params);

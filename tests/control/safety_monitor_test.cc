@@ -124,8 +124,8 @@ TEST_F(SafetyMonitorTest, TheEstimatorsFlagsInvalidEstimatesAndRangeAreDetected)
   EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kImplausibleJump)], 1);
   EXPECT_NEAR(events_.back().value, 5, 1e-9);
   EXPECT_FALSE(monitor.estimate_trusted());
-  monitor.Check(0.002, X1, LengthsAt(rig_, X1), {.fresh = true, .flags = estimator::kFlagUnconfirmed},
-                &events_);
+  monitor.Check(0.002, X1, LengthsAt(rig_, X1),
+                {.fresh = true, .flags = estimator::kFlagUnconfirmed}, &events_);
   EXPECT_EQ(monitor.counts()[static_cast<std::size_t>(SafetyCondition::kAmbiguousBranch)], 1);
   EXPECT_FALSE(monitor.estimate_trusted());
   monitor.Check(0.003, X1, LengthsAt(rig_, X1), EstimateTrust{}, &events_);
@@ -206,6 +206,32 @@ TEST_F(SafetyMonitorTest, TheAddedStringsOfSevenAndEightStringRigsAreWatched) {
   const Eigen::Vector3d across = (s1.p_ring_B - s1.p_helmet_H).cross(Eigen::Vector3d::UnitZ());
   rig_.strings[7].p_ring_B = middle + 1e-3 * across.normalized();
   EXPECT_EQ(Count(Run({Eigen::Isometry3d::Identity()}), SafetyCondition::kStringCrossing), 1);
+}
+
+TEST_F(SafetyMonitorTest, AnExcludedStringsRangeIsNotCheckedAndSuspectsDoNotHold) {
+  rig_ = testing::EightStringRig();
+  SafetyParams params;
+  params.action = SafetyAction::kHold;
+  SafetyMonitor monitor(rig_, params);
+  const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  // A broken string 8 wound in to its end: out of range until it is excluded.
+  estimator::StringVector wound_in = LengthsAt(rig_, X);
+  wound_in[7] = -0.001;
+  EXPECT_EQ(monitor.Check(0, X, wound_in, kFresh, &events_), SafetyAction::kHold);
+  EXPECT_FALSE(monitor.estimate_trusted());
+  const EstimateTrust excluded{.fresh = true, .newly_excluded = 7, .excluded = 1u << 7};
+  EXPECT_EQ(monitor.Check(0.001, X, wound_in, excluded, &events_), SafetyAction::kWarn);
+  EXPECT_TRUE(monitor.estimate_trusted());
+  // A fault two strings explain alike, on a pose both explanations agree on: logged only.
+  const EstimateTrust suspects{.fresh = true, .suspects = 0b110};
+  EXPECT_EQ(monitor.Check(0.002, X, LengthsAt(rig_, X), suspects, &events_), SafetyAction::kWarn);
+  EXPECT_EQ(monitor.Check(0.003, X, LengthsAt(rig_, X), suspects, &events_), SafetyAction::kWarn);
+  EXPECT_TRUE(monitor.estimate_trusted());
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringSuspect), 1);
+  EXPECT_EQ(events_.back().condition, SafetyCondition::kStringSuspect);
+  EXPECT_EQ(events_.back().value, 2);
+  EXPECT_EQ(events_.back().action, SafetyAction::kWarn);
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringRange), 1);
 }
 
 TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {

@@ -55,9 +55,11 @@ std::vector<std::int32_t> CountsAt(const RigGeometry& rig, const Eigen::Isometry
   std::vector<std::int32_t> counts(kMaxStrings, 0);
   for (int i = 0; i < rig.string_count(); ++i) {
     const auto& conversion = conversions[rig.strings[i].channel];
-    counts[rig.strings[i].channel] = static_cast<std::int32_t>(std::lround(
-        (lengths[i] - rig.strings[i].length_offset_m - conversion.homing_offset_m) *
-        conversion.counts_per_m)) + (i == string ? slip_counts : 0);
+    counts[rig.strings[i].channel] =
+        static_cast<std::int32_t>(
+            std::lround((lengths[i] - rig.strings[i].length_offset_m - conversion.homing_offset_m) *
+                        conversion.counts_per_m)) +
+        (i == string ? slip_counts : 0);
   }
   return counts;
 }
@@ -124,7 +126,8 @@ TEST(EstimateTrust, AStepNoHeadMakesIsFlaggedUntilTheBoundsAdmitIt) {
 }
 
 // Another pose with the same six lengths as `X`, from cold starts all over.
-std::optional<Eigen::Isometry3d> SecondSolution(const RigGeometry& rig, const Eigen::Isometry3d& X) {
+std::optional<Eigen::Isometry3d> SecondSolution(const RigGeometry& rig,
+                                                const Eigen::Isometry3d& X) {
   StringVector lengths;
   StringLengths(rig, X, &lengths);
   const ProductionFk fk(rig);
@@ -209,13 +212,36 @@ TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
   EXPECT_TRUE(estimator.Update(CountsAt(rig, Head(0.2)), 0.2).ok());
 }
 
-TEST(EstimateTrust, EightStringsDoNotGuessWhenTwoStringsExplainTheFault) {
-  // Strings 4 and 5 of this rig leave nearly the same trace in the two residual freedoms: either
-  // one left out explains a slip of the other.
-  PoseEstimator estimator(RigWith(2), Homed(), {});
-  for (const PoseEstimate& e : TrackASlip(&estimator, 3)) {
-    EXPECT_NE(e.flags & kFlagFault, 0u);
+// Strings 4 and 5 of this rig leave nearly the same trace in the two residual freedoms: either
+// one left out explains a slip of the other.
+constexpr std::uint32_t kStrings4And5 = 1u << 3 | 1u << 4;
+
+TEST(EstimateTrust, EightStringsTrustThePoseOfAFaultTwoStringsExplainWhereBothAgreeOnIt) {
+  PoseEstimatorConfig config;
+  config.trust.suspect_separation_m = 1e-3;
+  PoseEstimator estimator(RigWith(2), Homed(), config);
+  const std::vector<PoseEstimate> slipped = TrackASlip(&estimator, 3);
+  for (std::size_t k = 0; k < slipped.size(); ++k) {
+    const PoseEstimate& e = slipped[k];
+    EXPECT_EQ(e.suspects, kStrings4And5) << "sample " << k;
     EXPECT_EQ(e.excluded, 0u);
+    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
+    // Within the explanations' separation of the truth, which one of them is.
+    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)),
+              config.trust.suspect_separation_m);
+  }
+}
+
+TEST(EstimateTrust, EightStringsDoNotGuessWhereTheFaultsExplanationsDisagree) {
+  PoseEstimatorConfig config;
+  config.trust.suspect_separation_m = 1e-6;
+  for (const PoseEstimatorConfig& c : {config, PoseEstimatorConfig{}}) {  // the default: 0
+    PoseEstimator estimator(RigWith(2), Homed(), c);
+    for (const PoseEstimate& e : TrackASlip(&estimator, 3)) {
+      EXPECT_NE(e.flags & kFlagFault, 0u);
+      EXPECT_EQ(e.suspects, 0u);
+      EXPECT_EQ(e.excluded, 0u);
+    }
   }
 }
 

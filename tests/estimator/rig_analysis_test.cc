@@ -4,12 +4,14 @@
 
 #include <Eigen/SVD>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <vector>
 
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::estimator {
@@ -86,6 +88,42 @@ TEST(RigAnalysis, PositionErrorPerLengthBoundsTheSolvedPositionError) {
     worst_ratio = std::max(worst_ratio, ratio);
   }
   EXPECT_GT(worst_ratio, 0.5 * gain);
+}
+
+// The figure is what the leave-one-out fits see: an error on string i left in by the fit that
+// leaves out string j instead leaves at least the figure times itself in that fit's residual,
+// and the worst pair leaves exactly that.
+TEST(RigAnalysis, FaultIsolationIsTheLeastResidualThatLeavingOutTheWrongStringLeaves) {
+  const RigGeometry rig = testing::EightStringRig();
+  const Eigen::Isometry3d X = EulerPose(0.003, -0.002, 0.001, 0.05, -0.03, 0.02);
+  StringVector lengths;
+  InverseJacobian J;
+  StringLengthsAndJacobian(rig, X, &lengths, &J);
+  const double figure = FaultIsolation(J);
+  EXPECT_EQ(AnalyzeConditioning(rig, X).fault_isolation, figure);
+  ASSERT_GT(figure, 0);
+  const int n = rig.string_count();
+  double least = std::numeric_limits<double>::infinity();
+  for (int i = 0; i < n; ++i) {
+    for (int j = 0; j < n; ++j) {
+      if (i == j) continue;
+      // The linearized fit without string j, of a unit error on string i.
+      Eigen::MatrixXd A(n - 1, 6);
+      Eigen::VectorXd b = Eigen::VectorXd::Zero(n - 1);
+      for (int k = 0, row = 0; k < n; ++k) {
+        if (k == j) continue;
+        A.row(row) = J.row(k);
+        if (k == i) b[row] = 1;
+        ++row;
+      }
+      const Eigen::VectorXd twist = A.colPivHouseholderQr().solve(b);
+      least = std::min(least, (b - A * twist).norm());
+    }
+  }
+  EXPECT_NEAR(figure, least, 1e-9);
+  // Six or seven strings leave nothing to isolate with.
+  StringLengthsAndJacobian(testing::SevenStringRig(), X, &lengths, &J);
+  EXPECT_EQ(FaultIsolation(J), 0);
 }
 
 TEST(RigAnalysis, PublishedRigIsBadlyConditionedInTheCombinedBox) {

@@ -55,6 +55,8 @@ struct Scenario {
   double string_offset_mm = 3;   // the published constant offset added to every reading
   // What the string model leaves in every reading, beyond a quantum (docs/trust.md).
   double trust_model_sd_mm = 0.01;
+  // How far apart the poses of a fault's explanations may lie for the estimate to stay trusted.
+  double trust_suspect_separation_mm = 0;
   std::string homing = "index";  // index | fixture
 
   // Offset sweep.

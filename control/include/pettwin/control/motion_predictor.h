@@ -44,7 +44,12 @@ class MotionPredictor {
  public:
   explicit MotionPredictor(const PredictorParams& params);
 
-  void Add(const Vector6d& y);
+  // One control cycle's signal. `seen` false: no trusted estimate this cycle; `y` is the last
+  // one, and while the gait-phase prediction is locked the history coasts on the gait instead
+  // (the motion of one period before). When a sample is seen again, the cycles between are
+  // bent to meet it, so that neither the velocity nor the cycles the prediction averages hold a
+  // step.
+  void Add(const Vector6d& y, bool seen = true);
   Vector6d Predict() const;
 
   bool locked() const;                           // the gait-phase prediction is in use
@@ -60,6 +65,7 @@ class MotionPredictor {
   PredictorParams params_;
   std::vector<Vector6d> ring_;  // history, oldest overwritten
   std::size_t count_ = 0;       // samples added
+  std::size_t unseen_ = 0;      // samples added since the last seen one
   std::size_t since_update_ = 0;
   double period_s_ = 0;
   double periodicity_ = 0;

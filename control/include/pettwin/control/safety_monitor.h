@@ -47,8 +47,9 @@ enum class SafetyCondition {
                      // (kFlagAmbiguous, kFlagUnconfirmed)
   kStringFault,      // the readings do not fit one pose and no string could be excluded
   kStringExcluded,   // fault detection excluded a string: the estimate goes on without it
+  kStringSuspect,    // a fault no one string explains, on a pose every explanation agrees on
 };
-inline constexpr int kSafetyConditionCount = 11;
+inline constexpr int kSafetyConditionCount = 12;
 
 std::string_view ToString(SafetyCondition condition);
 
@@ -89,6 +90,10 @@ struct EstimateTrust {
   std::uint32_t flags = 0;    // estimator::PoseEstimate::flags
   double position_sd_m = 0;   // predicted
   int newly_excluded = -1;    // the string (rig order) fault detection excluded now, or -1
+  // Bit i: fault detection has excluded string i (rig order). Its reading is the fault's, so
+  // its range is not checked.
+  std::uint32_t excluded = 0;
+  std::uint32_t suspects = 0;  // estimator::PoseEstimate::suspects
 };
 
 // Checks each cycle's estimate against the limits. It reads only what the estimator gives (the

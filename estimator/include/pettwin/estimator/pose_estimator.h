@@ -53,6 +53,10 @@ struct TrustConfig {
   // Of the residual test, per sample: 1e-9 is one false alarm in 11 days at 1 kHz.
   double false_alarm_probability = 1e-9;
   double branch_separation_m = 1e-3;  // two solutions further apart lie on two branches
+  // A fault more than one string explains is not isolated; while the poses that those
+  // explanations give lie within this of each other, the pose is known all the same and the
+  // estimate stays trusted (docs/trust.md, "Unisolated faults"). 0: such an estimate is flagged.
+  double suspect_separation_m = 0;
 
   bool Valid(std::string* why) const;
 };
@@ -80,8 +84,10 @@ inline constexpr std::uint32_t kFlagStep = 1u << 0;  // moved further since the 
 inline constexpr std::uint32_t kFlagIllConditioned = 1u << 1;  // predicted position SD too large
 inline constexpr std::uint32_t kFlagAmbiguous = 1u << 2;  // a second solution, a branch away,
                                                           // fits the readings as well
-inline constexpr std::uint32_t kFlagFault = 1u << 3;  // the residual test failed and no string
-                                                      // could be excluded
+inline constexpr std::uint32_t kFlagFault = 1u << 3;  // the residual test failed, no string
+                                                      // could be excluded, and the strings
+                                                      // that could each explain it do not
+                                                      // agree on the pose
 inline constexpr std::uint32_t kFlagUnconfirmed = 1u << 4;  // since a flagged sample, no solve
                                                             // has confirmed the branch
 inline constexpr int kEstimateFlagCount = 5;
@@ -100,6 +106,11 @@ struct PoseEstimate {
   double position_sd_m = 0;      // predicted, from the readings' noise and the geometry
   std::uint32_t excluded = 0;    // bit i: string i (rig order) is excluded as faulty
   int newly_excluded = -1;       // the string excluded at this frame (rig order), or -1
+  // Bit i: the residual test failed, leaving out string i (rig order) explains it as well as
+  // leaving out another string does, and all those explanations agree on the pose
+  // (TrustConfig::suspect_separation_m): no flag is set, and the estimate is the explanation
+  // nearest the last estimate. Where they disagree, kFlagFault is set instead.
+  std::uint32_t suspects = 0;
 
   bool ok() const { return status == EstimateStatus::kOk; }
   // Fresh and unflagged: what a controller may follow.
@@ -156,6 +167,8 @@ class PoseEstimator {
   };
   BranchCheck CheckBranch(const StringVector& active_lengths, Eigen::Isometry3d* X,
                           FkSummary* fk) const;
+  // A failed residual test with eight strings or more: excludes the one string whose leaving
+  // out explains it, or sets out->suspects. False where no pose can be trusted.
   bool Isolate(const StringVector& lengths_m, PoseEstimate* out);
 
   RigGeometry rig_;

@@ -24,10 +24,21 @@ struct PoseConditioning {
   // singular value of the position rows of J^+, i.e. max |dp| / |dL|_2 [m/m]. Independent of the
   // rotation scale.
   double position_error_per_length = 0;
+  // FaultIsolation of the pose's Jacobian.
+  double fault_isolation = 0;
 };
 
 PoseConditioning AnalyzeConditioning(const RigGeometry& rig, const Eigen::Isometry3d& X_ring_helmet,
                                      double rotation_scale_m = kRotationScaleM);
+
+// How well one string's fault stands apart from every other string's in the residual of the
+// least-squares fit (docs/trust.md): of an error on string i, the part that the fit leaving out
+// string j instead still leaves in its residual, per unit error, is |P e_i| sin(a_ij), with
+// P = I - J J^+ the residual projector and a_ij the angle between P e_i and P e_j. Returns the
+// smallest over the pairs i != j: every fault larger than the leave-one-out test's threshold
+// over this is isolated. 0 with fewer than 8 strings, where one string out leaves no residual.
+// Independent of how the rotation columns are scaled.
+double FaultIsolation(const InverseJacobian& J);
 
 // The distance between two poses as one length: sqrt(|dp|^2 + (r |dtheta|)^2), dtheta the
 // relative rotation's angle, r the rotation scale [m].

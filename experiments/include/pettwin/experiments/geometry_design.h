@@ -70,11 +70,13 @@ struct DesignErrorModel {
 
 // What the search minimizes: over the scored poses, the worst of condition / condition_target and
 // (1 / sigma_min) / error_per_length_target (1 / sigma_min of the scaled Jacobian bounds the
-// position error per length error), plus a tenth of its mean; a broken constraint scores above
-// any rig that keeps them all.
+// position error per length error), and when isolation_target is set isolation_target over the
+// mean estimator::FaultIsolation, plus a tenth of the mean of the first two; a broken constraint
+// scores above any rig that keeps them all.
 struct DesignObjective {
   double condition_target = 15;
   double error_per_length_target = 2.5;
+  double isolation_target = 0;  // 0: not weighed; only rigs of 8 strings or more can isolate
 
   bool Valid(std::string* why) const;
 };
@@ -129,6 +131,7 @@ struct WorkspaceSample {
   Eigen::Isometry3d X_ring_helmet = Eigen::Isometry3d::Identity();
   double condition_number = 0;
   double position_error_per_length = 0;
+  double fault_isolation = 0;  // estimator::FaultIsolation
   bool uniqueness_tested = false;
   // The pose separation (rig_analysis.h PoseSeparation) of the furthest second solution found
   // from this pose's lengths; 0 when none was found or the pose was not tested.
@@ -143,6 +146,8 @@ struct RigFigures {
   double mean_condition = 0;
   double smallest_singular_value = 0;  // the smallest over the poses [m/m]
   double max_position_error_per_length = 0;
+  double min_fault_isolation = 0;   // the smallest over the poses (0 below 8 strings)
+  double mean_fault_isolation = 0;  // the mean over the poses
   Eigen::Isometry3d worst_pose = Eigen::Isometry3d::Identity();
   int uniqueness_poses = 0;
   int second_solutions = 0;      // tested poses whose lengths fit a second pose

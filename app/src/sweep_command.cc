@@ -60,7 +60,10 @@ GridAxis ParseGridAxis(const std::string& text) {
   }
   GridAxis axis{text.substr(0, eq), {}};
   const std::string values = text.substr(eq + 1);
-  if (values.find(':') != std::string::npos) {
+  // A range starts with a number; list values may hold ':' (faults=slip:3:10,snag:3:10).
+  const auto colon = values.find(':');
+  if (colon != std::string::npos && values.find(',') == std::string::npos &&
+      ParseNumber(values.substr(0, colon))) {
     axis.values = RangeValues(text, values);
     return axis;
   }
@@ -127,7 +130,9 @@ bool Complete(const GridPoint& point) {
 const std::vector<std::string> kHeadlines = {
     "unsolved",          "best_offset_mm",       "per_axis.x.rms_mm",     "per_axis.y.rms_mm",
     "per_axis.z.rms_mm", "per_axis.roll.rms_mm", "per_axis.pitch.rms_mm", "per_axis.yaw.rms_mm",
-    "combined.rms_mm",   "combined.max_mm",      "tracking.rms_mm",       "wall_time_s"};
+    "combined.rms_mm",   "combined.max_mm",      "tracking.rms_mm",       "faults.injected",
+    "faults.detected",   "faults.isolated",      "faults.false_alarms",   "estimate.silent_errors",
+    "wall_time_s"};
 
 const nlohmann::json* At(const nlohmann::json& summary, const std::string& path) {
   const nlohmann::json* node = &summary;

@@ -127,15 +127,16 @@ RunFolder::~RunFolder() {
 void RunFolder::Place(std::ostream& err) {
   const std::string status = StatusIn(staging_);
   std::filesystem::path target = out_;
-  if (status != "complete" && status != "interrupted" && StatusIn(out_) == "complete") {
-    target = out_.string() + ".failed";
+  if (status != "complete" && StatusIn(out_) == "complete") {
+    target = out_.string() + (status == "interrupted" ? ".interrupted" : ".failed");
   }
   Replace(staging_, target);
   placed_ = true;
   if (status == "complete") {
     fmt::print(err, "pettwin run: results in {}\n", target.string());
   } else if (status == "interrupted") {
-    fmt::print(err, "pettwin run: {} holds complete logs up to there\n", target.string());
+    fmt::print(err, "pettwin run: {} holds complete logs up to there{}\n", target.string(),
+               target == out_ ? "" : "; the complete run in " + out_.string() + " stays");
   } else if (target == out_) {
     fmt::print(err, "pettwin run: logs so far in {}\n", target.string());
   } else {

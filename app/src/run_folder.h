@@ -31,10 +31,10 @@ class RunFolder {
   // made); a path outside `out` stays as it is.
   std::filesystem::path Within(const std::filesystem::path& file) const;
 
-  // Puts the run in place by the status its summary.json gives: a complete or interrupted run
-  // replaces `out`; a failed one replaces `out` unless `out` holds a complete run, which stays:
-  // the failed run goes beside it, to `out`.failed. Says on `err` where the run is. Throws
-  // std::runtime_error when it cannot rename.
+  // Puts the run in place by the status its summary.json gives: a complete run replaces `out`;
+  // an interrupted or failed one replaces `out` unless `out` holds a complete run, which stays:
+  // the run goes beside it, to `out`.interrupted or `out`.failed. Says on `err` where the run
+  // is. Throws std::runtime_error when it cannot rename.
   void Place(std::ostream& err);
 
  private:

@@ -71,6 +71,45 @@ TEST(StopSignal, DuringAWalksSetupEndsTheRunWithinASecondWithItsFolder) {
   EXPECT_EQ(EntriesIn(dir.path()), 2) << "the run and its stderr, no staging folder left";
 }
 
+TEST(StopSignal, DuringSetupOverACompleteRunGoesBesideIt) {
+  testing::TempDir dir;
+  const auto out = dir.path() / "out";
+  const testing::CliResult complete =
+      testing::RunPettwin({"run", "--out", out.string(),
+                           PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml", "--set", "duration_s=1"});
+  ASSERT_EQ(complete.exit_code, kExitOk) << complete.err;
+  const std::string summary = testing::ReadText(out / "summary.json");
+  std::vector<std::string> args = {"run", "--out", out.string()};
+  args.insert(args.end(), kLongWalk.begin(), kLongWalk.end());
+  const auto err = dir.path() / "stderr.txt";
+  const pid_t child = testing::StartPettwin(args, err);
+  ASSERT_GE(child, 0);
+  // SizeOfRunFile would find the complete run's file before the new run's folder is made.
+  const auto staged = [&] {
+    for (const auto& entry : std::filesystem::directory_iterator(dir.path())) {
+      if (entry.path().filename().string().starts_with(".out.partial-") &&
+          std::filesystem::exists(entry.path() / "scenario.resolved.yaml")) {
+        return true;
+      }
+    }
+    return false;
+  };
+  const auto started = std::chrono::steady_clock::now();
+  while (!staged() && std::chrono::steady_clock::now() - started < std::chrono::seconds(30)) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(1));
+  }
+  EXPECT_EQ(testing::TerminateAndWait(child, nullptr), kExitInterrupted);
+  EXPECT_EQ(testing::ReadText(out / "summary.json"), summary);
+  const auto beside = dir.path() / "out.interrupted";
+  EXPECT_NE(testing::ReadText(err).find(beside.string() +
+                                        " holds complete logs up to there; the complete run in " +
+                                        out.string() + " stays\n"),
+            std::string::npos)
+      << testing::ReadText(err);
+  EXPECT_EQ(nlohmann::json::parse(testing::ReadText(beside / "summary.json"))["setup_step"],
+            "generating the head motion");
+}
+
 TEST(StopSignal, DuringValidateEndsItWithNothingWritten) {
   testing::TempDir dir;
   std::vector<std::string> args = {"validate"};

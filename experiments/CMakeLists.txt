@@ -8,6 +8,7 @@ add_library(pettwin_experiments
   src/calibration_recording.cc
   src/calibration_scoring.cc
   src/geometry_design.cc
+  src/geometry_design_config.cc
   src/hil_loopback.cc
   src/ideal_sweep.cc
   src/pose_sets.cc

@@ -30,7 +30,6 @@ add_library(pettwin_app
   src/run_logs.cc
   src/scenario.cc
   src/scenario_keys.cc
-  src/yaml_file.cc
   src/string_faults.cc
   src/scenario_checks.cc
   src/solve_command.cc
@@ -50,7 +49,7 @@ target_include_directories(pettwin_app
 target_compile_definitions(pettwin_app PRIVATE PETTWIN_MODELS_DIR="${PETTWIN_MODELS_DIR}")
 target_link_libraries(pettwin_app
   PUBLIC pettwin::experiments
-  PRIVATE pettwin::common CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
+  PRIVATE pettwin::common pettwin::common_yaml CLI11::CLI11 fmt::fmt nlohmann_json::nlohmann_json yaml-cpp pettwin::warnings)
 
 add_executable(pettwin main.cc)
 target_link_libraries(pettwin PRIVATE pettwin::app pettwin::warnings)

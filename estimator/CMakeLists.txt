@@ -21,4 +21,4 @@ add_library(pettwin::estimator ALIAS pettwin_estimator)
 target_include_directories(pettwin_estimator PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/include)
 target_link_libraries(pettwin_estimator
   PUBLIC Eigen3::Eigen
-  PRIVATE pettwin::common yaml-cpp pettwin::warnings)
+  PRIVATE pettwin::common pettwin::common_yaml yaml-cpp pettwin::warnings)

@@ -2,7 +2,7 @@
 # Builds the libFuzzer targets with clang (the fuzz preset: ASan and UBSan; only the libraries
 # they need) and runs each for a bounded time, keeping its corpus in build/fuzz/corpus/. The seed
 # corpus is what the target's *_seeds tool writes, plus the shipped files where the input is one
-# (models/*.yaml). Any crash, hang (an input over 10 s) or failed property
+# (models/*.yaml, scenarios/*.yaml). Any crash, hang (an input over 10 s) or failed property
 # stops the script with the input saved as build/fuzz/crash-* (or timeout-*, leak-*).
 # Needs the Debian packages clang and libclang-rt-14-dev (scripts/setup.sh installs them).
 # Usage: scripts/fuzz.sh [SECONDS per target, default 60] [TARGET ...: default all]
@@ -12,12 +12,14 @@ seconds="${1:-60}"
 shift || true
 targets=("$@")
 if [ ${#targets[@]} -eq 0 ]; then
-  targets=(fpga_decoders ur_realtime ndi_replies rig_geometry calibration_data hand_eye_data head_motion)
+  targets=(fpga_decoders ur_realtime ndi_replies rig_geometry calibration_data hand_eye_data head_motion
+           scenario)
 fi
 
 shipped_seeds() {
   case "$1" in
     rig_geometry) echo models/*.yaml ;;
+    scenario) echo scenarios/*.yaml ;;
   esac
 }
 

@@ -17,6 +17,12 @@ add_library(pettwin_test_support INTERFACE)
 target_include_directories(pettwin_test_support INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
 target_link_libraries(pettwin_test_support INTERFACE pettwin::common)
 
+pettwin_add_test(common_tests unit
+  SOURCES
+    common/text_file_test.cc
+    common/yaml_document_test.cc
+  LIBS pettwin::common_yaml pettwin_test_support)
+
 pettwin_add_test(estimator_tests unit
   SOURCES
     estimator/clock_sync_test.cc

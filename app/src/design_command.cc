@@ -13,13 +13,13 @@
 #include "pettwin/app/cli.h"
 #include "pettwin/common/text_file.h"
 #include "pettwin/common/units.h"
+#include "pettwin/common/yaml_document.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/experiments/geometry_design.h"
 #include "src/commands.h"
 #include "src/gnuplot.h"
 #include "src/output_files.h"
 #include "src/run_logs.h"
-#include "src/yaml_file.h"
 
 namespace pettwin::app {
 namespace {
@@ -138,8 +138,8 @@ Spec LoadSpec(const std::filesystem::path& path) {
   }
   YAML::Node root;
   try {
-    root = LoadOneDocument(text);
-  } catch (const YamlFileError& e) {
+    root = common::LoadOneDocument(text);
+  } catch (const common::YamlDocumentError& e) {
     throw SpecError(fmt::format("{}: {}", file, e.what()));
   }
   if (!root.IsMap()) throw SpecError(fmt::format("{}: must be a YAML map", file));

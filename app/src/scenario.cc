@@ -8,9 +8,9 @@
 
 #include "pettwin/common/quote.h"
 #include "pettwin/common/text_file.h"
+#include "pettwin/common/yaml_document.h"
 #include "src/scenario_checks.h"
 #include "src/scenario_keys.h"
-#include "src/yaml_file.h"
 
 namespace pettwin::app {
 namespace {
@@ -74,8 +74,8 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   }
   YAML::Node root;
   try {
-    root = LoadOneDocument(text);
-  } catch (const YamlFileError& e) {
+    root = common::LoadOneDocument(text);
+  } catch (const common::YamlDocumentError& e) {
     throw ScenarioError(source + ": " + e.what());
   }
   if (!root.IsMap()) throw ScenarioError(source + ": expected a mapping of keys to values");
@@ -91,8 +91,8 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
   }
   if (require_scalar("version") != std::to_string(kScenarioFormatVersion)) {
     FailAt({source, "version"}, "unsupported version " + Quoted(root["version"].Scalar()) +
-                                  " (this build reads " + std::to_string(kScenarioFormatVersion) +
-                                  ")");
+                                    " (this build reads " + std::to_string(kScenarioFormatVersion) +
+                                    ")");
   }
   require_scalar("kind");
 

@@ -2,6 +2,7 @@
 
 #include <sys/stat.h>
 
+#include <algorithm>
 #include <cerrno>
 #include <cstring>
 #include <fstream>
@@ -58,7 +59,10 @@ bool ReadLine(std::istream& in, std::string* line, const std::string& where, lon
 
 std::string ReadTextFile(const std::filesystem::path& path, std::size_t max_bytes,
                          const StopRequest& stop) {
-  constexpr std::size_t kChunkBytes = std::size_t{1} << 24;  // 16 MiB: a poll each few ms
+  // Chunks grow with what was read, from 64 KiB (a scenario or rig in one) to 16 MiB (a poll
+  // each few ms): each is zeroed before it is read into.
+  constexpr std::size_t kFirstChunkBytes = std::size_t{1} << 16;
+  constexpr std::size_t kMaxChunkBytes = std::size_t{1} << 24;
   std::ifstream in;
   OpenTextFile(path, &in, max_bytes);
   const std::string step = "reading " + path.string();
@@ -66,8 +70,9 @@ std::string ReadTextFile(const std::filesystem::path& path, std::size_t max_byte
   while (in && text.size() <= max_bytes) {
     ThrowIfStopped(stop, step.c_str());
     const std::size_t size = text.size();
-    text.resize(size + kChunkBytes);
-    in.read(text.data() + size, static_cast<std::streamsize>(kChunkBytes));
+    const std::size_t chunk = std::clamp(size, kFirstChunkBytes, kMaxChunkBytes);
+    text.resize(size + chunk);
+    in.read(text.data() + size, static_cast<std::streamsize>(chunk));
     text.resize(size + static_cast<std::size_t>(in.gcount()));
   }
   if (in.bad()) Fail(path.string(), std::string("cannot read: ") + std::strerror(errno));

@@ -12,6 +12,7 @@
 
 #include "pettwin/common/text_file.h"
 #include "pettwin/common/units.h"
+#include "pettwin/common/yaml_document.h"
 #include "pettwin/estimator/inverse_kinematics.h"
 
 namespace pettwin::estimator {
@@ -31,15 +32,9 @@ constexpr double kMinSingularRatio = 1e-6;
 
 void RejectUnknownKeys(const YAML::Node& node, const std::set<std::string>& known,
                        const std::string& source, const std::string& where) {
-  std::set<std::string> seen;  // yaml-cpp keeps the last of two equal keys
   for (const auto& item : node) {
     const auto key = item.first.as<std::string>();
-    const std::string field = where.empty() ? key : where + "." + key;
-    if (!known.contains(key)) Fail(source, field, "unknown key");
-    if (!seen.insert(key).second) {
-      Fail(source, field,
-           "line " + std::to_string(item.first.Mark().line + 1) + ": a second value for the key");
-    }
+    if (!known.contains(key)) Fail(source, where.empty() ? key : where + "." + key, "unknown key");
   }
 }
 
@@ -322,14 +317,9 @@ GuideChannels ParseChannels(const YAML::Node& c, const std::string& source) {
 RigGeometry ParseRigGeometry(const std::string& yaml_text, const std::string& source) {
   YAML::Node root;
   try {
-    const std::vector<YAML::Node> documents = YAML::LoadAll(yaml_text);
-    if (documents.size() > 1) {
-      throw RigGeometryError(source + ": line " + std::to_string(documents[1].Mark().line + 1) +
-                             ": a second YAML document (one rig, one document)");
-    }
-    if (!documents.empty()) root = documents.front();
-  } catch (const YAML::Exception& e) {
-    throw RigGeometryError(source + ": line " + std::to_string(e.mark.line + 1) + ": " + e.msg);
+    root = common::LoadOneDocument(yaml_text);
+  } catch (const common::YamlDocumentError& e) {
+    throw RigGeometryError(source + ": " + e.what());
   }
   if (!root.IsMap()) Fail(source, "<document>", "expected a mapping");
   RejectUnknownKeys(root, {"format", "version", "name", "strings", "channels", "calibration"},

@@ -44,7 +44,7 @@ bool BenchConfig::Valid(std::string* why) const {
 }
 
 TwinBench::TwinBench(const BenchConfig& config, const estimator::RigGeometry& drawing,
-                     const estimator::RigGeometry& rig)
+                     const estimator::RigGeometry& rig, const common::StopRequest& stop)
     : sample_rate_hz_(Checked(config).setup.sample_rate_hz),
       step_duration_s_(config.step_duration_s),
       rig_(config.setup.twin, drawing, rig, TwinSeedsFor(config.setup.seed)),
@@ -52,7 +52,7 @@ TwinBench::TwinBench(const BenchConfig& config, const estimator::RigGeometry& dr
       X_ring_helmet_now_(estimator::ForwardKinematics::NominalPose()) {
   rig_.bus.Open();
   conversions_ = Home(config.setup.homing, rig, IndexRecords(rig_.encoders), sample_rate_hz_,
-                      &rig_.bus, &rig_, &time_s_, &homing_report_);
+                      &rig_.bus, &rig_, stop, &time_s_, &homing_report_);
 }
 
 Eigen::Isometry3d TwinBench::X_ring_base_nominal() const { return UR3BaseInRing(); }

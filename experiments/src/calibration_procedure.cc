@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <optional>
 #include <random>
 #include <stdexcept>
 
@@ -260,8 +261,15 @@ CalibrationProcedureResult RunCalibrationProcedure(const CalibrationProcedureCon
                                                    const RunControl& control) {
   std::string why;
   if (!config.Valid(&why)) throw std::invalid_argument("calibration config: " + why);
-  TwinBench bench(config.bench, twin_drawing, rig);
   CalibrationProcedureResult run;
+  std::optional<TwinBench> homed;
+  try {
+    homed.emplace(config.bench, twin_drawing, rig, control.stop_requested);
+  } catch (const common::Stopped&) {
+    run.interrupted = true;
+    return run;
+  }
+  TwinBench& bench = *homed;
   run.homing_report = bench.homing_report();
   // The estimator's drawing with the guide channels as drawn: the contact model's start.
   run.drawing = rig;

@@ -431,8 +431,15 @@ StudyResult RunStudy(const StudyConfig& config, Bench& bench, const estimator::R
 StudyResult RunTwinStudy(const StudyConfig& config, const estimator::RigGeometry& drawing,
                          const estimator::RigGeometry& rig, const RunControl& control,
                          const StudyCallbacks& callbacks) {
-  TwinBench bench(Checked(config).bench, drawing, rig);
-  return RunStudy(config, bench, rig, control, callbacks);
+  std::optional<TwinBench> bench;
+  try {
+    bench.emplace(Checked(config).bench, drawing, rig, control.stop_requested);
+  } catch (const common::Stopped&) {
+    StudyResult homing_stopped;
+    homing_stopped.interrupted = true;
+    return homing_stopped;
+  }
+  return RunStudy(config, *bench, rig, control, callbacks);
 }
 
 StudyFigures FiguresOf(const StudyResult& r) {

@@ -16,9 +16,14 @@ namespace {
 constexpr double kHomingDurationS = 1.0;
 constexpr double kHomingRetractM = 1e-3;
 
+// What common::Stopped says.
+constexpr const char* kHomingStep = "homing the strings";
+
 // The next delivered frame, within a second of reads; a bus that delivers none is broken.
-void ReadDelivered(hw::EncoderBus* bus, double dt, double* time_s, hw::EncoderFrame* frame) {
+void ReadDelivered(hw::EncoderBus* bus, double dt, const common::StopRequest& stop, double* time_s,
+                   hw::EncoderFrame* frame) {
   for (double waited_s = 0; waited_s < 1.0; waited_s += dt) {
+    common::ThrowIfStopped(stop, kHomingStep);
     const hw::BusStatus status = bus->Read(*time_s, frame);
     *time_s += dt;
     if (status == hw::BusStatus::kOk) return;
@@ -52,14 +57,15 @@ estimator::ChannelConversions Home(const control::HomingConfig& config,
                                    const estimator::RigGeometry& rig,
                                    const std::vector<estimator::EncoderIndexRecord>& records,
                                    double sample_rate_hz, hw::EncoderBus* bus, sim::TwinRig* twin,
-                                   double* time_s, std::string* report) {
+                                   const common::StopRequest& stop, double* time_s,
+                                   std::string* report) {
   const double dt = 1.0 / sample_rate_hz;
   hw::EncoderFrame frame;
   estimator::ChannelConversions conversions;
 
   if (config.method == control::HomingMethod::kFixture) {
     // The helmet is held at the nominal pose (where the twin starts).
-    ReadDelivered(bus, dt, time_s, &frame);
+    ReadDelivered(bus, dt, stop, time_s, &frame);
     const std::string error = control::HomeAtFixture(rig, frame, records, config.counts_per_m,
                                                      config.string_offset_m, &conversions);
     if (!error.empty()) throw std::runtime_error("fixture homing failed: " + error);
@@ -70,6 +76,7 @@ estimator::ChannelConversions Home(const control::HomingConfig& config,
   control::IndexHoming homing(rig, records, config.counts_per_m);
   const int samples = static_cast<int>(std::lround(kHomingDurationS * sample_rate_hz));
   for (int k = 0; k <= samples; ++k) {
+    common::ThrowIfStopped(stop, kHomingStep);
     if (twin != nullptr) {
       // In and back out again: a triangle from the attached extension to the retract point.
       const double t = 1.0 - std::abs(2.0 * k / samples - 1.0);
@@ -90,7 +97,7 @@ estimator::ChannelConversions Home(const control::HomingConfig& config,
                              " never fired while the measuring end was retracted" +
                              (twin == nullptr ? " (on hardware, home with homing: fixture)" : ""));
   }
-  ReadDelivered(bus, dt, time_s, &frame);
+  ReadDelivered(bus, dt, stop, time_s, &frame);
   const std::string implausible = homing.CheckPlausible(frame);
   if (!implausible.empty()) throw std::runtime_error("index homing failed: " + implausible);
   *report = fmt::format("index: every string retracted to {:.0f} mm and back",

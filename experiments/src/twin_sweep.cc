@@ -38,12 +38,12 @@ std::string Caption(const SweepConfig& config, const std::vector<SweepPose>& pos
 class TwinSweep {
  public:
   TwinSweep(const SweepConfig& config, const estimator::RigGeometry& drawing,
-            const estimator::RigGeometry& rig)
+            const estimator::RigGeometry& rig, const common::StopRequest& stop)
       : config_(Checked(config)),
         rig_(rig),
         built_(config.setup.twin, drawing, rig, TwinSeedsFor(config.setup.seed)),
         truth_(built_.twin),  // scoring only; the estimator sees the bus alone
-        estimator_(rig, HomedConversions(), config.setup.estimator),
+        estimator_(rig, HomedConversions(stop), config.setup.estimator),
         samples_per_step_(std::max(2, static_cast<int>(std::lround(config.step_duration_s *
                                                                    config.setup.sample_rate_hz)))) {
   }
@@ -57,7 +57,7 @@ class TwinSweep {
   SweepResult Finish();
 
  private:
-  estimator::ChannelConversions HomedConversions();
+  estimator::ChannelConversions HomedConversions(const common::StopRequest& stop);
   void Sample(int step, const SweepCallbacks& callbacks, sim::RenderOverlay* overlay);
   StepResult Score(const SweepPose& pose);
 
@@ -78,10 +78,10 @@ class TwinSweep {
   std::vector<hw::EncoderFrame> step_frames_;  // offset sweeps: the frame each step is scored on
 };
 
-estimator::ChannelConversions TwinSweep::HomedConversions() {
+estimator::ChannelConversions TwinSweep::HomedConversions(const common::StopRequest& stop) {
   built_.bus.Open();
   return Home(config_.setup.homing, rig_, IndexRecords(built_.encoders),
-              config_.setup.sample_rate_hz, &built_.bus, &built_, &time_s_, &result_.homing);
+              config_.setup.sample_rate_hz, &built_.bus, &built_, stop, &time_s_, &result_.homing);
 }
 
 bool TwinSweep::RunStep(const std::vector<SweepPose>& poses, std::size_t k,
@@ -157,7 +157,8 @@ void TwinSweep::SweepOffsets(const OffsetRange& offsets, const std::vector<Sweep
     estimator_.set_string_offset_m(common::MmToM(offset_mm));
     estimator_.Reset();
     for (std::size_t k = 0; k < poses.size(); ++k) {
-      const estimator::PoseEstimate estimate = estimator_.Update(step_frames_[k].counts, std::nullopt);
+      const estimator::PoseEstimate estimate =
+          estimator_.Update(step_frames_[k].counts, std::nullopt);
       if (!estimate.ok()) {
         ++failures;
         continue;
@@ -185,17 +186,24 @@ SweepResult TwinSweep::Finish() {
 SweepResult RunTwinSweep(const SweepConfig& config, const estimator::RigGeometry& drawing,
                          const estimator::RigGeometry& rig, const RunControl& control,
                          const SweepCallbacks& callbacks) {
-  TwinSweep sweep(config, drawing, rig);
+  std::optional<TwinSweep> sweep;
+  try {
+    sweep.emplace(config, drawing, rig, control.stop_requested);
+  } catch (const common::Stopped&) {
+    SweepResult homing_stopped;
+    homing_stopped.interrupted = true;
+    return homing_stopped;
+  }
   const std::vector<SweepPose> poses = AxisPoses(config.grid);
   bool interrupted = false;
   for (std::size_t k = 0; k < poses.size() && !interrupted; ++k) {
-    interrupted = !sweep.RunStep(poses, k, control, callbacks);
+    interrupted = !sweep->RunStep(poses, k, control, callbacks);
     if (!interrupted) {
       control.Progress(static_cast<double>(k + 1), static_cast<double>(poses.size()));
     }
   }
-  if (config.offsets && !interrupted) sweep.SweepOffsets(*config.offsets, poses);
-  SweepResult result = sweep.Finish();
+  if (config.offsets && !interrupted) sweep->SweepOffsets(*config.offsets, poses);
+  SweepResult result = sweep->Finish();
   result.interrupted = interrupted;
   return result;
 }

@@ -61,7 +61,7 @@ class WalkLoop {
   WalkResult Run(const RunControl& control);
 
  private:
-  void Open();
+  void Open(const common::StopRequest& stop);
   void InjectFaults();
   void MoveTwin(WalkSample* sample);
   void ReportFaults(const WalkSample& sample);
@@ -118,7 +118,7 @@ class WalkLoop {
 };
 
 // Opens the hardware and homes at the nominal pose; the estimator starts from the homing.
-void WalkLoop::Open() {
+void WalkLoop::Open(const common::StopRequest& stop) {
   if (hardware_.bus->Open() != hw::BusStatus::kOk) {
     throw std::runtime_error("the encoder bus did not open");
   }
@@ -130,7 +130,7 @@ void WalkLoop::Open() {
   const auto records = IndexRecords(
       setup.twin.encoders.Draw(rig_.string_count(), TwinSeedsFor(setup.seed).encoders));
   const estimator::ChannelConversions conversions =
-      Home(setup.homing, rig_, records, setup.sample_rate_hz, hardware_.bus, hardware_.twin,
+      Home(setup.homing, rig_, records, setup.sample_rate_hz, hardware_.bus, hardware_.twin, stop,
            &now_s_, &result_.homing);
   estimator_.emplace(rig_, conversions, setup.estimator);
   loop_.emplace(rig_, config_.predictor, config_.safety);
@@ -437,7 +437,12 @@ void WalkLoop::ScoreImage(const RunControl& control) {
 }
 
 WalkResult WalkLoop::Run(const RunControl& control) {
-  Open();
+  try {
+    Open(control.stop_requested);
+  } catch (const common::Stopped&) {
+    result_.interrupted = true;  // while homing: no cycle was run
+    return result_;
+  }
   result_.scored = hardware_.truth != nullptr;
   result_.motion_duration_s = MotionDuration();
   result_.min_clearance_m = std::numeric_limits<double>::infinity();

@@ -22,7 +22,7 @@ BenchConfig Config() {
 TEST(TwinBench, StringsSeeWhereTheErrorModelPutsTheHelmet) {
   const BenchConfig config = Config();
   const estimator::RigGeometry rig = testing::NominalRig();
-  TwinBench bench(config, rig, rig);
+  TwinBench bench(config, rig, rig, {});
   EXPECT_FALSE(bench.homing_report().empty());
 
   const Bench::Reading home =
@@ -51,7 +51,7 @@ TEST(TwinBench, SamplesAtTheSampleRateThroughTheHold) {
   BenchConfig config = Config();
   config.step_duration_s = 0.05;
   const estimator::RigGeometry rig = testing::NominalRig();
-  TwinBench bench(config, rig, rig);
+  TwinBench bench(config, rig, rig, {});
   const double start_s = bench.time_s();
   int reads = 0;
   Eigen::Isometry3d last_truth;
@@ -75,7 +75,7 @@ TEST(BenchConfig, RefusesImpossibleRobotErrorsAndHolds) {
   config.ur3.scale_error = 0.7;
   EXPECT_FALSE(config.Valid(&why));
   EXPECT_EQ(why.rfind("ur3.", 0), 0u) << why;
-  EXPECT_THROW(TwinBench(config, rig, rig), std::invalid_argument);
+  EXPECT_THROW(TwinBench(config, rig, rig, {}), std::invalid_argument);
   config = Config();
   config.step_duration_s = 0.001;
   EXPECT_FALSE(config.Valid(&why));

@@ -72,6 +72,22 @@ TEST(CalibrationProcedure, StopsWhenAsked) {
   EXPECT_TRUE(run.models.empty());
 }
 
+TEST(CalibrationProcedure, AStopWhileHomingEndsItBeforeTheFirstMove) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  CalibrationProcedureConfig config = ShortConfig();
+  config.bench.setup.homing.method = control::HomingMethod::kIndex;
+  int polls = 0;
+  int moves = 0;
+  RunControl control;
+  control.on_progress = [&](double, double) { ++moves; };
+  control.stop_requested = [&] { return ++polls == 100; };
+  const CalibrationProcedureResult run = RunCalibrationProcedure(config, rig, rig, control);
+  EXPECT_TRUE(run.interrupted);
+  EXPECT_EQ(polls, 100);
+  EXPECT_EQ(moves, 0);
+  EXPECT_TRUE(run.homing_report.empty()) << run.homing_report;
+}
+
 struct BadConfig {
   const char* name;
   void (*spoil)(CalibrationProcedureConfig*);

@@ -116,7 +116,7 @@ class NoTruthBench final : public Bench {
 TEST(Study, RunsOnABenchThatKnowsNoTruth) {
   const StudyConfig config = QuickStudy({false, true, false});
   const estimator::RigGeometry rig = testing::NominalRig();
-  TwinBench twin(config.bench, rig, rig);
+  TwinBench twin(config.bench, rig, rig, {});
   NoTruthBench bench(&twin);
   const StudyResult r = RunStudy(config, bench, rig);
   EXPECT_TRUE(r.accuracy_done);
@@ -136,6 +136,20 @@ TEST(Study, AStopEndsTheRunBeforeTheNextReading) {
   EXPECT_TRUE(r.interrupted);
   EXPECT_EQ(r.readings, 5);
   EXPECT_FALSE(r.calibrated);
+}
+
+TEST(Study, AStopWhileHomingEndsTheRunBeforeItsFirstReading) {
+  StudyConfig config = QuickStudy({true, true, true});
+  config.bench.setup.homing.method = control::HomingMethod::kIndex;
+  const estimator::RigGeometry rig = testing::NominalRig();
+  int polls = 0;
+  RunControl control;
+  control.stop_requested = [&] { return ++polls == 100; };
+  const StudyResult r = RunTwinStudy(config, rig, rig, control);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(polls, 100);
+  EXPECT_EQ(r.readings, 0);
+  EXPECT_TRUE(r.homing.empty()) << r.homing;
 }
 
 TEST(StudyConfig, NamesThePartAndFieldItRefuses) {

@@ -149,6 +149,19 @@ TEST(TwinSweep, StopsWithinAHundredSamplesAlsoInTheMiddleOfAStep) {
   EXPECT_TRUE(result.offset_sweep.empty());
 }
 
+TEST(TwinSweep, AStopWhileHomingEndsTheRunBeforeItsFirstStep) {
+  SweepConfig config = SmallSweep();
+  config.setup.homing.method = control::HomingMethod::kIndex;
+  int polls = 0;
+  RunControl control;
+  control.stop_requested = [&] { return ++polls == 100; };
+  const SweepResult result = RunSweep(Kind::kTwin, config, control, {});
+  EXPECT_TRUE(result.interrupted);
+  EXPECT_EQ(polls, 100);
+  EXPECT_EQ(result.steps, 0);
+  EXPECT_TRUE(result.homing.empty()) << result.homing;
+}
+
 TEST(IdealSweep, StopsBeforeTheNextStep) {
   int steps = 0;
   RunControl control;

@@ -38,7 +38,7 @@ TEST_P(HomeTest, HomesTheTwinSoThatItsCountsGiveTheNominalPose) {
   std::string report;
   const estimator::ChannelConversions conversions =
       Home(setup.homing, rig, IndexRecords(twin.encoders), setup.sample_rate_hz, &twin.bus, &twin,
-           &time_s, &report);
+           {}, &time_s, &report);
   EXPECT_FALSE(report.empty());
   EXPECT_GT(time_s, 0);
   hw::EncoderFrame frame;
@@ -75,7 +75,7 @@ TEST(Home, HomesSevenAndEightStringTwinsByEitherMethod) {
       const std::vector<estimator::EncoderIndexRecord> records = IndexRecords(twin.encoders);
       ASSERT_EQ(records.size(), rig.strings.size());
       const estimator::ChannelConversions conversions = Home(
-          setup.homing, rig, records, setup.sample_rate_hz, &twin.bus, &twin, &time_s, &report);
+          setup.homing, rig, records, setup.sample_rate_hz, &twin.bus, &twin, {}, &time_s, &report);
       hw::EncoderFrame frame;
       ASSERT_EQ(twin.bus.Read(time_s, &frame), hw::BusStatus::kOk);
       estimator::PoseEstimator estimator(rig, conversions, setup.estimator);
@@ -107,11 +107,39 @@ TEST(Home, IndexHomingOnABusThatNeverLatchesSaysWhichStrings) {
   std::string report;
   try {
     Home(setup.homing, rig, IndexRecords(twin.encoders), setup.sample_rate_hz, &twin.bus, nullptr,
-         &time_s, &report);
+         {}, &time_s, &report);
     FAIL() << "homed without retracting any string";
   } catch (const std::runtime_error& e) {
     EXPECT_NE(std::string(e.what()).find("string(s) 1, 2, 3, 4, 5, 6"), std::string::npos)
         << e.what();
+  }
+}
+
+// A stop request ends homing at the next read, by either method, where a bus that never answers
+// would otherwise keep it reading for its timeouts. Index homing reads a second of frames, fixture
+// homing one.
+TEST(Home, StopsAtTheNextReadWhenAStopIsRequested) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  for (const auto& [method, stop_at_read] : {std::pair{control::HomingMethod::kIndex, 300},
+                                             std::pair{control::HomingMethod::kFixture, 1}}) {
+    SCOPED_TRACE(control::ToString(method));
+    const TwinSetup setup = ExactTwin(method);
+    sim::TwinRig twin(setup.twin, rig, rig, TwinSeedsFor(setup.seed));
+    ASSERT_EQ(twin.bus.Open(), hw::BusStatus::kOk);
+    double time_s = 0;
+    std::string report;
+    int polls = 0;
+    const common::StopRequest stop = [&polls, n = stop_at_read] { return ++polls == n; };
+    try {
+      Home(setup.homing, rig, IndexRecords(twin.encoders), setup.sample_rate_hz, &twin.bus, &twin,
+           stop, &time_s, &report);
+      FAIL() << "homing ran through a stop request";
+    } catch (const common::Stopped& e) {
+      EXPECT_STREQ(e.what(), "homing the strings");
+    }
+    EXPECT_EQ(polls, stop_at_read);
+    EXPECT_NEAR(time_s, (stop_at_read - 1) / setup.sample_rate_hz, 1e-9);  // the reads before it
+    EXPECT_TRUE(report.empty());
   }
 }
 

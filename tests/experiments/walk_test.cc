@@ -266,6 +266,21 @@ TEST(Walk, AStopEndsTheRunWithinAHundredCycles) {
   EXPECT_EQ(last_done_s, 0);
 }
 
+// A stop while homing (on hardware each read may wait out its timeout) ends the walk there.
+TEST(Walk, AStopWhileHomingEndsTheRunBeforeItsFirstCycle) {
+  const estimator::RigGeometry rig = testing::NominalRig();
+  WalkConfig config = WalkConfigWith(control::PredictorKind::kGaitPhase, 0.1);
+  config.setup.homing.method = control::HomingMethod::kIndex;
+  int polls = 0;
+  RunControl control;
+  control.stop_requested = [&] { return ++polls == 100; };
+  const WalkResult r = RunWalk(config, rig, rig, Sway(10), control);
+  EXPECT_TRUE(r.interrupted);
+  EXPECT_EQ(polls, 100);
+  EXPECT_EQ(r.samples, 0);
+  EXPECT_TRUE(r.homing.empty()) << r.homing;
+}
+
 TEST(WalkConfig, ValidNamesThePartAndTheField) {
   const auto why_not = [](const WalkConfig& config) {
     std::string why;

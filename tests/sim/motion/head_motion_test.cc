@@ -89,9 +89,11 @@ TEST(HeadCsv, ReadingStopsWhenAsked) {
     return false;
   });
   EXPECT_EQ(read.samples().size(), samples.size());
-  // One chunk of the file, lines 0 and 65536 split, line 65536 parsed.
-  EXPECT_EQ(polls, 4u);
-  for (const std::size_t asked : {1u, 3u, 4u}) {
+  // Each chunk of the file read (they grow from 64 KiB), lines 0 and 65536 split, line 65536
+  // parsed.
+  EXPECT_GE(polls, 4u);
+  EXPECT_LE(polls, 3 + std::filesystem::file_size(path) / 65536 + 1);
+  for (const std::size_t asked : {std::size_t{1}, std::size_t{3}, polls}) {
     std::size_t poll = 0;
     try {
       ReadHeadCsv(path, [&] { return ++poll == asked; });

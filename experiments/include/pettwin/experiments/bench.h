@@ -28,9 +28,9 @@ class Bench {
     Eigen::Isometry3d X_ring_helmet_true = Eigen::Isometry3d::Identity();
   };
   // `X_ring_helmet_true`: scoring only, the helmet at the sample (identity on a real bench).
-  using SampleCallback = std::function<void(double time_s, const hw::EncoderFrame& frame,
-                                            bool delivered,
-                                            const Eigen::Isometry3d& X_ring_helmet_true)>;
+  using SampleCallback =
+      std::function<void(double time_s, const hw::EncoderFrame& frame, bool delivered,
+                         const Eigen::Isometry3d& X_ring_helmet_true)>;
 
   virtual ~Bench() = default;
 
@@ -68,9 +68,10 @@ struct BenchConfig {
 // the helmet where the UR3 error model puts it.
 class TwinBench final : public Bench {
  public:
-  // Throws std::runtime_error if homing fails, std::invalid_argument for an invalid config.
+  // Throws std::runtime_error if homing fails, std::invalid_argument for an invalid config,
+  // common::Stopped when `stop` asks during homing.
   TwinBench(const BenchConfig& config, const estimator::RigGeometry& drawing,
-            const estimator::RigGeometry& rig);
+            const estimator::RigGeometry& rig, const common::StopRequest& stop);
 
   Reading MoveTo(const Eigen::Isometry3d& X_base_tcp_commanded,
                  const SampleCallback& on_sample = {}) override;

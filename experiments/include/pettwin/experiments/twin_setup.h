@@ -4,6 +4,7 @@
 #include <string>
 #include <vector>
 
+#include "pettwin/common/stop.h"
 #include "pettwin/control/homing_procedure.h"
 #include "pettwin/estimator/encoder_conversion.h"
 #include "pettwin/estimator/homing.h"
@@ -45,11 +46,13 @@ std::vector<estimator::EncoderIndexRecord> IndexRecords(
 // reading `bus` at `sample_rate_hz` with the helmet at the nominal pose. `twin` is the twin
 // behind the bus, whose measuring ends index homing draws in and back out; null on hardware and
 // in replay, where nothing is moved. Advances *time_s by the samples it reads; *report says what
-// it did. Throws std::runtime_error if homing fails.
+// it did. Throws std::runtime_error if homing fails, common::Stopped ("homing the strings") when
+// `stop` asks: on hardware each read may wait for its timeout.
 estimator::ChannelConversions Home(const control::HomingConfig& config,
                                    const estimator::RigGeometry& rig,
                                    const std::vector<estimator::EncoderIndexRecord>& records,
                                    double sample_rate_hz, hw::EncoderBus* bus, sim::TwinRig* twin,
-                                   double* time_s, std::string* report);
+                                   const common::StopRequest& stop, double* time_s,
+                                   std::string* report);
 
 }  // namespace pettwin::experiments

@@ -40,7 +40,8 @@ struct HeadSample {
 };
 
 // A sampled helmet trajectory: at least two samples, time strictly increasing, finite values,
-// unit quaternions (normalised on construction).
+// unit quaternions (normalised on construction). The checks do not poll a stop request: about
+// 5 ns a sample, they take half a second at the 1e8 samples the makers of trajectories allow.
 class HeadTrajectory {
  public:
   // Throws HeadMotionError naming the first offending sample.

@@ -221,6 +221,10 @@ TEST(Soak, WalkThroughBothEmulatorsWithFaultsKeepsMemoryCyclesAndReplay) {
       static_cast<unsigned long long>(injected),
       static_cast<unsigned long long>(Count(ur_report, "split")),
       s["hardware"]["robot_faults"].get<unsigned long long>());
+  // The emulators' own counts (what they served, what they spoiled), to tell a link's fault from
+  // the machine's when a check fails.
+  std::printf("soak: fpga emulator report:\n%s\nsoak: ur emulator report:\n%s\n",
+              fpga_report.c_str(), ur_report.c_str());
   EXPECT_GT(injected, 0u) << fpga_report;
   EXPECT_LE(missed, injected) << "cycles missed beyond the injected faults";
   EXPECT_EQ(s["hardware"]["robot_faults"].get<std::uint64_t>(), 0u);

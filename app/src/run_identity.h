@@ -9,7 +9,7 @@ namespace pettwin::app {
 // it, resume and merge refuse runs that differ (docs/cluster.md).
 struct RunIdentity {
   std::string scenario_hash;  // of scenario.resolved.yaml's text
-  std::string binary_hash;    // of the running executable's bytes
+  std::string binary_hash;    // the running executable's GNU build ID, or a hash of its bytes
 
   bool operator==(const RunIdentity&) const = default;
 };
@@ -17,8 +17,8 @@ struct RunIdentity {
 // FNV-1a, 64 bits, as 16 hex digits: a check against mix-ups, not against forgery.
 std::string Fnv1aHex(const std::string& bytes);
 
-// The identity of a run of `resolved_yaml` (ToYaml of its scenario) by this executable
-// (/proc/self/exe, hashed once).
+// The identity of a run of `resolved_yaml` (ToYaml of its scenario) by this executable (its
+// build ID, or /proc/self/exe hashed once where it has none).
 RunIdentity IdentityOf(const std::string& resolved_yaml);
 
 // {"scenario_hash": ..., "binary_hash": ...} into `json`; and back (empty fields where absent).

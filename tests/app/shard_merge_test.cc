@@ -2,6 +2,7 @@
 // CLI on a study small enough for the scenario label.
 #include <gtest/gtest.h>
 
+#include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
 #include <string>
@@ -78,6 +79,21 @@ TEST_F(ShardMerge, EachShardRecordsItsRunsAndIdentity) {
     EXPECT_FALSE(s.contains("monte_carlo")) << "the merge writes the Monte Carlo's tables";
     runs += s["shard"]["runs"].get<int>();
   }
+  // The binary's identity is the GNU build ID its linker wrote, as binutils reads it from the
+  // file: of this test binary, which runs the CLI in process.
+  const std::string command =
+      "readelf -n '" + std::filesystem::read_symlink("/proc/self/exe").string() + "' 2>/dev/null";
+  FILE* readelf = popen(command.c_str(), "r");
+  ASSERT_NE(readelf, nullptr);
+  std::string notes;
+  for (char buffer[4096]; const std::size_t n = fread(buffer, 1, sizeof(buffer), readelf);) {
+    notes.append(buffer, n);
+  }
+  if (pclose(readelf) != 0) GTEST_SKIP() << "no readelf (binutils) to check the build ID with";
+  const std::size_t at = notes.find("Build ID: ");
+  ASSERT_NE(at, std::string::npos) << notes;
+  const std::string build_id = notes.substr(at + 10, notes.find('\n', at) - at - 10);
+  EXPECT_EQ(SummaryOf(ShardDir(*root_, 0))["binary_hash"], build_id);
   EXPECT_EQ(runs, 3 + 7);
   // Only the first shard runs the study itself.
   EXPECT_TRUE(std::filesystem::exists(ShardDir(*root_, 0) / "per_axis.csv"));

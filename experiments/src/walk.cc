@@ -437,15 +437,15 @@ void WalkLoop::ScoreImage(const RunControl& control) {
 }
 
 WalkResult WalkLoop::Run(const RunControl& control) {
+  result_.scored = hardware_.truth != nullptr;
+  result_.motion_duration_s = MotionDuration();
+  result_.min_clearance_m = std::numeric_limits<double>::infinity();
   try {
     Open(control.stop_requested);
   } catch (const common::Stopped&) {
     result_.interrupted = true;  // while homing: no cycle was run
     return result_;
   }
-  result_.scored = hardware_.truth != nullptr;
-  result_.motion_duration_s = MotionDuration();
-  result_.min_clearance_m = std::numeric_limits<double>::infinity();
   InjectFaults();
   if (config_.clock_sync.enabled) {
     clock_sync_.emplace(config_.clock_sync, result_.motion_duration_s, config_.setup.seed);

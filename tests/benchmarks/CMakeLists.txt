@@ -39,3 +39,13 @@ target_link_libraries(ur_benchmark PRIVATE pettwin::sim_twin pettwin::sim_emulat
 add_test(NAME Benchmark.UrLoopbackRuns COMMAND ur_benchmark --benchmark_min_time=0.01)
 set_tests_properties(Benchmark.UrLoopbackRuns PROPERTIES LABELS unit
   FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")
+
+add_executable(study_benchmark study_benchmark.cc)
+target_link_libraries(study_benchmark PRIVATE pettwin::app benchmark::benchmark pettwin::warnings)
+# The study's configuration is the app's, from the shipped scenario.
+target_include_directories(study_benchmark PRIVATE ${PROJECT_SOURCE_DIR}/app)
+target_compile_definitions(study_benchmark
+  PRIVATE PETTWIN_SCENARIOS_DIR="${PROJECT_SOURCE_DIR}/scenarios")
+add_test(NAME Benchmark.PaperStudyRuns COMMAND study_benchmark --benchmark_min_time=0.01)
+set_tests_properties(Benchmark.PaperStudyRuns PROPERTIES LABELS unit
+  FAIL_REGULAR_EXPRESSION "ERROR OCCURRED")

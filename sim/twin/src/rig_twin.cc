@@ -56,11 +56,18 @@ RigTwin::RigTwin(const estimator::RigGeometry& nominal, const ChannelParams& cha
 
 StringPathSolver::Result RigTwin::SetPoses(const Eigen::Isometry3d& X_world_ring,
                                            const Eigen::Isometry3d& X_ring_helmet) {
+  // Unchanged poses leave the settled strings where they are: a robot's hold costs nothing.
+  if (settled_ && X_world_ring.matrix() == X_world_ring_.matrix() &&
+      X_ring_helmet.matrix() == X_ring_helmet_.matrix()) {
+    return {.iterations = 0, .converged = true};
+  }
+  X_world_ring_ = X_world_ring;
   X_ring_helmet_ = X_ring_helmet;
   SetMocap(data_.get(), ring_mocap_, X_world_ring);
   SetMocap(data_.get(), helmet_mocap_, X_world_ring * X_ring_helmet);
   const StringPathSolver::Result result = solver_.Solve(data_.get());
   ThrowOnWarnings(data_.get());
+  settled_ = result.converged;
   return result;
 }
 

@@ -52,7 +52,6 @@ StringPathSolver::StringPathSolver(const mjModel* model, const std::vector<std::
           }
           slider.joint[k] = joint;
           slider.qpos[k] = model->jnt_qposadr[joint];
-          slider.dof[k] = model->jnt_dofadr[joint];
         }
         slider.clearance_m = clearance->second;
         path.sliders.push_back(slider);
@@ -62,6 +61,21 @@ StringPathSolver::StringPathSolver(const mjModel* model, const std::vector<std::
         }
       }
       path.points.push_back({site, it->second});
+    }
+    if (path.points.size() > kMaxPoints) {
+      throw MujocoError("tendon '" + name + "': more than " + std::to_string(kMaxPoints) +
+                        " path points");
+    }
+    // A step moves a slider's own sites only: no path point may ride on another moving body.
+    for (const PathPoint& point : path.points) {
+      for (int body = model->body_parentid[model->site_bodyid[point.site]]; body > 0;
+           body = model->body_parentid[body]) {
+        if (model->body_jntnum[body] != 0) {
+          throw MujocoError("tendon '" + name + "': site '" +
+                            mj_id2name(model, mjOBJ_SITE, point.site) +
+                            "' sits below a body with joints");
+        }
+      }
     }
     strings_.push_back(std::move(path));
   }
@@ -74,58 +88,72 @@ void StringPathSolver::Evaluate(mjData* data) const {
   mj_tendon(model_, data);
 }
 
-double StringPathSolver::Step(const StringPath& path, mjData* data) const {
-  // Up to kMaxSliders sliders of two coordinates each: fixed-size storage, no allocation.
+double StringPathSolver::Step(const StringPath& path, PathState* state, mjData* data) const {
   using Vector = Eigen::Matrix<double, Eigen::Dynamic, 1, 0, 2 * kMaxSliders, 1>;
   using Matrix =
       Eigen::Matrix<double, Eigen::Dynamic, Eigen::Dynamic, 0, 2 * kMaxSliders, 2 * kMaxSliders>;
-  using Jacobian = Eigen::Matrix<double, 3, Eigen::Dynamic, 0, 3, 2 * kMaxSliders>;
-  const int n = 2 * static_cast<int>(path.sliders.size());
+  const std::size_t count = path.sliders.size();
 
-  // Gradient and Hessian of the sum of MuJoCo's straight segments between path points: per
-  // segment u and (I - u u^T) / length, mapped through the slide axes at its two ends.
-  Vector g = Vector::Zero(n);
-  Matrix H = Matrix::Zero(n, n);
+  // Gradient and Hessian of the sum of the straight segments between path points: per segment u
+  // and (I - u u^T) / length, mapped through the slide axes at its two ends, as 2x2 blocks per
+  // pair of sliders.
+  std::array<Eigen::Vector2d, kMaxSliders> g;
+  std::array<std::array<Eigen::Matrix2d, kMaxSliders>, kMaxSliders> H;
+  for (std::size_t s = 0; s < count; ++s) {
+    g[s].setZero();
+    for (std::size_t t = 0; t < count; ++t) H[s][t].setZero();
+  }
   for (std::size_t p = 0; p + 1 < path.points.size(); ++p) {
-    const PathPoint& a = path.points[p];
-    const PathPoint& b = path.points[p + 1];
-    const Eigen::Vector3d d =
-        Vec3(data->site_xpos + 3 * b.site) - Vec3(data->site_xpos + 3 * a.site);
+    const Eigen::Vector3d d = state->point[p + 1] - state->point[p];
     const double length = d.norm();
     if (length < 1e-12) continue;
     const Eigen::Vector3d u = d / length;
-    Jacobian D = Jacobian::Zero(3, n);
-    for (const auto& [point, sign] : {std::pair{&a, -1.0}, std::pair{&b, 1.0}}) {
-      if (point->slider < 0) continue;
-      const Slider& slider = path.sliders[point->slider];
-      for (int k = 0; k < 2; ++k) {
-        D.col(2 * point->slider + k) += sign * Vec3(data->xaxis + 3 * slider.joint[k]);
+    const Eigen::Matrix3d M = (Eigen::Matrix3d::Identity() - u * u.transpose()) / length;
+    // The segment lengthens as its far end moves along +u and its near end along -u.
+    const std::array<std::pair<int, double>, 2> ends{
+        {{path.points[p].slider, -1.0}, {path.points[p + 1].slider, 1.0}}};
+    for (const auto& [s, sign_s] : ends) {
+      if (s < 0) continue;
+      const Eigen::Matrix<double, 2, 3> At = sign_s * state->axes[s].transpose();
+      g[s].noalias() += At * u;
+      const Eigen::Matrix<double, 2, 3> AtM = At * M;
+      for (const auto& [t, sign_t] : ends) {
+        if (t >= 0) H[s][t].noalias() += sign_t * AtM * state->axes[t];
       }
     }
-    g.noalias() += D.transpose() * u;
-    H.noalias() += D.transpose() * ((Eigen::Matrix3d::Identity() - u * u.transpose()) / length) * D;
   }
 
-  // Sliders on their rim with the pull pointing outward move along the rim only.
-  Matrix basis = Matrix::Zero(n, n);
+  // Sliders on their rim with the pull pointing outward move along the rim only: one column
+  // (the tangent) of the reduced system instead of two.
+  std::array<Eigen::Matrix2d, kMaxSliders> basis;
+  std::array<int, kMaxSliders> width{};
+  std::array<int, kMaxSliders> column{};
+  std::array<Eigen::Vector2d, kMaxSliders> q;
   int columns = 0;
-  std::array<int, kMaxSliders> rim_column{};
-  for (std::size_t s = 0; s < path.sliders.size(); ++s) {
+  for (std::size_t s = 0; s < count; ++s) {
     const Slider& slider = path.sliders[s];
-    const Eigen::Vector2d q(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
-    const Eigen::Vector2d gs = g.segment<2>(2 * s);
-    const double radius = q.norm();
-    rim_column[s] = -1;
-    if (radius >= slider.clearance_m * (1 - 1e-9) && radius > 0 && gs.dot(q) < 0) {
-      basis.block<2, 1>(2 * s, columns) = Eigen::Vector2d(-q.y() / radius, q.x() / radius);
-      rim_column[s] = columns++;
+    q[s] = Eigen::Vector2d(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
+    const double radius = q[s].norm();
+    column[s] = columns;
+    if (radius >= slider.clearance_m * (1 - 1e-9) && radius > 0 && g[s].dot(q[s]) < 0) {
+      basis[s].col(0) = Eigen::Vector2d(-q[s].y() / radius, q[s].x() / radius);
+      width[s] = 1;
     } else {
-      basis.block<2, 2>(2 * s, columns) = Eigen::Matrix2d::Identity();
-      columns += 2;
+      basis[s].setIdentity();
+      width[s] = 2;
+    }
+    columns += width[s];
+  }
+  Vector g_reduced(columns);
+  Matrix H_reduced(columns, columns);
+  for (std::size_t s = 0; s < count; ++s) {
+    const auto Bs = basis[s].leftCols(width[s]);
+    g_reduced.segment(column[s], width[s]).noalias() = Bs.transpose() * g[s];
+    for (std::size_t t = 0; t < count; ++t) {
+      H_reduced.block(column[s], column[t], width[s], width[t]).noalias() =
+          Bs.transpose() * H[s][t] * basis[t].leftCols(width[t]);
     }
   }
-  const Matrix B = basis.leftCols(columns);
-  const Vector g_reduced = B.transpose() * g;
   // Coulomb friction: the sliders hold while the sideways pull per unit tension is within the
   // coefficient, and slide only until it is back on that bound, lagging behind the
   // frictionless path.
@@ -135,52 +163,61 @@ double StringPathSolver::Step(const StringPath& path, mjData* data) const {
     if (pull <= options_.friction) return 0.0;
     friction_scale = 1.0 - options_.friction / pull;
   }
-  Matrix H_reduced = B.transpose() * H * B;
-  for (std::size_t s = 0; s < path.sliders.size(); ++s) {
-    if (rim_column[s] < 0) continue;
-    const Slider& slider = path.sliders[s];
-    const Eigen::Vector2d q(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
+  for (std::size_t s = 0; s < count; ++s) {
     // Moving along the circle curves inward, against the outward pull: extra stiffness.
-    H_reduced(rim_column[s], rim_column[s]) += -g.segment<2>(2 * s).dot(q) / q.squaredNorm();
+    if (width[s] == 1) H_reduced(column[s], column[s]) += -g[s].dot(q[s]) / q[s].squaredNorm();
   }
   H_reduced.diagonal().array() += 1e-9;  // keeps a string parallel to a slider plane solvable
   const Vector step = -friction_scale * H_reduced.ldlt().solve(g_reduced);
 
   double largest = 0;
-  int column = 0;
-  for (std::size_t s = 0; s < path.sliders.size(); ++s) {
+  std::array<Eigen::Vector2d, kMaxSliders> moved;
+  for (std::size_t s = 0; s < count; ++s) {
     const Slider& slider = path.sliders[s];
-    Eigen::Vector2d q(data->qpos[slider.qpos[0]], data->qpos[slider.qpos[1]]);
-    const Eigen::Vector2d before = q;
-    if (rim_column[s] >= 0) {
-      const double angle = std::clamp(step[column++] / slider.clearance_m, -0.5, 0.5);
-      q = Eigen::Rotation2Dd(angle) * q;
-      q *= slider.clearance_m / q.norm();
+    Eigen::Vector2d next = q[s];
+    if (width[s] == 1) {
+      const double angle = std::clamp(step[column[s]] / slider.clearance_m, -0.5, 0.5);
+      next = Eigen::Rotation2Dd(angle) * next;
+      next *= slider.clearance_m / next.norm();
     } else {
-      Eigen::Vector2d move = step.segment<2>(column);
-      column += 2;
+      Eigen::Vector2d move = step.segment<2>(column[s]);
       // A Newton step never needs to cross more than the disc.
       if (move.norm() > slider.clearance_m) move *= slider.clearance_m / move.norm();
-      q += move;
-      if (q.norm() > slider.clearance_m) q *= slider.clearance_m / q.norm();
+      next += move;
+      if (next.norm() > slider.clearance_m) next *= slider.clearance_m / next.norm();
     }
-    data->qpos[slider.qpos[0]] = q.x();
-    data->qpos[slider.qpos[1]] = q.y();
-    largest = std::max(largest, (q - before).norm());
+    data->qpos[slider.qpos[0]] = next.x();
+    data->qpos[slider.qpos[1]] = next.y();
+    moved[s] = next - q[s];
+    largest = std::max(largest, moved[s].norm());
+  }
+  for (std::size_t p = 0; p < path.points.size(); ++p) {
+    const int s = path.points[p].slider;
+    if (s >= 0) state->point[p] += state->axes[s] * moved[s];
   }
   return largest;
 }
 
 StringPathSolver::Result StringPathSolver::Solve(mjData* data) const {
-  Result result;
-  for (result.iterations = 0; result.iterations < options_.max_iterations; ++result.iterations) {
-    mj_kinematics(model_, data);  // site positions and joint axes are all a step needs
-    double largest = 0;
-    for (const StringPath& path : strings_) largest = std::max(largest, Step(path, data));
-    if (largest < options_.tolerance_m) {
-      result.converged = true;
-      break;
+  mj_kinematics(model_, data);  // site positions and slide axes at the new poses
+  Result result{.iterations = 0, .converged = true};
+  PathState state;
+  for (const StringPath& path : strings_) {
+    for (std::size_t p = 0; p < path.points.size(); ++p) {
+      state.point[p] = Vec3(data->site_xpos + 3 * path.points[p].site);
     }
+    for (std::size_t s = 0; s < path.sliders.size(); ++s) {
+      for (int k = 0; k < 2; ++k) {
+        state.axes[s].col(k) = Vec3(data->xaxis + 3 * path.sliders[s].joint[k]);
+      }
+    }
+    int iterations = 0;
+    while (iterations < options_.max_iterations &&
+           Step(path, &state, data) >= options_.tolerance_m) {
+      ++iterations;
+    }
+    result.iterations = std::max(result.iterations, iterations);
+    result.converged = result.converged && iterations < options_.max_iterations;
   }
   Evaluate(data);
   return result;

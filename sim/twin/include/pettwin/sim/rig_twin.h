@@ -16,7 +16,8 @@ class RigTwin {
   RigTwin(const estimator::RigGeometry& nominal, const ChannelParams& channel,
           const AsBuiltDeviations& as_built);
 
-  // Moves the ring (world frame) and the helmet (ring frame) and lets the strings settle.
+  // Moves the ring (world frame) and the helmet (ring frame) and lets the strings settle; poses
+  // equal to the last settled ones change nothing (0 iterations).
   StringPathSolver::Result SetPoses(const Eigen::Isometry3d& X_world_ring,
                                     const Eigen::Isometry3d& X_ring_helmet);
 
@@ -57,7 +58,9 @@ class RigTwin {
   std::vector<int> helmet_site_ids_;
   std::vector<int> out_qpos_;  // first of the two outer-face slider coordinates
   double retracted_length_m_ = 0;
+  Eigen::Isometry3d X_world_ring_ = Eigen::Isometry3d::Identity();
   Eigen::Isometry3d X_ring_helmet_ = Eigen::Isometry3d::Identity();
+  bool settled_ = false;  // the strings are at equilibrium for the poses above
 };
 
 }  // namespace pettwin::sim

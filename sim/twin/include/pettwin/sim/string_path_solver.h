@@ -1,5 +1,7 @@
 #pragma once
 
+#include <Eigen/Core>
+#include <array>
 #include <map>
 #include <string>
 #include <vector>
@@ -17,7 +19,9 @@ namespace pettwin::sim {
 // sample rate the path is the quasi-static equilibrium: the tendon length is minimal over the
 // sliders' discs. This solver finds it with projected Newton steps whose gradient and Hessian come
 // from MuJoCo's kinematics (site positions and slide axes of the tendon's path points); the
-// length is MuJoCo's tendon length.
+// length is MuJoCo's tendon length. A slide joint only translates its body, so within a solve the
+// steps move the path points along the axes MuJoCo computed once for the new poses: one kinematics
+// pass before the steps and one after, however many steps.
 //
 // Friction in the channel, if set, holds the sliders until the sideways pull (as a fraction of
 // the tension) exceeds `friction`, and lets them slide only to where it is back on that bound:
@@ -30,16 +34,19 @@ class StringPathSolver {
     double friction = 0;
   };
 
-  // Sliders one string may pass through (two channel faces and an eyelet in the rig).
+  // Sliders one string may pass through (two channel faces and an eyelet in the rig), and its
+  // path points (the spool's exit and those three).
   static constexpr std::size_t kMaxSliders = 4;
+  static constexpr std::size_t kMaxPoints = 6;
 
   struct Result {
-    int iterations = 0;
+    int iterations = 0;  // steps before the last string settled, the settling step excluded
     bool converged = false;
   };
 
   // `tendons`: the string tendons by name. `clearance_m`: radial clearance of every slider body,
-  // by body name; each must carry exactly two orthogonal slide joints.
+  // by body name; each must carry exactly two orthogonal slide joints, and no path point may sit
+  // below a body with joints other than its own slider.
   StringPathSolver(const mjModel* model, const std::vector<std::string>& tendons,
                    const std::map<std::string, double>& clearance_m, Options options);
 
@@ -54,7 +61,6 @@ class StringPathSolver {
 
   struct Slider {
     int qpos[2];
-    int dof[2];
     int joint[2];
     double clearance_m;
   };
@@ -67,9 +73,16 @@ class StringPathSolver {
     std::vector<PathPoint> points;
     std::vector<Slider> sliders;
   };
+  // Where one string's path points are during its steps, and its sliders' slide axes (world
+  // frame, fixed within a solve).
+  struct PathState {
+    std::array<Eigen::Vector3d, kMaxPoints> point;
+    std::array<Eigen::Matrix<double, 3, 2>, kMaxSliders> axes;
+  };
 
-  // One Newton step for one string; returns the largest slider move.
-  double Step(const StringPath& path, mjData* data) const;
+  // One projected Newton step for one string: moves its sliders in data->qpos and its points in
+  // *state; returns the largest slider move.
+  double Step(const StringPath& path, PathState* state, mjData* data) const;
 
   const mjModel* model_;
   Options options_;

@@ -5,6 +5,7 @@
 #include <random>
 
 #include "pettwin/estimator/inverse_kinematics.h"
+#include "pettwin/estimator/pose.h"
 #include "redundant_rig.h"
 #include "test_rig.h"
 
@@ -110,6 +111,37 @@ TEST(RigTwin, TheSettledPathIsTheShortestMuJoCoAllows) {
     mj_fwdPosition(m, probe.get());
     for (int t = 0; t < m->ntendon; ++t) EXPECT_GE(probe->ten_length[t], settled[t] - 1e-12);
   }
+}
+
+TEST(RigTwin, AWarmPathEndsWhereAColdOneDoesAndAHeldPoseChangesNothing) {
+  // Frictionless, the settled path depends on the pose alone: 1 kHz steps along a move (each
+  // solve starting from the last, its steps moving the path points without new kinematics) end
+  // where one solve from the centred strings ends.
+  const estimator::RigGeometry rig = NominalRig();
+  RigTwin tracked(rig, ChannelParams{}, AsBuiltDeviations::None(6));
+  std::mt19937_64 rng(7);
+  const Eigen::Isometry3d target = RandomPose(rng, 0.010, Degrees(10));
+  for (int k = 1; k <= 200; ++k) {
+    const Eigen::Isometry3d X =
+        estimator::Interpolate(Eigen::Isometry3d::Identity(), target, k / 200.0);
+    ASSERT_TRUE(tracked.SetPoses(Eigen::Isometry3d::Identity(), X).converged) << k;
+  }
+  RigTwin cold(rig, ChannelParams{}, AsBuiltDeviations::None(6));
+  ASSERT_TRUE(cold.SetPoses(Eigen::Isometry3d::Identity(), target).converged);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(tracked.Extension(i), cold.Extension(i), 1e-9) << i;
+
+  std::vector<double> held(6);
+  for (int i = 0; i < 6; ++i) held[i] = tracked.Extension(i);
+  const Eigen::Isometry3d last = tracked.X_ring_helmet();
+  const StringPathSolver::Result again = tracked.SetPoses(Eigen::Isometry3d::Identity(), last);
+  EXPECT_TRUE(again.converged);
+  EXPECT_EQ(again.iterations, 0);
+  for (int i = 0; i < 6; ++i) EXPECT_EQ(tracked.Extension(i), held[i]) << i;
+  // A ring that moves with the helmet is a new pose for MuJoCo: solved, to the same lengths.
+  Eigen::Isometry3d X_world_ring = Eigen::Isometry3d::Identity();
+  X_world_ring.translation() << 0.3, -0.1, 1.2;
+  ASSERT_TRUE(tracked.SetPoses(X_world_ring, last).converged);
+  for (int i = 0; i < 6; ++i) EXPECT_NEAR(tracked.Extension(i), held[i], 1e-9) << i;
 }
 
 TEST(RigTwin, ChannelFrictionMakesReadingsDependOnTheDirectionOfMotion) {

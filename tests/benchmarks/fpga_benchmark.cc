@@ -124,9 +124,16 @@ void BM_FpgaReadDecodeFk(benchmark::State& state) {
     state.SkipWithError(client.last_error().c_str());
     return;
   }
+  // Homing needs one frame. On a loaded machine a reply may come after the client's deadline (a
+  // timeout, as the loop below tolerates): only a board that never answers is an error.
   hw::EncoderFrame frame;
-  if (client.Read(0, &frame) != hw::BusStatus::kOk) {
-    state.SkipWithError("no first frame");
+  double t = 0;
+  bool answered = false;
+  for (int attempt = 0; attempt < 100 && !answered; ++attempt, t += 1e-3) {
+    answered = client.Read(t, &frame) == hw::BusStatus::kOk;
+  }
+  if (!answered) {
+    state.SkipWithError("no frame in 100 reads");
     return;
   }
   std::vector<estimator::EncoderIndexRecord> records;
@@ -141,7 +148,6 @@ void BM_FpgaReadDecodeFk(benchmark::State& state) {
   const estimator::ProductionFk fk(loopback.rig);
   Eigen::Isometry3d X = estimator::ForwardKinematics::NominalPose();
   estimator::StringVector lengths;
-  double t = 1e-3;
   int failures = 0;
   for (auto _ : state) {
     if (client.Read(t, &frame) == hw::BusStatus::kOk) {

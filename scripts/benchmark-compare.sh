@@ -8,11 +8,13 @@
 #
 # BENCHMARK is a target in tests/benchmarks that exists at BASE_REV (study_benchmark, ...);
 # RUNS (default 5) runs of each; BENCHMARK_ARGS go to both binaries (default
-# --benchmark_min_time=3). CORE (default 0) is the core both are pinned to.
+# --benchmark_min_time=3). CORE (default 0) is the core both are pinned to. The base is a full
+# build: with CMAKE_CXX_COMPILER_LAUNCHER=ccache and CCACHE_BASEDIR set to the repository it
+# reuses the objects the two trees share.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 usage() {
-  sed -n '7,11p' "$0" | sed 's/^# \{0,1\}//' >&2
+  sed -n '7,13p' "$0" | sed 's/^# \{0,1\}//' >&2
   exit 2
 }
 [[ $# -ge 2 ]] || usage

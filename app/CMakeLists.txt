@@ -32,6 +32,7 @@ add_library(pettwin_app
   src/scenario_keys.cc
   src/string_faults.cc
   src/scenario_checks.cc
+  src/shard_folders.cc
   src/solve_command.cc
   src/study_command.cc
   src/study_report.cc

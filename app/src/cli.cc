@@ -413,9 +413,13 @@ void AddDesignCommand(CLI::App& cli, DesignArgs& design) {
       "unique pose over a workspace box (docs/geometry-design.md); writes the rig file and a "
       "report (summary.json, samples, figure)");
   command->add_option("spec", options.spec, "Design spec (YAML)")->required();
-  command->add_option("--out", options.out, "Rig geometry file to write")->required();
+  command->add_option("--out", options.out,
+                      "Rig geometry file to write (required without --shard)");
   command->add_option("--report", options.report,
-                      "Report folder (default: results/<spec name>/)");
+                      "Report folder, or the shard's folder (default: results/<spec name>/)");
+  command->add_option("--shard", options.shard,
+                      "Run shard I of N (from 0) of the search's restarts into the --report "
+                      "folder; pettwin merge finishes the design (docs/cluster.md)");
 }
 
 // The help of the deepest parsed command: subcommand help ends parsing with a zero exit code.

@@ -6,7 +6,8 @@ void AddMergeCommand(CLI::App& cli, MergeArgs& merge) {
   CLI::App* command = merge.command = cli.add_subcommand(
       "merge",
       "Join the shards of a study's Monte Carlo (pettwin run --shard I/N) into the summary, "
-      "tables and figures of the single-process run (docs/cluster.md)");
+      "tables and figures of the single-process run, or finish a design search from its shards "
+      "(pettwin design --shard I/N) into the rig and report (docs/cluster.md)");
   command->add_option("out", merge.options.out, "Folder of the merged result")->required();
   command->add_option("shards", merge.options.shards, "The shards' folders, every one once")
       ->required();

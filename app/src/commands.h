@@ -121,11 +121,13 @@ struct HandEyeCommandOptions {
   double min_axis_angle_deg = 10;
 };
 
-// `pettwin design` (docs/geometry-design.md): a design spec to a rig file and a report.
+// `pettwin design` (docs/geometry-design.md): a design spec to a rig file and a report, or one
+// shard of its restarts (docs/cluster.md).
 struct DesignOptions {
   std::filesystem::path spec;    // the design spec (YAML)
-  std::filesystem::path out;     // the rig file to write
-  std::filesystem::path report;  // the report folder; empty: results/<spec name>/
+  std::filesystem::path out;     // the rig file to write (none with a shard)
+  std::filesystem::path report;  // the report folder, or the shard's; empty: results/<spec name>/
+  std::string shard;             // --shard I/N: that shard's restarts only (empty: all)
 };
 
 // `pettwin merge` (docs/cluster.md): the shards of a study's Monte Carlo into one result.
@@ -175,6 +177,9 @@ int ValidateCommand(const RunOptions& options, std::ostream& out, std::ostream& 
 int ModelCommand(const ModelOptions& options, std::ostream& out, std::ostream& err);
 int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err);
 int MergeCommand(const MergeOptions& options, std::ostream& out, std::ostream& err);
+// The merge of design shards (their summary's kind is "design"): the search finished from their
+// restarts, the rig as OUT/rig.yaml and the report in OUT.
+int MergeDesignShards(const MergeOptions& options, std::ostream& out, std::ostream& err);
 int SweepCommand(const SweepOptions& options, std::ostream& out, std::ostream& err);
 int SubmitCommand(const SubmitOptions& options, std::ostream& out, std::ostream& err);
 int ImportCommand(const ImportOptions& options, std::ostream& out, std::ostream& err);

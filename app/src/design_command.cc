@@ -19,7 +19,10 @@
 #include "src/commands.h"
 #include "src/gnuplot.h"
 #include "src/output_files.h"
+#include "src/run_identity.h"
 #include "src/run_logs.h"
+#include "src/shard_folders.h"
+#include "src/study_runs.h"
 
 namespace pettwin::app {
 namespace {
@@ -106,6 +109,7 @@ class Section {
 struct Spec {
   GeometryDesignConfig config;
   std::optional<std::filesystem::path> baseline;  // resolved against the spec's folder
+  std::string text;                               // the file's, for the shards' identity
 };
 
 // A config's reason names its field in SI ("workspace.rotation_rad: ..."); the spec's key has
@@ -144,6 +148,7 @@ Spec LoadSpec(const std::filesystem::path& path) {
   }
   if (!root.IsMap()) throw SpecError(fmt::format("{}: must be a YAML map", file));
   Spec spec;
+  spec.text = text;
   GeometryDesignConfig& c = spec.config;
   Section top(root, "", file);
   std::string format, baseline;
@@ -376,48 +381,126 @@ void PrintFigures(std::ostream& out, const char* which, const RigFigures& f) {
   }
 }
 
-}  // namespace
+// The spec (and its baseline) and this binary: what design shards must share. The spec's path
+// is part of it too, as the baseline is resolved against it.
+RunIdentity DesignIdentity(const std::filesystem::path& spec_path, const Spec& spec) {
+  std::string text = std::filesystem::absolute(spec_path).string() + "\n" + spec.text;
+  if (spec.baseline) text += "\n" + common::ReadTextFile(*spec.baseline);
+  return IdentityOf(text);
+}
 
-int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err) {
-  Spec spec;
-  std::optional<estimator::RigGeometry> baseline;
-  std::filesystem::path report;
-  try {
-    spec = LoadSpec(options.spec);
-    if (spec.baseline) baseline = estimator::LoadRigGeometry(*spec.baseline);
-    report = options.report.empty() ? std::filesystem::path("results") / spec.config.name
-                                    : options.report;
-    const std::filesystem::path parent = std::filesystem::absolute(options.out).parent_path();
-    if (!std::filesystem::is_directory(parent)) {
-      throw SpecError(fmt::format("--out: no folder {}", parent.string()));
-    }
-  } catch (const SpecError& e) {
-    fmt::print(err, "pettwin design: {}\n", e.what());
-    return kExitBadInput;
-  } catch (const estimator::RigGeometryError& e) {
-    fmt::print(err, "pettwin design: {}: baseline: {}\n", options.spec.string(), e.what());
-    return kExitBadInput;
+std::filesystem::path RestartPath(const std::filesystem::path& dir, int restart) {
+  return dir / "restarts" / fmt::format("restart-{}.json", restart);
+}
+
+void WriteRestart(const std::filesystem::path& dir, const experiments::DesignRestart& r,
+                  const RunIdentity& identity) {
+  nlohmann::ordered_json json = {{"restart", r.index},
+                                 {"status", "complete"},
+                                 {"score", r.score},
+                                 {"evaluations", r.evaluations},
+                                 {"x", r.x}};
+  AddIdentityJson(identity, &json);
+  std::filesystem::create_directories(RestartPath(dir, r.index).parent_path());
+  // JSON numbers are written to the shortest text that reads back to the same double.
+  WriteFileAtomically(RestartPath(dir, r.index), json.dump(2) + "\n");
+}
+
+// A restart a shard finished, of this identity and with the spec's coordinates; nullopt for one
+// not there or not complete (written atomically: a file that does not parse was not written).
+std::optional<experiments::DesignRestart> ReadRestart(const std::filesystem::path& dir, int restart,
+                                                      const RunIdentity& identity,
+                                                      const GeometryDesignConfig& config) {
+  std::ifstream in(RestartPath(dir, restart));
+  if (!in) return std::nullopt;
+  const nlohmann::ordered_json json = nlohmann::ordered_json::parse(in, nullptr, false);
+  if (json.is_discarded() || !json.is_object() ||
+      json.value("status", std::string()) != "complete" || IdentityFromJson(json) != identity ||
+      json.value("restart", -1) != restart || !json.contains("score") ||
+      !json["score"].is_number() || !json.contains("evaluations") ||
+      !json["evaluations"].is_number_integer() || !json.contains("x") || !json["x"].is_array() ||
+      json["x"].size() != static_cast<std::size_t>(6 * config.strings)) {
+    return std::nullopt;
   }
-  const GeometryDesignConfig& config = spec.config;
+  experiments::DesignRestart r;
+  r.index = restart;
+  r.score = json["score"].get<double>();
+  r.evaluations = json["evaluations"].get<int>();
+  for (const auto& value : json["x"]) {
+    if (!value.is_number()) return std::nullopt;
+    r.x.push_back(value.get<double>());
+  }
+  return r;
+}
 
+experiments::RunControl DesignControl(Progress* progress) {
+  experiments::RunControl control;
+  control.on_progress = [progress](double done, double total) {
+    progress->Update(done, total, "steps");
+  };
+  control.stop_requested = [] { return InterruptGuard::requested(); };
+  return control;
+}
+
+// `--shard I/N`: the restarts the shard owns, each into restarts/ as it finishes; a rerun skips
+// those already there. The merge finishes the design.
+int RunDesignShard(const DesignOptions& options, const Spec& spec, const experiments::Shard& shard,
+                   const std::filesystem::path& dir, std::ostream& err) {
+  const GeometryDesignConfig& config = spec.config;
+  const RunIdentity identity = DesignIdentity(options.spec, spec);
   Progress progress(err);
   const InterruptGuard interrupts;
-  experiments::RunControl control;
-  control.on_progress = [&](double done, double total) { progress.Update(done, total, "steps"); };
-  control.stop_requested = [] { return InterruptGuard::requested(); };
+  experiments::RestartCallbacks callbacks;
+  int resumed = 0;
+  callbacks.completed = [&](int restart) {
+    const bool done = ReadRestart(dir, restart, identity, config).has_value();
+    resumed += done;
+    return done;
+  };
+  callbacks.on_restart = [&](const experiments::DesignRestart& r) {
+    WriteRestart(dir, r, identity);
+  };
+  std::filesystem::create_directories(dir);
   const auto start = std::chrono::steady_clock::now();
-  const experiments::GeometryDesignResult result =
-      experiments::DesignGeometry(config, baseline, control);
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (result.interrupted) {
-    fmt::print(err, "pettwin design: interrupted by signal {}; nothing written\n",
-               InterruptGuard::signal_number());
+  bool interrupted = false;
+  const std::vector<experiments::DesignRestart> ran =
+      experiments::SearchRestarts(config, shard, callbacks, DesignControl(&progress), &interrupted);
+  nlohmann::ordered_json restarts = nlohmann::ordered_json::array();
+  for (int r = 0; r < config.effort.restarts; ++r) {
+    if (shard.Owns(static_cast<std::size_t>(r))) restarts.push_back(r);
+  }
+  nlohmann::ordered_json summary = {
+      {"kind", "design"},
+      {"spec", std::filesystem::absolute(options.spec).string()},
+      {"status", interrupted ? "interrupted" : "complete"},
+      {"shard", {{"index", shard.index}, {"count", shard.count}}},
+      {"restarts", restarts},
+      {"wall_time_s",
+       std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count()}};
+  AddIdentityJson(identity, &summary);
+  WriteFileAtomically(dir / "summary.json", summary.dump(2) + "\n");
+  if (interrupted) {
+    fmt::print(err,
+               "pettwin design: shard {}/{} interrupted by signal {}; {} restarts kept in {}: "
+               "rerun to resume\n",
+               shard.index, shard.count, InterruptGuard::signal_number(), resumed + ran.size(),
+               (dir / "restarts").string());
     return kExitInterrupted;
   }
+  fmt::print(err, "pettwin design: shard {}/{}: {} restarts run, {} resumed; in {}\n", shard.index,
+             shard.count, ran.size(), resumed, dir.string());
+  return kExitOk;
+}
 
+// The rig file, the report's samples, tables, figure and summary; the figures printed.
+void WriteDesign(const std::filesystem::path& spec_path, const Spec& spec,
+                 const std::optional<estimator::RigGeometry>& baseline,
+                 const experiments::GeometryDesignResult& result, double wall_s,
+                 const std::filesystem::path& rig_file, const std::filesystem::path& report,
+                 nlohmann::ordered_json merged, std::ostream& out, std::ostream& err) {
+  const GeometryDesignConfig& config = spec.config;
   std::filesystem::create_directories(report);
-  WriteFileAtomically(options.out, estimator::FormatRigGeometry(result.rig));
+  WriteFileAtomically(rig_file, estimator::FormatRigGeometry(result.rig));
   WriteSamples(report / "samples_design.csv", result.design);
   WriteFileAtomically(report / "regions_design.md", RegionTable(result.design, config));
   if (result.baseline) {
@@ -425,8 +508,8 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
     WriteFileAtomically(report / "regions_baseline.md", RegionTable(*result.baseline, config));
   }
   nlohmann::ordered_json summary;
-  summary["spec"] = options.spec.string();
-  summary["rig_file"] = options.out.string();
+  summary["spec"] = spec_path.string();
+  summary["rig_file"] = rig_file.string();
   summary["seed"] = config.seed;
   summary["evaluations"] = result.evaluations;
   summary["wall_time_s"] = wall_s;
@@ -443,6 +526,7 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
       RunGnuplot(report, FigureScript(result.baseline.has_value(), config), report / "figures.gp",
                  report / "figures.log", {"conditioning.png"});
   summary["figures"] = ToString(figures.status);
+  if (!merged.is_null()) summary["merged"] = std::move(merged);
   WriteFileAtomically(report / "summary.json", summary.dump(2) + "\n");
   if (figures.status != FigureOutcome::Status::kWritten) {
     fmt::print(err, "pettwin design: warning: figure {}: {}\n", ToString(figures.status),
@@ -451,7 +535,111 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
   PrintFigures(out, "designed", result.design);
   if (result.baseline) PrintFigures(out, "baseline", *result.baseline);
   fmt::print(err, "pettwin design: {} evaluations in {:.1f} s; rig {}, report in {}\n",
-             result.evaluations, wall_s, options.out.string(), report.string());
+             result.evaluations, wall_s, rig_file.string(), report.string());
+}
+
+}  // namespace
+
+int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err) {
+  Spec spec;
+  std::optional<estimator::RigGeometry> baseline;
+  std::optional<experiments::Shard> shard;
+  std::filesystem::path report;
+  try {
+    spec = LoadSpec(options.spec);
+    if (spec.baseline) baseline = estimator::LoadRigGeometry(*spec.baseline);
+    report = options.report.empty() ? std::filesystem::path("results") / spec.config.name
+                                    : options.report;
+    if (!options.shard.empty()) {
+      shard = ParseShard(options.shard);
+      if (!options.out.empty()) {
+        throw SpecError("--out: a shard writes no rig: pettwin merge writes it from the shards");
+      }
+    } else if (options.out.empty()) {
+      throw SpecError("--out: required: the rig file to write");
+    } else if (const std::filesystem::path parent =
+                   std::filesystem::absolute(options.out).parent_path();
+               !std::filesystem::is_directory(parent)) {
+      throw SpecError(fmt::format("--out: no folder {}", parent.string()));
+    }
+  } catch (const SpecError& e) {
+    fmt::print(err, "pettwin design: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const ScenarioError& e) {
+    fmt::print(err, "pettwin design: {}\n", e.what());
+    return kExitBadInput;
+  } catch (const estimator::RigGeometryError& e) {
+    fmt::print(err, "pettwin design: {}: baseline: {}\n", options.spec.string(), e.what());
+    return kExitBadInput;
+  }
+  if (shard) return RunDesignShard(options, spec, *shard, report, err);
+
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  const auto start = std::chrono::steady_clock::now();
+  const experiments::GeometryDesignResult result =
+      experiments::DesignGeometry(spec.config, baseline, DesignControl(&progress));
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (result.interrupted) {
+    fmt::print(err, "pettwin design: interrupted by signal {}; nothing written\n",
+               InterruptGuard::signal_number());
+    return kExitInterrupted;
+  }
+  WriteDesign(options.spec, spec, baseline, result, wall_s, options.out, report, nullptr, out, err);
+  return kExitOk;
+}
+
+int MergeDesignShards(const MergeOptions& options, std::ostream& out, std::ostream& err) {
+  const ShardDir first = ReadShard(options.shards.front());
+  const std::filesystem::path spec_path = first.summary.value("spec", std::string());
+  Spec spec;
+  std::optional<estimator::RigGeometry> baseline;
+  try {
+    spec = LoadSpec(spec_path);
+    if (spec.baseline) baseline = estimator::LoadRigGeometry(*spec.baseline);
+  } catch (const SpecError& e) {
+    throw ScenarioError(fmt::format("{}: spec: {}", first.dir.string(), e.what()));
+  } catch (const estimator::RigGeometryError& e) {
+    throw ScenarioError(fmt::format("{}: baseline: {}", spec_path.string(), e.what()));
+  }
+  const RunIdentity identity = DesignIdentity(spec_path, spec);
+  if (identity.scenario_hash != first.identity.scenario_hash) {
+    throw ScenarioError(spec_path.string() +
+                        ": changed since the shards ran (its hash, with its baseline's, is not "
+                        "the summary's scenario_hash)");
+  }
+  const std::vector<ShardDir> shards = CheckedShards(options.shards, identity);
+  RefuseShardAsOutput(options.out, shards);
+  const GeometryDesignConfig& config = spec.config;
+  std::vector<experiments::DesignRestart> restarts;
+  for (int r = 0; r < config.effort.restarts; ++r) {
+    const ShardDir& owner = shards[static_cast<std::size_t>(r) % shards.size()];
+    std::optional<experiments::DesignRestart> done =
+        ReadRestart(owner.dir, r, owner.identity, config);
+    if (!done) {
+      throw ScenarioError(fmt::format("{}: missing or not complete: rerun shard {}/{}",
+                                      RestartPath(owner.dir, r).string(), owner.shard.index,
+                                      owner.shard.count));
+    }
+    restarts.push_back(std::move(*done));
+  }
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  const auto start = std::chrono::steady_clock::now();
+  const experiments::GeometryDesignResult result =
+      experiments::FinishDesign(config, restarts, baseline, DesignControl(&progress));
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (result.interrupted) {
+    fmt::print(err, "pettwin merge: interrupted by signal {}; nothing written\n",
+               InterruptGuard::signal_number());
+    return kExitInterrupted;
+  }
+  nlohmann::ordered_json from = nlohmann::ordered_json::array();
+  for (const ShardDir& s : shards) from.push_back(s.dir.string());
+  WriteDesign(spec_path, spec, baseline, result, wall_s, options.out / "rig.yaml", options.out,
+              {{"shards", shards.size()}, {"from", from}}, out, err);
   return kExitOk;
 }
 

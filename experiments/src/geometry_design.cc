@@ -303,8 +303,23 @@ std::vector<Eigen::Isometry3d> ViolatingPoses(const RigGeometry& rig,
   return violating;
 }
 
-// (1+1) evolution strategy with the 1/5 success rule, in the unit cube of the regions
-// (azimuths wrap around); false when stopped.
+// A candidate near x: half the steps move one string's six coordinates, half move all of them
+// (azimuths wrap around). How many numbers it draws depends on its draws only, never on x or
+// step, so a restart's stream can be replayed without scoring (SkipRestart).
+std::vector<double> Mutate(const std::vector<double>& x, double step, int strings, Random& random) {
+  std::vector<double> y = x;
+  const bool one = random.Uniform() < 0.5;
+  const std::size_t first = one ? 6 * (random.Bits() % static_cast<std::uint64_t>(strings)) : 0;
+  const std::size_t last = one ? first + 6 : y.size();
+  for (std::size_t k = first; k < last; ++k) {
+    y[k] += step * random.Normal();
+    y[k] = k % 3 == 0 ? y[k] - std::floor(y[k]) : std::clamp(y[k], 0.0, 1.0);
+  }
+  return y;
+}
+
+// (1+1) evolution strategy with the 1/5 success rule, in the unit cube of the regions; false
+// when stopped.
 struct Search {
   const GeometryDesignConfig& config;
   const RunControl& control;
@@ -315,20 +330,10 @@ struct Search {
 
   bool Evolve(const std::vector<Eigen::Isometry3d>& poses, int iterations, double step,
               std::vector<double>* x, double* score) {
-    const std::size_t dims = x->size();
     *score = Score(Decode(*x, config), config, poses);
     for (int iteration = 0; iteration < iterations; ++iteration) {
       if (control.StopRequested()) return false;
-      // Half the steps move one string's six coordinates, half move all of them.
-      std::vector<double> y = *x;
-      const bool one = random.Uniform() < 0.5;
-      const std::size_t first =
-          one ? 6 * (random.Bits() % static_cast<std::uint64_t>(config.strings)) : 0;
-      const std::size_t last = one ? first + 6 : dims;
-      for (std::size_t k = first; k < last; ++k) {
-        y[k] += step * random.Normal();
-        y[k] = k % 3 == 0 ? y[k] - std::floor(y[k]) : std::clamp(y[k], 0.0, 1.0);
-      }
+      std::vector<double> y = Mutate(*x, step, config.strings, random);
       const double candidate = Score(Decode(y, config), config, poses);
       ++*evaluations;
       if (candidate <= *score) {
@@ -343,6 +348,31 @@ struct Search {
     return true;
   }
 };
+
+// The search's stream as the restarts begin: the scored poses come first.
+std::vector<Eigen::Isometry3d> SearchPoses(const GeometryDesignConfig& config, Random& random) {
+  const DesignWorkspace& w = config.workspace;
+  std::vector<Eigen::Isometry3d> poses = Corners(w.translation_m, w.rotation_rad);
+  poses.push_back(Eigen::Isometry3d::Identity());
+  while (static_cast<int>(poses.size()) < config.effort.search_poses) {
+    poses.push_back(RandomBoxPose(random, w.translation_m, w.rotation_rad));
+  }
+  return poses;
+}
+
+std::vector<double> RandomStart(const GeometryDesignConfig& config, Random& random) {
+  std::vector<double> x(static_cast<std::size_t>(6 * config.strings));
+  for (double& value : x) value = random.Uniform();
+  return x;
+}
+
+// Draws what one restart draws, scoring nothing.
+void SkipRestart(const GeometryDesignConfig& config, Random& random) {
+  const std::vector<double> x = RandomStart(config, random);
+  for (int iteration = 0; iteration < config.effort.iterations; ++iteration) {
+    Mutate(x, 0.1, config.strings, random);
+  }
+}
 
 // Rounds of refinement that add the analysis poses the search's best breaks a constraint at.
 constexpr int kRefineRounds = 3;
@@ -448,39 +478,72 @@ RigFigures AnalyzeRig(const RigGeometry& rig, const GeometryDesignConfig& config
   return Analyze(rig, config, control, &progress, AnalysisUnits(config));
 }
 
-GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
-                                    const std::optional<RigGeometry>& baseline,
-                                    const RunControl& control) {
-  const DesignWorkspace& w = config.workspace;
+std::vector<DesignRestart> SearchRestarts(const GeometryDesignConfig& config, const Shard& shard,
+                                          const RestartCallbacks& callbacks,
+                                          const RunControl& control, bool* interrupted) {
   const DesignEffort& effort = config.effort;
-  const double total = static_cast<double>(effort.restarts + kRefineRounds) * effort.iterations +
-                       AnalysisUnits(config) * (baseline ? 2.0 : 1.0);
+  std::vector<bool> runs(static_cast<std::size_t>(effort.restarts));
+  for (int restart = 0; restart < effort.restarts; ++restart) {
+    runs[static_cast<std::size_t>(restart)] =
+        shard.Owns(static_cast<std::size_t>(restart)) &&
+        !(callbacks.completed && callbacks.completed(restart));
+  }
+  const double total =
+      static_cast<double>(std::count(runs.begin(), runs.end(), true)) * effort.iterations;
   double progress = 0;
   Random random(config.seed);
-  std::vector<Eigen::Isometry3d> poses = Corners(w.translation_m, w.rotation_rad);
-  poses.push_back(Eigen::Isometry3d::Identity());
-  while (static_cast<int>(poses.size()) < effort.search_poses) {
-    poses.push_back(RandomBoxPose(random, w.translation_m, w.rotation_rad));
-  }
-
-  GeometryDesignResult result;
-  Search search{config, control, random, &progress, total, &result.evaluations};
-  const std::size_t dims = static_cast<std::size_t>(6 * config.strings);
-  std::vector<double> best;
-  double best_score = std::numeric_limits<double>::infinity();
+  const std::vector<Eigen::Isometry3d> poses = SearchPoses(config, random);
+  std::vector<DesignRestart> restarts;
+  *interrupted = false;
   for (int restart = 0; restart < effort.restarts; ++restart) {
-    std::vector<double> x(dims);
-    for (double& value : x) value = random.Uniform();
-    double score = 0;
-    if (!search.Evolve(poses, effort.iterations, 0.1, &x, &score)) {
-      result.interrupted = true;
-      return result;
+    if (!runs[static_cast<std::size_t>(restart)]) {
+      SkipRestart(config, random);
+      continue;
     }
-    if (score < best_score) {
-      best_score = score;
-      best = x;
+    DesignRestart done;
+    done.index = restart;
+    done.x = RandomStart(config, random);
+    Search search{config, control, random, &progress, total, &done.evaluations};
+    if (!search.Evolve(poses, effort.iterations, 0.1, &done.x, &done.score)) {
+      *interrupted = true;
+      return restarts;
     }
+    if (callbacks.on_restart) callbacks.on_restart(done);
+    restarts.push_back(std::move(done));
   }
+  return restarts;
+}
+
+GeometryDesignResult FinishDesign(const GeometryDesignConfig& config,
+                                  const std::vector<DesignRestart>& restarts,
+                                  const std::optional<RigGeometry>& baseline,
+                                  const RunControl& control) {
+  const DesignEffort& effort = config.effort;
+  const double total = static_cast<double>(kRefineRounds) * effort.iterations +
+                       AnalysisUnits(config) * (baseline ? 2.0 : 1.0);
+  double progress = 0;
+  GeometryDesignResult result;
+  // The best restart, the first of equal scores, as one process finds it.
+  const DesignRestart* best_restart = nullptr;
+  for (int restart = 0; restart < effort.restarts; ++restart) {
+    const auto it = std::find_if(restarts.begin(), restarts.end(),
+                                 [&](const DesignRestart& r) { return r.index == restart; });
+    if (it == restarts.end()) {
+      throw std::invalid_argument("FinishDesign: restart " + std::to_string(restart) + " missing");
+    }
+    result.evaluations += it->evaluations;
+    if (!best_restart || it->score < best_restart->score) best_restart = &*it;
+  }
+  std::vector<double> best = best_restart->x;
+  double best_score = best_restart->score;
+  if (best.size() != static_cast<std::size_t>(6 * config.strings)) {
+    throw std::invalid_argument("FinishDesign: a restart's coordinates are not the spec's strings");
+  }
+  // The refinement goes on with the stream where the restarts left it.
+  Random random(config.seed);
+  std::vector<Eigen::Isometry3d> poses = SearchPoses(config, random);
+  for (int restart = 0; restart < effort.restarts; ++restart) SkipRestart(config, random);
+  Search search{config, control, random, &progress, total, &result.evaluations};
   // The scored poses are a sample: where the best breaks a constraint at another analysis pose,
   // that pose joins them and the search goes on from the best, with small steps.
   const std::vector<Eigen::Isometry3d> analysis_poses = AnalysisPoses(config);
@@ -506,6 +569,32 @@ GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
   result.interrupted =
       result.design.interrupted || (result.baseline && result.baseline->interrupted);
   return result;
+}
+
+GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
+                                    const std::optional<RigGeometry>& baseline,
+                                    const RunControl& control) {
+  // One progress over both parts: the restarts' steps, then the refinement's and the analyses'.
+  const double search_units =
+      static_cast<double>(config.effort.restarts) * config.effort.iterations;
+  const double finish_units = static_cast<double>(kRefineRounds) * config.effort.iterations +
+                              AnalysisUnits(config) * (baseline ? 2.0 : 1.0);
+  const auto part = [&](double before) {
+    RunControl c = control;
+    c.on_progress = [&control, before, all = search_units + finish_units](double done, double) {
+      control.Progress(before + done, all);
+    };
+    return c;
+  };
+  bool interrupted = false;
+  const std::vector<DesignRestart> restarts =
+      SearchRestarts(config, Shard{}, {}, part(0), &interrupted);
+  if (interrupted) {
+    GeometryDesignResult result;
+    result.interrupted = true;
+    return result;
+  }
+  return FinishDesign(config, restarts, baseline, part(search_units));
 }
 
 }  // namespace pettwin::experiments

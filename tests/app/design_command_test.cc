@@ -86,5 +86,87 @@ TEST(DesignCommand, BadSpecExitsTwoAndWritesNothing) {
   }
 }
 
+// The tiny spec with three restarts, searched whole and as two shards (restarts 0, 2 and 1).
+std::string ThreeRestartSpec() {
+  std::string text = kTinySpec;
+  const std::string from = "restarts: 1, iterations: 200";
+  text.replace(text.find(from), from.size(), "restarts: 3, iterations: 150");
+  return text;
+}
+
+TEST(DesignCommand, ShardsMergeIntoTheSingleProcessDesignBitForBit) {
+  TempDir dir;
+  const auto spec = (dir.path() / "spec.yaml").string();
+  WriteText(spec, ThreeRestartSpec());
+  const auto single = RunPettwin({"design", spec, "--out", (dir.path() / "single.yaml").string(),
+                                  "--report", (dir.path() / "single").string()});
+  ASSERT_EQ(single.exit_code, kExitOk) << single.err;
+  std::vector<std::string> merge = {"merge", (dir.path() / "merged").string()};
+  for (int i = 0; i < 2; ++i) {
+    const auto shard_dir = dir.path() / ("shard" + std::to_string(i));
+    const auto shard = RunPettwin(
+        {"design", spec, "--shard", std::to_string(i) + "/2", "--report", shard_dir.string()});
+    ASSERT_EQ(shard.exit_code, kExitOk) << shard.err;
+    EXPECT_FALSE(std::filesystem::exists(shard_dir / "samples_design.csv"));
+    merge.push_back(shard_dir.string());
+  }
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "shard0/restarts/restart-2.json"));
+  EXPECT_TRUE(std::filesystem::exists(dir.path() / "shard1/restarts/restart-1.json"));
+  const auto merged = RunPettwin(merge);
+  ASSERT_EQ(merged.exit_code, kExitOk) << merged.err;
+  EXPECT_EQ(merged.out, single.out);  // the printed figures
+  EXPECT_EQ(ReadText(dir.path() / "merged/rig.yaml"), ReadText(dir.path() / "single.yaml"));
+  for (const char* file : {"samples_design.csv", "samples_baseline.csv", "regions_design.md"}) {
+    EXPECT_EQ(ReadText(dir.path() / "merged" / file), ReadText(dir.path() / "single" / file))
+        << file;
+  }
+  const auto a = nlohmann::json::parse(ReadText(dir.path() / "single/summary.json"));
+  const auto b = nlohmann::json::parse(ReadText(dir.path() / "merged/summary.json"));
+  for (const char* key : {"evaluations", "design", "baseline"}) EXPECT_EQ(a[key], b[key]) << key;
+  EXPECT_EQ(b["merged"]["shards"], 2);
+}
+
+TEST(DesignCommand, AShardResumesItsRestartsAndTheMergeNamesWhatIsMissing) {
+  TempDir dir;
+  const auto spec = (dir.path() / "spec.yaml").string();
+  WriteText(spec, ThreeRestartSpec());
+  const auto shard0 = dir.path() / "shard0";
+  const auto shard1 = dir.path() / "shard1";
+  ASSERT_EQ(RunPettwin({"design", spec, "--shard", "0/2", "--report", shard0.string()}).exit_code,
+            kExitOk);
+  const auto again = RunPettwin({"design", spec, "--shard", "0/2", "--report", shard0.string()});
+  ASSERT_EQ(again.exit_code, kExitOk) << again.err;
+  EXPECT_NE(again.err.find("0 restarts run, 2 resumed"), std::string::npos) << again.err;
+
+  const auto alone = RunPettwin({"merge", (dir.path() / "m").string(), shard0.string()});
+  EXPECT_EQ(alone.exit_code, kExitBadInput);
+  EXPECT_NE(alone.err.find("shard 1/2 missing"), std::string::npos) << alone.err;
+  ASSERT_EQ(RunPettwin({"design", spec, "--shard", "1/2", "--report", shard1.string()}).exit_code,
+            kExitOk);
+  std::filesystem::remove(shard1 / "restarts/restart-1.json");
+  const auto lost =
+      RunPettwin({"merge", (dir.path() / "m").string(), shard0.string(), shard1.string()});
+  EXPECT_EQ(lost.exit_code, kExitBadInput);
+  EXPECT_NE(lost.err.find("restart-1.json: missing or not complete: rerun shard 1/2"),
+            std::string::npos)
+      << lost.err;
+  EXPECT_FALSE(std::filesystem::exists(dir.path() / "m"));
+
+  // A changed spec is another search: the merge refuses the shards.
+  WriteText(spec, ThreeRestartSpec() + "# edited\n");
+  const auto changed =
+      RunPettwin({"merge", (dir.path() / "m").string(), shard0.string(), shard1.string()});
+  EXPECT_EQ(changed.exit_code, kExitBadInput);
+  EXPECT_NE(changed.err.find("changed since the shards ran"), std::string::npos) << changed.err;
+
+  const auto with_out = RunPettwin({"design", spec, "--shard", "0/2", "--report", shard0.string(),
+                                    "--out", (dir.path() / "rig.yaml").string()});
+  EXPECT_EQ(with_out.exit_code, kExitBadInput);
+  EXPECT_NE(with_out.err.find("--out: a shard writes no rig"), std::string::npos) << with_out.err;
+  const auto bad = RunPettwin({"design", spec, "--shard", "2/2", "--report", shard0.string()});
+  EXPECT_EQ(bad.exit_code, kExitBadInput);
+  EXPECT_NE(bad.err.find("--shard 2/2"), std::string::npos) << bad.err;
+}
+
 }  // namespace
 }  // namespace pettwin::app

@@ -1,6 +1,7 @@
 #pragma once
 
 #include <cstdint>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -8,6 +9,7 @@
 #include "pettwin/control/safety_monitor.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/experiments/run_control.h"
+#include "pettwin/experiments/shard.h"
 
 // Geometry design (docs/geometry-design.md): a seeded search for the attachment points of 6 to 8
 // strings that keep the pose well determined over a workspace box, within the mechanical
@@ -174,8 +176,41 @@ struct GeometryDesignResult {
 RigFigures AnalyzeRig(const estimator::RigGeometry& rig, const GeometryDesignConfig& config,
                       const RunControl& control);
 
-// The search, then AnalyzeRig on the design and on `baseline` when given. Deterministic for a
-// config (seed included). Progress counts candidate evaluations, then the analyses.
+// One restart of the search: a random start evolved for effort.iterations candidates.
+struct DesignRestart {
+  int index = 0;          // 0 .. effort.restarts - 1
+  std::vector<double> x;  // where it ended, the unit-cube coordinates of the regions
+  double score = 0;       // the search's objective there (lower is better)
+  int evaluations = 0;
+};
+
+struct RestartCallbacks {
+  // Restarts already done (a resumed shard): skipped. Optional.
+  std::function<bool(int restart)> completed;
+  // After each restart this call finishes. Optional.
+  std::function<void(const DesignRestart&)> on_restart;
+};
+
+// The restarts `shard` owns (Shard::Owns of the restart index), in order. Every restart draws
+// from the one seeded stream as in a single process: the restarts of other shards are replayed
+// without scoring (milliseconds), so the shards' restarts together are the single process's bit
+// for bit. Progress counts this call's candidate evaluations; a stop leaves *interrupted true and
+// the restarts finished before it.
+std::vector<DesignRestart> SearchRestarts(const GeometryDesignConfig& config, const Shard& shard,
+                                          const RestartCallbacks& callbacks,
+                                          const RunControl& control, bool* interrupted);
+
+// The rest of the design from every restart (effort.restarts of them, any order): the best one
+// (the first of equal scores), refined where it breaks a constraint at an analysis pose, then
+// AnalyzeRig on it and on `baseline` when given. Throws std::invalid_argument when a restart is
+// missing or holds other coordinates than the config's strings.
+GeometryDesignResult FinishDesign(const GeometryDesignConfig& config,
+                                  const std::vector<DesignRestart>& restarts,
+                                  const std::optional<estimator::RigGeometry>& baseline,
+                                  const RunControl& control);
+
+// SearchRestarts for every restart, then FinishDesign. Deterministic for a config (seed
+// included). Progress counts candidate evaluations, then the analyses.
 GeometryDesignResult DesignGeometry(const GeometryDesignConfig& config,
                                     const std::optional<estimator::RigGeometry>& baseline,
                                     const RunControl& control);

@@ -44,6 +44,8 @@ experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy st
   setup.estimator.string_offset_m = common::MmToM(s.string_offset_mm);
   setup.estimator.trust.model_sd_m = common::MmToM(s.trust_model_sd_mm);
   setup.estimator.trust.suspect_separation_m = common::MmToM(s.trust_suspect_separation_mm);
+  setup.estimator.trust.isolation_translation_m = common::MmToM(s.trust_isolation_region_mm);
+  setup.estimator.trust.isolation_rotation_rad = common::DegToRad(s.trust_isolation_region_deg);
 
   setup.sample_rate_hz = s.sample_rate_hz;
   setup.seed = s.seed;

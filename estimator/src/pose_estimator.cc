@@ -48,7 +48,9 @@ bool TrustConfig::Valid(std::string* why) const {
       {max_acceleration_m_s2, "max_acceleration_m_s2"},
       {noise_sigmas, "noise_sigmas"},
       {max_position_sd_m, "max_position_sd_m"},
-      {branch_separation_m, "branch_separation_m"}};
+      {branch_separation_m, "branch_separation_m"},
+      {isolation_translation_m, "isolation_translation_m"},
+      {isolation_rotation_rad, "isolation_rotation_rad"}};
   for (const auto& [value, field] : positives) {
     if (!positive(value)) return common::Invalid(why, std::string(field) + ": must be positive");
   }
@@ -185,6 +187,12 @@ PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active
 }
 
 bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
+  const TrustConfig& trust = config_.trust;
+  // The poses the explanations give, not the solve with the faulty string, which the fault moves.
+  const auto in_region = [&](const Eigen::Isometry3d& X) {
+    return X.translation().norm() <= trust.isolation_translation_m &&
+           Eigen::AngleAxisd(X.linear()).angle() <= trust.isolation_rotation_rad;
+  };
   const StringVector active = Active(lengths_m);
   struct Explanation {
     int k = 0;  // active index of the string left out
@@ -207,6 +215,11 @@ bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
     }
   }
   if (count == 0) return false;
+  // One explanation outside the region is enough to distrust the tests at this pose: leaving
+  // out the ones outside would turn an ambiguity into a wrong exclusion.
+  for (int a = 0; a < count; ++a) {
+    if (!in_region(explanations[static_cast<std::size_t>(a)].X)) return false;
+  }
   std::array<int, kMaxStrings> string_of_active{};
   for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
     if ((excluded_ >> i & 1u) == 0) string_of_active[static_cast<std::size_t>(k++)] = i;

@@ -52,19 +52,21 @@ TEST(Sweep, RunsEveryPointIntoItsFolderIndexesThemAndResumes) {
 }
 
 TEST(Sweep, AGridOfStringFaultsListsEachWalksFaultScore) {
+  // The faults come after the fade-in, with the helmet back near the centre: isolation is tried
+  // only within its region (docs/trust.md).
   TempDir dir;
   const CliResult r = RunPettwin(
       {"sweep", std::string(PETTWIN_SCENARIOS_DIR) + "/string_faults.yaml", "--out",
-       dir.path().string(), "--grid", "faults=slip:1:1,broken:2:1", "--set", "fault_count=0",
-       "--set", "duration_s=2", "--set", "motion_fade_in_s=0.5"});
+       dir.path().string(), "--grid", "faults=slip:1:4,broken:2:4", "--set", "fault_count=0",
+       "--set", "duration_s=5", "--set", "motion_fade_in_s=2"});
   ASSERT_EQ(r.exit_code, kExitOk) << r.err;
   const std::string index = ReadText(dir.path() / "runs.csv");
   EXPECT_NE(index.find("faults.injected,faults.detected,faults.isolated,faults.false_alarms,"
                        "estimate.silent_errors"),
             std::string::npos)
       << index;
-  EXPECT_NE(index.find("\npoint-0000,slip:1:1,complete,"), std::string::npos) << index;
-  EXPECT_NE(index.find("\npoint-0001,broken:2:1,complete,"), std::string::npos) << index;
+  EXPECT_NE(index.find("\npoint-0000,slip:1:4,complete,"), std::string::npos) << index;
+  EXPECT_NE(index.find("\npoint-0001,broken:2:4,complete,"), std::string::npos) << index;
   const auto point = nlohmann::json::parse(ReadText(dir.path() / "point-0001/summary.json"));
   EXPECT_EQ(point["faults"]["injected"], 1);
   EXPECT_EQ(point["faults"]["isolated"], 1);

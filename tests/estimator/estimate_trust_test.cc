@@ -212,6 +212,27 @@ TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
   EXPECT_TRUE(estimator.Update(CountsAt(rig, Head(0.2)), 0.2).ok());
 }
 
+TEST(EstimateTrust, EightStringsIsolateOnlyWithinTheIsolationRegion) {
+  // The slip the test above isolates, with the head 8-10 mm and 4-5 deg off the nominal pose,
+  // against regions it lies outside of: the fault is flagged and nothing is excluded.
+  PoseEstimatorConfig narrow_translation;
+  narrow_translation.trust.isolation_translation_m = 0.005;
+  PoseEstimatorConfig narrow_rotation;
+  narrow_rotation.trust.isolation_rotation_rad = testing::Degrees(1);
+  for (const PoseEstimatorConfig& config : {narrow_translation, narrow_rotation}) {
+    PoseEstimator estimator(RigWith(2), Homed(), config);
+    for (const PoseEstimate& e : TrackASlip(&estimator, 7)) {
+      const bool outside =
+          e.X_ring_helmet.translation().norm() > config.trust.isolation_translation_m ||
+          Eigen::AngleAxisd(e.X_ring_helmet.linear()).angle() > config.trust.isolation_rotation_rad;
+      ASSERT_TRUE(outside);
+      EXPECT_NE(e.flags & kFlagFault, 0u);
+      EXPECT_EQ(e.excluded, 0u);
+      EXPECT_EQ(e.suspects, 0u);
+    }
+  }
+}
+
 // Strings 4 and 5 of this rig leave nearly the same trace in the two residual freedoms: either
 // one left out explains a slip of the other.
 constexpr std::uint32_t kStrings4And5 = 1u << 3 | 1u << 4;
@@ -263,6 +284,10 @@ TEST(TrustConfig, RefusesBoundsThatCannotHold) {
   std::string why;
   EXPECT_FALSE(trust.Valid(&why));
   EXPECT_EQ(why, "max_speed_m_s: must be positive");
+  trust = TrustConfig{};
+  trust.isolation_rotation_rad = 0;
+  EXPECT_FALSE(trust.Valid(&why));
+  EXPECT_EQ(why, "isolation_rotation_rad: must be positive");
   PoseEstimatorConfig config;
   config.trust.false_alarm_probability = 1;
   EXPECT_FALSE(config.Valid(&why));

@@ -57,6 +57,8 @@ struct Scenario {
   double trust_model_sd_mm = 0.01;
   // How far apart the poses of a fault's explanations may lie for the estimate to stay trusted.
   double trust_suspect_separation_mm = 0;
+  double trust_isolation_region_mm = 30;
+  double trust_isolation_region_deg = 20;
   std::string homing = "index";  // index | fixture
 
   // Offset sweep.

@@ -57,6 +57,13 @@ struct TrustConfig {
   // explanations give lie within this of each other, the pose is known all the same and the
   // estimate stays trusted (docs/trust.md, "Unisolated faults"). 0: such an estimate is flagged.
   double suspect_separation_m = 0;
+  // Isolation excludes a string, or trusts its suspects, only where the poses of all the
+  // explanations lie within this of the nominal pose (their translation, their rotation angle):
+  // the residual tests' bound on the string path model holds where the rig was calibrated, and
+  // far outside it a healthy string's model error can look like the fault. Outside, a fault stays
+  // unisolated (docs/trust.md, "Wrong exclusions and the isolation region").
+  double isolation_translation_m = 0.030;
+  double isolation_rotation_rad = 0.35;  // 20 deg
 
   bool Valid(std::string* why) const;
 };
@@ -168,7 +175,8 @@ class PoseEstimator {
   BranchCheck CheckBranch(const StringVector& active_lengths, Eigen::Isometry3d* X,
                           FkSummary* fk) const;
   // A failed residual test with eight strings or more: excludes the one string whose leaving
-  // out explains it, or sets out->suspects. False where no pose can be trusted.
+  // out explains it, or sets out->suspects. False where no pose can be trusted, an explanation
+  // lying outside the isolation region (TrustConfig) included.
   bool Isolate(const StringVector& lengths_m, PoseEstimate* out);
 
   RigGeometry rig_;

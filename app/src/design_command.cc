@@ -6,6 +6,7 @@
 
 #include <chrono>
 #include <fstream>
+#include <functional>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <sstream>
@@ -538,6 +539,28 @@ void WriteDesign(const std::filesystem::path& spec_path, const Spec& spec,
              result.evaluations, wall_s, rig_file.string(), report.string());
 }
 
+// Runs `design` with progress and the stop signals, then `write`s its result; a stopped design
+// writes nothing and exits 130.
+int DesignAndWrite(
+    const char* command,
+    const std::function<experiments::GeometryDesignResult(const experiments::RunControl&)>& design,
+    const std::function<void(const experiments::GeometryDesignResult&, double wall_s)>& write,
+    std::ostream& err) {
+  Progress progress(err);
+  const InterruptGuard interrupts;
+  const auto start = std::chrono::steady_clock::now();
+  const experiments::GeometryDesignResult result = design(DesignControl(&progress));
+  const double wall_s =
+      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  if (result.interrupted) {
+    fmt::print(err, "pettwin {}: interrupted by signal {}; nothing written\n", command,
+               InterruptGuard::signal_number());
+    return kExitInterrupted;
+  }
+  write(result, wall_s);
+  return kExitOk;
+}
+
 }  // namespace
 
 int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream& err) {
@@ -574,20 +597,16 @@ int DesignCommand(const DesignOptions& options, std::ostream& out, std::ostream&
   }
   if (shard) return RunDesignShard(options, spec, *shard, report, err);
 
-  Progress progress(err);
-  const InterruptGuard interrupts;
-  const auto start = std::chrono::steady_clock::now();
-  const experiments::GeometryDesignResult result =
-      experiments::DesignGeometry(spec.config, baseline, DesignControl(&progress));
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (result.interrupted) {
-    fmt::print(err, "pettwin design: interrupted by signal {}; nothing written\n",
-               InterruptGuard::signal_number());
-    return kExitInterrupted;
-  }
-  WriteDesign(options.spec, spec, baseline, result, wall_s, options.out, report, nullptr, out, err);
-  return kExitOk;
+  return DesignAndWrite(
+      "design",
+      [&](const experiments::RunControl& control) {
+        return experiments::DesignGeometry(spec.config, baseline, control);
+      },
+      [&](const experiments::GeometryDesignResult& result, double wall_s) {
+        WriteDesign(options.spec, spec, baseline, result, wall_s, options.out, report, nullptr, out,
+                    err);
+      },
+      err);
 }
 
 int MergeDesignShards(const MergeOptions& options, std::ostream& out, std::ostream& err) {
@@ -624,23 +643,18 @@ int MergeDesignShards(const MergeOptions& options, std::ostream& out, std::ostre
     }
     restarts.push_back(std::move(*done));
   }
-  Progress progress(err);
-  const InterruptGuard interrupts;
-  const auto start = std::chrono::steady_clock::now();
-  const experiments::GeometryDesignResult result =
-      experiments::FinishDesign(config, restarts, baseline, DesignControl(&progress));
-  const double wall_s =
-      std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-  if (result.interrupted) {
-    fmt::print(err, "pettwin merge: interrupted by signal {}; nothing written\n",
-               InterruptGuard::signal_number());
-    return kExitInterrupted;
-  }
   nlohmann::ordered_json from = nlohmann::ordered_json::array();
   for (const ShardDir& s : shards) from.push_back(s.dir.string());
-  WriteDesign(spec_path, spec, baseline, result, wall_s, options.out / "rig.yaml", options.out,
-              {{"shards", shards.size()}, {"from", from}}, out, err);
-  return kExitOk;
+  return DesignAndWrite(
+      "merge",
+      [&](const experiments::RunControl& control) {
+        return experiments::FinishDesign(config, restarts, baseline, control);
+      },
+      [&](const experiments::GeometryDesignResult& result, double wall_s) {
+        WriteDesign(spec_path, spec, baseline, result, wall_s, options.out / "rig.yaml",
+                    options.out, {{"shards", shards.size()}, {"from", from}}, out, err);
+      },
+      err);
 }
 
 }  // namespace pettwin::app

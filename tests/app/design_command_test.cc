@@ -168,5 +168,37 @@ TEST(DesignCommand, AShardResumesItsRestartsAndTheMergeNamesWhatIsMissing) {
   EXPECT_NE(bad.err.find("--shard 2/2"), std::string::npos) << bad.err;
 }
 
+TEST(DesignCommand, ASignalledShardKeepsTheRestartsItFinishedAndTheRerunDoesTheRest) {
+  TempDir dir;
+  const auto spec = (dir.path() / "spec.yaml").string();
+  std::string text = kTinySpec;
+  const std::string from = "restarts: 1, iterations: 200";
+  text.replace(text.find(from), from.size(), "restarts: 4, iterations: 5000");  // ~0.3 s each
+  WriteText(spec, text);
+  const auto shard = dir.path() / "shard";
+  const std::vector<std::string> args = {"design", spec,       "--shard",
+                                         "0/1",    "--report", shard.string()};
+  EXPECT_EQ(testing::RunUntilFileGrowsThenTerminate(args, shard / "restarts/restart-0.json", 1),
+            kExitInterrupted);
+  const auto summary = nlohmann::json::parse(ReadText(shard / "summary.json"));
+  EXPECT_EQ(summary["status"], "interrupted");
+  EXPECT_TRUE(std::filesystem::exists(shard / "restarts/restart-0.json"));
+  EXPECT_FALSE(std::filesystem::exists(shard / "restarts/restart-3.json"));
+  // The rerun by the same executable: a restart of another binary would not count.
+  const auto err_file = dir.path() / "rerun.err";
+  const pid_t rerun = testing::StartPettwin(args, err_file);
+  ASSERT_GT(rerun, 0);
+  int status = 0;
+  waitpid(rerun, &status, 0);
+  const std::string err = ReadText(err_file);
+  ASSERT_TRUE(WIFEXITED(status) && WEXITSTATUS(status) == kExitOk) << err;
+  EXPECT_EQ(nlohmann::json::parse(ReadText(shard / "summary.json"))["status"], "complete");
+  EXPECT_EQ(err.find(" 0 resumed"), std::string::npos) << err;
+  for (int r = 0; r < 4; ++r) {
+    EXPECT_TRUE(
+        std::filesystem::exists(shard / ("restarts/restart-" + std::to_string(r) + ".json")));
+  }
+}
+
 }  // namespace
 }  // namespace pettwin::app

@@ -6,6 +6,7 @@ add_library(pettwin_app
   src/cli_cluster.cc
   src/clock_sync_report.cc
   src/design_command.cc
+  src/design_spec.cc
   src/emulate_command.cc
   src/export/bids.cc
   src/export/castor.cc

@@ -182,6 +182,7 @@ const std::vector<Field>& Fields() {
              {"trust.isolation_translation_m"}),
       Number("trust_isolation_region_deg", &Scenario::trust_isolation_region_deg,
              {"trust.isolation_rotation_rad"}),
+      Number("trust_fault_hold_ms", &Scenario::trust_fault_hold_ms, {"trust.fault_hold_s"}),
       Choice("homing", &Scenario::homing, {"index", "fixture"}),
       Number("offset_min_mm", &Scenario::offset_min_mm, {"offsets.min_mm"}),
       Number("offset_max_mm", &Scenario::offset_max_mm, {"offsets.max_mm"}),

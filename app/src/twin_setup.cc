@@ -46,6 +46,7 @@ experiments::TwinSetup TwinSetupFor(const Scenario& s, estimator::StartPolicy st
   setup.estimator.trust.suspect_separation_m = common::MmToM(s.trust_suspect_separation_mm);
   setup.estimator.trust.isolation_translation_m = common::MmToM(s.trust_isolation_region_mm);
   setup.estimator.trust.isolation_rotation_rad = common::DegToRad(s.trust_isolation_region_deg);
+  setup.estimator.trust.fault_hold_s = common::MsToS(s.trust_fault_hold_ms);
 
   setup.sample_rate_hz = s.sample_rate_hz;
   setup.seed = s.seed;

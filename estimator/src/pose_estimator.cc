@@ -57,6 +57,9 @@ bool TrustConfig::Valid(std::string* why) const {
   if (!(model_sd_m >= 0 && std::isfinite(model_sd_m))) {
     return common::Invalid(why, "model_sd_m: must be zero or positive");
   }
+  if (!(fault_hold_s >= 0 && std::isfinite(fault_hold_s))) {
+    return common::Invalid(why, "fault_hold_s: must be zero or positive");
+  }
   if (!(suspect_separation_m >= 0 && std::isfinite(suspect_separation_m))) {
     return common::Invalid(why, "suspect_separation_m: must be zero or positive");
   }
@@ -137,6 +140,9 @@ StringVector PoseEstimator::Active(const StringVector& lengths_m) const {
 namespace {
 
 constexpr double kMaxAccelerationGapS = 0.010;  // older velocities say nothing of this one
+// The next sample only: one sample later the head's bounds allow a 1 mm step in a reading.
+constexpr double kMaxJumpGapS = 0.0015;
+constexpr double kMinJumpLengthM = 0.010;  // the speed term's length, for a string wound in
 
 }  // namespace
 
@@ -186,7 +192,38 @@ PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active
   return check;
 }
 
-bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
+int PoseEstimator::JumpedString(const StringVector& lengths_m, double time_s) const {
+  if (!last_fitted_ || !before_last_fitted_) return -1;
+  const double dt = time_s - last_fitted_->time_s;
+  const double dt0 = last_fitted_->time_s - before_last_fitted_->time_s;
+  if (dt <= 0 || dt0 <= 0 || dt > kMaxJumpGapS || dt0 > kMaxJumpGapS) return -1;
+  const TrustConfig& t = config_.trust;
+  const double r = dt / dt0;
+  // The readings' quanta and model error in the extrapolation l1 + r (l1 - l0).
+  const double noise_m = t.noise_sigmas * ReadingSd() * std::sqrt(1 + (1 + r) * (1 + r) + r * r);
+  int jumped = -1;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    if ((excluded_ >> i & 1u) != 0) continue;
+    // A length's second derivative is at most its helmet point's acceleration plus the point's
+    // speed squared over the length; both from the head's bounds, the point turning about the
+    // helmet's centre.
+    const double arm_m = rig_.strings[static_cast<std::size_t>(i)].p_helmet_H.norm();
+    const double speed = t.max_speed_m_s + t.max_rotation_rate_rad_s * arm_m;
+    const double acceleration = t.max_acceleration_m_s2 +
+                                t.max_rotation_rate_rad_s * t.max_rotation_rate_rad_s * arm_m +
+                                speed * speed / std::max(lengths_m[i], kMinJumpLengthM);
+    const double l1 = last_fitted_->lengths_m[i];
+    const double predicted = l1 + r * (l1 - before_last_fitted_->lengths_m[i]);
+    if (std::abs(lengths_m[i] - predicted) > 0.5 * acceleration * dt * (dt + dt0) + noise_m) {
+      if (jumped >= 0) return -1;
+      jumped = i;
+    }
+  }
+  return jumped;
+}
+
+bool PoseEstimator::Isolate(const StringVector& lengths_m, std::optional<double> tracking_time_s,
+                            PoseEstimate* out) {
   const TrustConfig& trust = config_.trust;
   // The poses the explanations give, not the solve with the faulty string, which the fault moves.
   const auto in_region = [&](const Eigen::Isometry3d& X) {
@@ -215,11 +252,6 @@ bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
     }
   }
   if (count == 0) return false;
-  // One explanation outside the region is enough to distrust the tests at this pose: leaving
-  // out the ones outside would turn an ambiguity into a wrong exclusion.
-  for (int a = 0; a < count; ++a) {
-    if (!in_region(explanations[static_cast<std::size_t>(a)].X)) return false;
-  }
   std::array<int, kMaxStrings> string_of_active{};
   for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
     if ((excluded_ >> i & 1u) == 0) string_of_active[static_cast<std::size_t>(k++)] = i;
@@ -227,6 +259,23 @@ bool PoseEstimator::Isolate(const StringVector& lengths_m, PoseEstimate* out) {
   const auto string_of = [&](const Explanation& e) {
     return string_of_active[static_cast<std::size_t>(e.k)];
   };
+  // At the onset, a string whose reading jumped is the faulty one: where several explain the
+  // fault it picks one of them, and it must be the one a lone explanation names.
+  const int jumped = tracking_time_s ? JumpedString(lengths_m, *tracking_time_s) : -1;
+  if (jumped >= 0) {
+    int picked = -1;
+    for (int a = 0; a < count; ++a) {
+      if (string_of(explanations[static_cast<std::size_t>(a)]) == jumped) picked = a;
+    }
+    if (picked < 0) return false;
+    explanations[0] = explanations[static_cast<std::size_t>(picked)];
+    count = 1;
+  }
+  // One explanation outside the region is enough to distrust the tests at this pose: leaving
+  // out the ones outside would turn an ambiguity into a wrong exclusion.
+  for (int a = 0; a < count; ++a) {
+    if (!in_region(explanations[static_cast<std::size_t>(a)].X)) return false;
+  }
   if (count == 1) {
     const Explanation& e = explanations[0];
     excluded_ |= 1u << string_of(e);
@@ -307,8 +356,19 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
     confirmed = check.confirmed;
     ambiguous = check.ambiguous;
   }
-  if (!fits() && !(active_count_ > kMinStrings + 1 && Isolate(out.lengths_m, &out))) {
+  const bool fitted = fits();
+  if (!fitted && !(active_count_ > kMinStrings + 1 &&
+                   Isolate(out.lengths_m, tracking ? sample_time_s : std::nullopt, &out))) {
     out.flags |= kFlagFault;
+  }
+  if (tracking) {
+    if ((out.flags & kFlagFault) != 0) {
+      last_fault_time_s_ = time_s;
+    } else if (out.newly_excluded >= 0) {
+      last_fault_time_s_.reset();  // the fault is explained
+    } else if (last_fault_time_s_ && time_s - *last_fault_time_s_ < trust.fault_hold_s) {
+      out.flags |= kFlagFault;
+    }
   }
   out.position_sd_m = out.fk.position_gain * sd;
   if (out.position_sd_m > trust.max_position_sd_m) out.flags |= kFlagIllConditioned;
@@ -331,6 +391,12 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
       in_doubt_ = false;
     }
   }
+  if (!tracking) {
+    last_fitted_.reset();
+  } else if (fitted) {
+    before_last_fitted_ = std::move(last_fitted_);
+    last_fitted_ = Fitted{out.lengths_m, time_s};
+  }
   estimate_ = out.X_ring_helmet_solved;
   out.X_ring_helmet = estimate_;
   if (out.trusted()) {
@@ -344,6 +410,9 @@ void PoseEstimator::Reset(const Eigen::Isometry3d& start) {
   estimate_ = start;
   last_trusted_.reset();
   before_last_trusted_.reset();
+  last_fitted_.reset();
+  before_last_fitted_.reset();
+  last_fault_time_s_.reset();
   // Only the nominal pose is known to lie on the workspace's branch.
   in_doubt_ = !start.isApprox(ForwardKinematics::NominalPose());
 }

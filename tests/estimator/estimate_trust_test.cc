@@ -170,9 +170,9 @@ TEST(EstimateTrust, EightStringsPickTheBranchTheReadingsFit) {
   EXPECT_LT(ErrorM(e, truth), 1e-4);
 }
 
-// Tracks the head for 100 samples, then with `string` slipped by 30 counts (0.5 mm) for 100
-// more; returns each slipped sample's estimate.
-std::vector<PoseEstimate> TrackASlip(PoseEstimator* estimator, int string) {
+// Tracks the head for 100 samples, then with `string` slipped by `slip_counts` (30: 0.5 mm) for
+// 100 more; returns each slipped sample's estimate.
+std::vector<PoseEstimate> TrackASlip(PoseEstimator* estimator, int string, int slip_counts = 30) {
   const RigGeometry& rig = estimator->rig();
   for (int k = 0; k < 100; ++k) {
     const PoseEstimate e = estimator->Update(CountsAt(rig, Head(k * kPeriodS)), k * kPeriodS);
@@ -181,7 +181,7 @@ std::vector<PoseEstimate> TrackASlip(PoseEstimator* estimator, int string) {
   std::vector<PoseEstimate> slipped;
   for (int k = 100; k < 200; ++k) {
     const double t = k * kPeriodS;
-    slipped.push_back(estimator->Update(CountsAt(rig, Head(t), string, 30), t));
+    slipped.push_back(estimator->Update(CountsAt(rig, Head(t), string, slip_counts), t));
   }
   return slipped;
 }
@@ -192,6 +192,30 @@ TEST(EstimateTrust, SevenStringsDetectASlip) {
     ASSERT_TRUE(e.ok());
     EXPECT_NE(e.flags & kFlagFault, 0u);
     EXPECT_EQ(e.excluded, 0u);
+  }
+}
+
+TEST(EstimateTrust, AFaultStaysFlaggedUntilTheTestHasPassedForTheHold) {
+  // Seven strings; string 4 reads 30 counts more for 50 samples, then right again.
+  const RigGeometry rig = RigWith(1);
+  for (double hold_s : {0.0, 0.2}) {
+    PoseEstimatorConfig config;
+    config.trust.fault_hold_s = hold_s;
+    PoseEstimator estimator(rig, Homed(), config);
+    int flagged_after = 0;
+    for (int k = 0; k < 600; ++k) {
+      const double t = k * kPeriodS;
+      const bool slipped = k >= 100 && k < 150;
+      const PoseEstimate e = estimator.Update(CountsAt(rig, Head(t), 3, slipped ? 30 : 0), t);
+      if (k < 100) ASSERT_TRUE(e.trusted()) << "sample " << k;
+      if (slipped) EXPECT_EQ(e.flags, kFlagFault) << "sample " << k;
+      if (k >= 150 && !e.trusted()) {
+        EXPECT_EQ(e.flags, kFlagFault) << "sample " << k;
+        EXPECT_LT(k, 150 + hold_s / kPeriodS + 1) << "sample " << k;
+        ++flagged_after;
+      }
+    }
+    EXPECT_NEAR(flagged_after, hold_s / kPeriodS, 1) << "hold " << hold_s << " s";
   }
 }
 
@@ -266,6 +290,34 @@ TEST(EstimateTrust, EightStringsDoNotGuessWhereTheFaultsExplanationsDisagree) {
   }
 }
 
+TEST(EstimateTrust, EightStringsExcludeTheStringWhoseReadingJumpedWhereSeveralExplainIt) {
+  // Strings 4 and 5 explain a slip of string 4 alike, however large; a slip of 60 counts (1 mm)
+  // in one sample is more than the head's bounds let its reading move.
+  PoseEstimator estimator(RigWith(2), Homed(), {});
+  const std::vector<PoseEstimate> slipped = TrackASlip(&estimator, 3, 60);
+  for (std::size_t k = 0; k < slipped.size(); ++k) {
+    const PoseEstimate& e = slipped[k];
+    EXPECT_EQ(e.newly_excluded, k == 0 ? 3 : -1) << "sample " << k;
+    EXPECT_EQ(e.excluded, 1u << 3);
+    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
+    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)), 1e-4);
+  }
+}
+
+TEST(EstimateTrust, AJumpTellsOnlyFromTheSampleBefore) {
+  // The same slip in the first sample after a gap of 3 ms: the bounds allow its reading that
+  // far, and the fault stays unisolated.
+  const RigGeometry rig = RigWith(2);
+  PoseEstimator estimator(rig, Homed(), {});
+  for (int k = 0; k < 100; ++k) {
+    ASSERT_TRUE(estimator.Update(CountsAt(rig, Head(k * kPeriodS)), k * kPeriodS).trusted());
+  }
+  const double t = 102 * kPeriodS;
+  const PoseEstimate e = estimator.Update(CountsAt(rig, Head(t), 3, 60), t);
+  EXPECT_NE(e.flags & kFlagFault, 0u);
+  EXPECT_EQ(e.excluded, 0u);
+}
+
 TEST(EstimateTrust, AnEstimateTooUncertainIsIllConditioned) {
   const RigGeometry rig = RigWith(0);
   PoseEstimatorConfig strict;
@@ -284,6 +336,10 @@ TEST(TrustConfig, RefusesBoundsThatCannotHold) {
   std::string why;
   EXPECT_FALSE(trust.Valid(&why));
   EXPECT_EQ(why, "max_speed_m_s: must be positive");
+  trust = TrustConfig{};
+  trust.fault_hold_s = -1;
+  EXPECT_FALSE(trust.Valid(&why));
+  EXPECT_EQ(why, "fault_hold_s: must be zero or positive");
   trust = TrustConfig{};
   trust.isolation_rotation_rad = 0;
   EXPECT_FALSE(trust.Valid(&why));

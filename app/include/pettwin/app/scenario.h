@@ -59,6 +59,7 @@ struct Scenario {
   double trust_suspect_separation_mm = 0;
   double trust_isolation_region_mm = 30;
   double trust_isolation_region_deg = 20;
+  double trust_fault_hold_ms = 200;  // how long a flagged fault stays flagged after it passes
   std::string homing = "index";  // index | fixture
 
   // Offset sweep.

@@ -64,6 +64,10 @@ struct TrustConfig {
   // unisolated (docs/trust.md, "Wrong exclusions and the isolation region").
   double isolation_translation_m = 0.030;
   double isolation_rotation_rad = 0.35;  // 20 deg
+  // Tracking, a fault that was flagged stays flagged until the residual test has passed for this
+  // long: a passing sample does not show that the fault is gone, only that this pose hides it
+  // (docs/trust.md, "A fault stays flagged"). 0: only the samples that fail.
+  double fault_hold_s = 0.2;
 
   bool Valid(std::string* why) const;
 };
@@ -94,7 +98,8 @@ inline constexpr std::uint32_t kFlagAmbiguous = 1u << 2;  // a second solution, 
 inline constexpr std::uint32_t kFlagFault = 1u << 3;  // the residual test failed, no string
                                                       // could be excluded, and the strings
                                                       // that could each explain it do not
-                                                      // agree on the pose
+                                                      // agree on the pose; or it did so
+                                                      // within TrustConfig::fault_hold_s
 inline constexpr std::uint32_t kFlagUnconfirmed = 1u << 4;  // since a flagged sample, no solve
                                                             // has confirmed the branch
 inline constexpr int kEstimateFlagCount = 5;
@@ -175,9 +180,15 @@ class PoseEstimator {
   BranchCheck CheckBranch(const StringVector& active_lengths, Eigen::Isometry3d* X,
                           FkSummary* fk) const;
   // A failed residual test with eight strings or more: excludes the one string whose leaving
-  // out explains it, or sets out->suspects. False where no pose can be trusted, an explanation
-  // lying outside the isolation region (TrustConfig) included.
-  bool Isolate(const StringVector& lengths_m, PoseEstimate* out);
+  // out explains it, or sets out->suspects. Where several explain it, tracking, the one string
+  // whose reading jumped (JumpedString) is excluded if it is one of them. False where no pose
+  // can be trusted, an explanation lying outside the isolation region (TrustConfig) included.
+  bool Isolate(const StringVector& lengths_m, std::optional<double> tracking_time_s,
+               PoseEstimate* out);
+  // The one active string (rig index) whose reading at `time_s` left the path its last two
+  // readings that passed the residual test were on by more than a head's bounds allow, or -1
+  // (none, several, or not two such readings each at most kMaxJumpGapS from the next).
+  int JumpedString(const StringVector& lengths_m, double time_s) const;
 
   RigGeometry rig_;
   ChannelConversions conversions_;
@@ -197,6 +208,14 @@ class PoseEstimator {
   };
   std::optional<Trusted> last_trusted_;
   std::optional<Trusted> before_last_trusted_;
+  // Tracking: the readings of the last two samples whose residual test passed, for JumpedString.
+  struct Fitted {
+    StringVector lengths_m;
+    double time_s = 0;
+  };
+  std::optional<Fitted> last_fitted_;
+  std::optional<Fitted> before_last_fitted_;
+  std::optional<double> last_fault_time_s_;  // tracking: the last sample flagged kFlagFault
   bool in_doubt_ = false;
 };
 

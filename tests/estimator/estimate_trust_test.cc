@@ -186,6 +186,17 @@ std::vector<PoseEstimate> TrackASlip(PoseEstimator* estimator, int string, int s
   return slipped;
 }
 
+// TrackASlip's estimates: `string` (rig order) excluded at the slip, and the rest trusted.
+void ExpectExcludedAtTheSlipAndTrackedOn(const std::vector<PoseEstimate>& slipped, int string) {
+  for (std::size_t k = 0; k < slipped.size(); ++k) {
+    const PoseEstimate& e = slipped[k];
+    EXPECT_EQ(e.newly_excluded, k == 0 ? string : -1) << "sample " << k;
+    EXPECT_EQ(e.excluded, 1u << string);
+    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
+    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)), 1e-4);
+  }
+}
+
 TEST(EstimateTrust, SevenStringsDetectASlip) {
   PoseEstimator estimator(RigWith(1), Homed(), {});
   for (const PoseEstimate& e : TrackASlip(&estimator, 3)) {
@@ -223,13 +234,7 @@ TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
   const RigGeometry rig = RigWith(2);
   PoseEstimator estimator(rig, Homed(), {});
   const std::vector<PoseEstimate> slipped = TrackASlip(&estimator, 7);
-  for (std::size_t k = 0; k < slipped.size(); ++k) {
-    const PoseEstimate& e = slipped[k];
-    EXPECT_EQ(e.newly_excluded, k == 0 ? 7 : -1) << "sample " << k;
-    EXPECT_EQ(e.excluded, 1u << 7);
-    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
-    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)), 1e-4);
-  }
+  ExpectExcludedAtTheSlipAndTrackedOn(slipped, 7);
   // Out until the next homing.
   estimator.Rehome(Homed());
   EXPECT_EQ(estimator.excluded(), 0u);
@@ -295,13 +300,7 @@ TEST(EstimateTrust, EightStringsExcludeTheStringWhoseReadingJumpedWhereSeveralEx
   // in one sample is more than the head's bounds let its reading move.
   PoseEstimator estimator(RigWith(2), Homed(), {});
   const std::vector<PoseEstimate> slipped = TrackASlip(&estimator, 3, 60);
-  for (std::size_t k = 0; k < slipped.size(); ++k) {
-    const PoseEstimate& e = slipped[k];
-    EXPECT_EQ(e.newly_excluded, k == 0 ? 3 : -1) << "sample " << k;
-    EXPECT_EQ(e.excluded, 1u << 3);
-    EXPECT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
-    EXPECT_LT(ErrorM(e, Head(0.1 + static_cast<double>(k) * kPeriodS)), 1e-4);
-  }
+  ExpectExcludedAtTheSlipAndTrackedOn(slipped, 3);
 }
 
 TEST(EstimateTrust, AJumpTellsOnlyFromTheSampleBefore) {

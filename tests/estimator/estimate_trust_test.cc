@@ -218,8 +218,12 @@ TEST(EstimateTrust, AFaultStaysFlaggedUntilTheTestHasPassedForTheHold) {
       const double t = k * kPeriodS;
       const bool slipped = k >= 100 && k < 150;
       const PoseEstimate e = estimator.Update(CountsAt(rig, Head(t), 3, slipped ? 30 : 0), t);
-      if (k < 100) ASSERT_TRUE(e.trusted()) << "sample " << k;
-      if (slipped) EXPECT_EQ(e.flags, kFlagFault) << "sample " << k;
+      if (k < 100) {
+        ASSERT_TRUE(e.trusted()) << "sample " << k;
+      }
+      if (slipped) {
+        EXPECT_EQ(e.flags, kFlagFault) << "sample " << k;
+      }
       if (k >= 150 && !e.trusted()) {
         EXPECT_EQ(e.flags, kFlagFault) << "sample " << k;
         EXPECT_LT(k, 150 + hold_s / kPeriodS + 1) << "sample " << k;

@@ -54,14 +54,14 @@ bool TrustConfig::Valid(std::string* why) const {
   for (const auto& [value, field] : positives) {
     if (!positive(value)) return common::Invalid(why, std::string(field) + ": must be positive");
   }
-  if (!(model_sd_m >= 0 && std::isfinite(model_sd_m))) {
-    return common::Invalid(why, "model_sd_m: must be zero or positive");
-  }
-  if (!(fault_hold_s >= 0 && std::isfinite(fault_hold_s))) {
-    return common::Invalid(why, "fault_hold_s: must be zero or positive");
-  }
-  if (!(suspect_separation_m >= 0 && std::isfinite(suspect_separation_m))) {
-    return common::Invalid(why, "suspect_separation_m: must be zero or positive");
+  const std::pair<double, const char*> non_negatives[] = {
+      {model_sd_m, "model_sd_m"},
+      {fault_hold_s, "fault_hold_s"},
+      {suspect_separation_m, "suspect_separation_m"}};
+  for (const auto& [value, field] : non_negatives) {
+    if (!(value >= 0 && std::isfinite(value))) {
+      return common::Invalid(why, std::string(field) + ": must be zero or positive");
+    }
   }
   if (!(false_alarm_probability > 0 && false_alarm_probability < 0.5)) {
     return common::Invalid(why, "false_alarm_probability: must lie in (0, 0.5)");
@@ -393,6 +393,7 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   }
   if (!tracking) {
     last_fitted_.reset();
+    before_last_fitted_.reset();
   } else if (fitted) {
     before_last_fitted_ = std::move(last_fitted_);
     last_fitted_ = Fitted{out.lengths_m, time_s};

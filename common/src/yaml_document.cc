@@ -11,19 +11,25 @@ namespace {
 
 std::string LineOf(const YAML::Mark& mark) { return "line " + std::to_string(mark.line + 1); }
 
-void CheckDistinctKeys(const YAML::Node& node) {
+// The readers look keys up by name, so a key must be a name: a list or a mapping as a key
+// ("? [a, b]") is refused here, once, not by each reader's key check.
+void CheckKeys(const YAML::Node& node) {
   if (node.IsSequence()) {
-    for (const YAML::Node& item : node) CheckDistinctKeys(item);
+    for (const YAML::Node& item : node) CheckKeys(item);
   }
   if (!node.IsMap()) return;
   std::set<std::string> seen;
   for (const auto& item : node) {
+    if (item.first.IsSequence() || item.first.IsMap()) {
+      throw YamlDocumentError(LineOf(item.first.Mark()) +
+                              ": a key must be a name, not a list or a mapping");
+    }
     const std::string key = item.first.IsScalar() ? item.first.Scalar() : "";
     if (!seen.insert(key).second) {
       throw YamlDocumentError(LineOf(item.first.Mark()) + ": " + key +
                               ": a second value for the key");
     }
-    CheckDistinctKeys(item.second);
+    CheckKeys(item.second);
   }
 }
 
@@ -74,7 +80,7 @@ YAML::Node LoadOneDocument(const std::string& text) {
   } catch (const YAML::Exception& e) {
     throw YamlDocumentError(LineOf(e.mark) + ": " + e.msg);
   }
-  CheckDistinctKeys(root);
+  CheckKeys(root);
   return root;
 }
 

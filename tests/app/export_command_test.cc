@@ -68,6 +68,11 @@ TEST(ExportCommand, ABadScannerCalibrationNamesTheKey) {
             "format: pettwin-scanner-calibration\ntranslation_mm: [1, 2, 3]\n"
             "rotation_zyx_deg: [0, 0, 0]\nscale: 1\n");
   ExpectBadInput(dir, {"--scanner-calibration", file}, "scale: unknown key");
+  WriteText(file,
+            "format: pettwin-scanner-calibration\ntranslation_mm: [1, 2, 3]\n"
+            "rotation_zyx_deg: [0, 0, 0]\ntranslation_mm: [0, 0, 0]\n");
+  ExpectBadInput(dir, {"--scanner-calibration", file},
+                 "scanner.yaml: line 4: translation_mm: a second value for the key");
 }
 
 TEST(ExportCommand, ABadClockJsonNamesTheKey) {

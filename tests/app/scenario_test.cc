@@ -87,6 +87,8 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_EQ(ErrorOf(kHeader + "offset_min_mm: 7\n"), "") << "an axis sweep tries no offsets";
   EXPECT_EQ(ErrorOf(kHeader, {{"colour", "red"}}), "--set colour=red: unknown key 'colour'");
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
+  EXPECT_EQ(ErrorOf("? [a, b]\n: 1\n" + kHeader),
+            "line 1: a key must be a name, not a list or a mapping");
   EXPECT_EQ(ErrorOf(kStudy + "ur3_scale_error: 0.7\n"),
             "ur3_scale_error: must be finite and within +-0.5 (study.bench.ur3.scale_error)");
   EXPECT_EQ(ErrorOf(kHeader + "sample_rate_hz: 50\n"),

@@ -33,6 +33,15 @@ TEST(LoadOneDocument, RefusesTwoEqualKeysAtAnyDepthAndASecondDocument) {
   EXPECT_EQ(ErrorOf("a: [1\n"), "line 2: end of sequence flow not found");
 }
 
+// What scenario_fuzz found: a complex key, which the readers' key checks took for a name.
+TEST(LoadOneDocument, RefusesAListOrAMappingAsAKey) {
+  EXPECT_EQ(ErrorOf("a: 1\n? [b, c]\n: 2\n"),
+            "line 2: a key must be a name, not a list or a mapping");
+  EXPECT_EQ(ErrorOf("a:\n  - ? {b: 1}\n    : 2\n"),
+            "line 2: a key must be a name, not a list or a mapping");
+  EXPECT_EQ(ErrorOf("? x: y\nz: 1\n"), "line 1: a key must be a name, not a list or a mapping");
+}
+
 // yaml-cpp's own LoadAll never returns on these: each is an empty document at a token it cannot
 // place, again and again, growing memory.
 TEST(LoadOneDocument, ReturnsOnAStrayComma) {

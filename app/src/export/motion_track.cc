@@ -11,7 +11,9 @@
 #include <sstream>
 #include <stdexcept>
 
+#include "pettwin/common/text_file.h"
 #include "pettwin/common/units.h"
+#include "pettwin/common/yaml_document.h"
 #include "pettwin/estimator/pose.h"
 #include "src/parse_number.h"
 
@@ -197,12 +199,11 @@ ListModeClock ReadListModeClock(const std::filesystem::path& run_dir) {
 
 Eigen::Isometry3d ReadScannerCalibration(const std::filesystem::path& file) {
   const std::string source = file.string();
-  if (!std::filesystem::is_regular_file(file)) Fail(source, "cannot read");
   YAML::Node root;
   try {
-    root = YAML::LoadFile(source);
-  } catch (const YAML::Exception& e) {
-    Fail(source, fmt::format("line {}: {}", e.mark.line + 1, e.msg));
+    root = common::LoadOneDocument(common::ReadTextFile(file));
+  } catch (const common::YamlDocumentError& e) {
+    Fail(source, e.what());
   }
   if (!root.IsMap()) Fail(source, "expected a YAML mapping");
   for (const auto& entry : root) {

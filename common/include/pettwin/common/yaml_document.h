@@ -16,9 +16,9 @@ class YamlDocumentError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
-// The first document of `text`, every mapping's keys distinct; an empty text is a null node.
-// Throws YamlDocumentError "line N: what" (1-based) for bad YAML, two equal keys or a second
-// document (N: its '---' line).
+// The first document of `text`, every mapping's keys distinct names; an empty text is a null
+// node. Throws YamlDocumentError "line N: what" (1-based) for bad YAML, two equal keys, a list or
+// mapping as a key, or a second document (N: its '---' line).
 YAML::Node LoadOneDocument(const std::string& text);
 
 }  // namespace pettwin::common

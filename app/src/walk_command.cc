@@ -135,7 +135,8 @@ nlohmann::ordered_json EstimateJson(const WalkResult& r) {
           {"flagged_samples", flagged},
           {"silent_errors", r.scored ? nlohmann::ordered_json(r.silent_errors)
                                      : nlohmann::ordered_json(nullptr)},
-          {"excluded_strings", r.excluded_strings}};
+          {"excluded_strings", r.excluded_strings},
+          {"readmitted_strings", r.readmitted_strings}};
 }
 
 // The injected string faults against what fault detection made of them.

@@ -2,7 +2,9 @@
 
 #include <fmt/format.h>
 
+#include <algorithm>
 #include <cmath>
+#include <utility>
 
 #include "pettwin/estimator/forward_kinematics.h"
 #include "pettwin/estimator/inverse_kinematics.h"
@@ -53,6 +55,43 @@ void IndexHoming::Feed(const hw::EncoderFrame& frame) {
       lowest_latch_[i] = latch;
     }
   }
+}
+
+IndexRehoming::IndexRehoming(const estimator::RigGeometry& rig,
+                             std::vector<estimator::EncoderIndexRecord> records)
+    : rig_(rig), records_(std::move(records)), reference_m_(rig.string_count()) {}
+
+std::uint32_t IndexRehoming::Cycle(const hw::EncoderFrame& frame,
+                                   const estimator::PoseEstimate& estimate,
+                                   estimator::PoseEstimator* estimator) {
+  std::uint32_t readmitted = 0;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    const auto s = static_cast<std::size_t>(i);
+    const int channel = rig_.strings[s].channel;
+    if (channel >= frame.channel_count || !frame.index_latched[channel]) continue;
+    const std::int32_t latch = frame.index_latch_counts[channel];
+    const estimator::ChannelConversion& conversion = estimator->conversions()[channel];
+    if ((estimator->excluded() >> i & 1u) == 0) {
+      if (estimate.trusted()) reference_m_[s] = estimator::CountsToReading(latch, conversion);
+      continue;
+    }
+    if (!last_ || !reference_m_[s]) continue;
+    const std::int32_t before = last_->counts[channel];
+    const std::int32_t now = frame.counts[channel];
+    const bool latched_anew =
+        !last_->index_latched[channel] || last_->index_latch_counts[channel] != latch;
+    const bool passed =
+        before != now && std::min(before, now) <= latch && latch <= std::max(before, now);
+    if (!latched_anew && !passed) continue;
+    estimator::ChannelConversion again = conversion;
+    if (estimator::HomeChannelAtIndexAgain(latch, *reference_m_[s], records_[s], &again) ==
+            estimator::HomingStatus::kHomed &&
+        estimator->Readmit(i, again, frame.counts)) {
+      readmitted |= 1u << i;
+    }
+  }
+  last_ = frame;
+  return readmitted;
 }
 
 bool IndexHoming::done() const { return missing().empty(); }

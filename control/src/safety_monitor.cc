@@ -22,13 +22,14 @@ Enum Parse(std::string_view name, const std::array<Enum, N>& values, const char*
   throw std::invalid_argument("'" + std::string(name) + "': expected " + expected);
 }
 
-// Outside the accurate region the estimate is still usable, only less accurate; an excluded or
-// a suspect string leaves an estimate the other strings make. Those are logged, and the loop
-// carries on.
+// Outside the accurate region the estimate is still usable, only less accurate; an excluded, a
+// suspect or a readmitted string leaves an estimate the strings in use make. Those are logged,
+// and the loop carries on.
 bool Acts(SafetyCondition condition) {
   return condition != SafetyCondition::kAccurateRegion &&
          condition != SafetyCondition::kStringExcluded &&
-         condition != SafetyCondition::kStringSuspect;
+         condition != SafetyCondition::kStringSuspect &&
+         condition != SafetyCondition::kStringReadmitted;
 }
 
 }  // namespace
@@ -67,6 +68,8 @@ std::string_view ToString(SafetyCondition condition) {
       return "string_excluded";
     case SafetyCondition::kStringSuspect:
       return "string_suspect";
+    case SafetyCondition::kStringReadmitted:
+      return "string_readmitted";
   }
   return "unknown";
 }
@@ -80,6 +83,7 @@ std::string_view SafetyEventUnit(SafetyCondition condition) {
     case SafetyCondition::kStringFault:
       return "";
     case SafetyCondition::kStringExcluded:
+    case SafetyCondition::kStringReadmitted:
       return "string";
     case SafetyCondition::kStringSuspect:
       return "strings";
@@ -244,6 +248,11 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
         time_s, events);
   Raise(SafetyCondition::kStringSuspect, estimate_valid && trust.suspects != 0,
         std::popcount(trust.suspects), time_s, events);
+  Raise(SafetyCondition::kStringReadmitted, trust.readmitted != 0,
+        trust.readmitted != 0
+            ? rig_.strings[static_cast<std::size_t>(std::countr_zero(trust.readmitted))].id
+            : 0,
+        time_s, events);
 
   const int n = rig_.string_count();
   double shortest = std::numeric_limits<double>::infinity();

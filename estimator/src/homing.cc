@@ -12,6 +12,8 @@ std::string_view ToString(HomingStatus status) {
       return "non_finite_record";
     case HomingStatus::kRecordOutsideRange:
       return "record_outside_range";
+    case HomingStatus::kFarFromAnyPulse:
+      return "far_from_any_pulse";
   }
   return "unknown";
 }
@@ -39,6 +41,20 @@ HomingStatus HomeChannelAtKnownReading(std::int32_t counts, double known_reading
                                        const EncoderIndexRecord& record,
                                        ChannelConversion* conversion) {
   return HomeAt(counts, known_reading_m, record.range_m, conversion);
+}
+
+HomingStatus HomeChannelAtIndexAgain(std::int32_t latched_counts, double reference_m,
+                                     const EncoderIndexRecord& record,
+                                     ChannelConversion* conversion) {
+  const double spacing_m = record.index_spacing_m;
+  if (!std::isfinite(reference_m) || !std::isfinite(spacing_m) || !(spacing_m > 0)) {
+    return HomingStatus::kNonFiniteRecord;
+  }
+  const double latched_m = CountsToReading(latched_counts, *conversion);
+  const double pulse_m =
+      reference_m + std::round((latched_m - reference_m) / spacing_m) * spacing_m;
+  if (!(std::abs(pulse_m - latched_m) < spacing_m / 4)) return HomingStatus::kFarFromAnyPulse;
+  return HomeAt(latched_counts, pulse_m, record.range_m, conversion);
 }
 
 }  // namespace pettwin::estimator

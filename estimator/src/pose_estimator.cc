@@ -84,35 +84,37 @@ PoseEstimator::PoseEstimator(const RigGeometry& rig, const ChannelConversions& c
   BuildSolvers();
 }
 
-void PoseEstimator::BuildSolvers() {
-  std::vector<int> active;
-  for (int i = 0; i < rig_.string_count(); ++i) {
-    if ((excluded_ >> i & 1u) == 0) active.push_back(i);
+std::unique_ptr<ForwardKinematics> PoseEstimator::SolverFor(std::uint32_t excluded,
+                                                            int left_out) const {
+  if (excluded == 0 && left_out < 0) return MakeForwardKinematics(config_.solver, rig_);
+  RigGeometry subset = rig_;
+  subset.strings.clear();
+  subset.calibration.reset();  // its per-string records follow the whole rig
+  for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
+    if ((excluded >> i & 1u) != 0) continue;
+    if (k++ != left_out) subset.strings.push_back(rig_.strings[static_cast<std::size_t>(i)]);
   }
-  active_count_ = static_cast<int>(active.size());
-  const auto subset_solver = [&](int left_out) {
-    RigGeometry subset = rig_;
-    subset.strings.clear();
-    subset.calibration.reset();  // its per-string records follow the whole rig
-    for (int k = 0; k < active_count_; ++k) {
-      if (k != left_out) subset.strings.push_back(rig_.strings[active[k]]);
-    }
-    return MakeForwardKinematics(config_.solver, subset);
-  };
+  return MakeForwardKinematics(config_.solver, subset);
+}
+
+void PoseEstimator::BuildSolvers() {
+  active_count_ = 0;
+  for (int i = 0; i < rig_.string_count(); ++i) {
+    if ((excluded_ >> i & 1u) == 0) ++active_count_;
+  }
   fk_.reset();
   workspace_.Reset();  // it holds the old solver's evaluation
   leave_one_out_.clear();
   leave_one_out_tests_.clear();
   if (active_count_ < kMinStrings) return;
-  fk_ = active_count_ == rig_.string_count() ? MakeForwardKinematics(config_.solver, rig_)
-                                             : subset_solver(-1);
+  fk_ = SolverFor(excluded_, -1);
   const double sd = ReadingSd();
   const double p = config_.trust.false_alarm_probability;
   if (active_count_ > kMinStrings) residual_test_ = ResidualTest(active_count_ - 6, sd, p);
   // Isolation needs a residual left after one string is out: eight strings or more.
   if (active_count_ > kMinStrings + 1) {
     for (int k = 0; k < active_count_; ++k) {
-      leave_one_out_.push_back(subset_solver(k));
+      leave_one_out_.push_back(SolverFor(excluded_, k));
       leave_one_out_tests_.emplace_back(active_count_ - 7, sd, p);
     }
   }
@@ -192,6 +194,11 @@ PoseEstimator::BranchCheck PoseEstimator::CheckBranch(const StringVector& active
   return check;
 }
 
+bool PoseEstimator::InIsolationRegion(const Eigen::Isometry3d& X) const {
+  return X.translation().norm() <= config_.trust.isolation_translation_m &&
+         Eigen::AngleAxisd(X.linear()).angle() <= config_.trust.isolation_rotation_rad;
+}
+
 int PoseEstimator::JumpedString(const StringVector& lengths_m, double time_s) const {
   if (!last_fitted_ || !before_last_fitted_) return -1;
   const double dt = time_s - last_fitted_->time_s;
@@ -224,12 +231,6 @@ int PoseEstimator::JumpedString(const StringVector& lengths_m, double time_s) co
 
 bool PoseEstimator::Isolate(const StringVector& lengths_m, std::optional<double> tracking_time_s,
                             PoseEstimate* out) {
-  const TrustConfig& trust = config_.trust;
-  // The poses the explanations give, not the solve with the faulty string, which the fault moves.
-  const auto in_region = [&](const Eigen::Isometry3d& X) {
-    return X.translation().norm() <= trust.isolation_translation_m &&
-           Eigen::AngleAxisd(X.linear()).angle() <= trust.isolation_rotation_rad;
-  };
   const StringVector active = Active(lengths_m);
   struct Explanation {
     int k = 0;  // active index of the string left out
@@ -272,9 +273,10 @@ bool PoseEstimator::Isolate(const StringVector& lengths_m, std::optional<double>
     count = 1;
   }
   // One explanation outside the region is enough to distrust the tests at this pose: leaving
-  // out the ones outside would turn an ambiguity into a wrong exclusion.
+  // out the ones outside would turn an ambiguity into a wrong exclusion. The poses are the
+  // explanations', not the solve with the faulty string, which the fault moves.
   for (int a = 0; a < count; ++a) {
-    if (!in_region(explanations[static_cast<std::size_t>(a)].X)) return false;
+    if (!InIsolationRegion(explanations[static_cast<std::size_t>(a)].X)) return false;
   }
   if (count == 1) {
     const Explanation& e = explanations[0];
@@ -416,6 +418,39 @@ void PoseEstimator::Reset(const Eigen::Isometry3d& start) {
   last_fault_time_s_.reset();
   // Only the nominal pose is known to lie on the workspace's branch.
   in_doubt_ = !start.isApprox(ForwardKinematics::NominalPose());
+}
+
+bool PoseEstimator::Readmit(int string, const ChannelConversion& conversion,
+                            std::span<const std::int32_t> counts_by_channel) {
+  if (string < 0 || string >= rig_.string_count()) return false;
+  const std::uint32_t bit = 1u << string;
+  if ((excluded_ & bit) == 0) return false;
+  if (active_count_ + 1 <= kMinStrings) return false;  // no residual to test it with
+  ChannelConversions conversions = conversions_;
+  conversions[rig_.strings[static_cast<std::size_t>(string)].channel] = conversion;
+  StringVector lengths_m;
+  if (CountsToLengths(rig_, counts_by_channel, conversions, config_.string_offset_m, &lengths_m) !=
+      ConversionStatus::kOk) {
+    return false;
+  }
+  // The test that excluded it, on the strings in use and this one, from this frame's estimate.
+  const std::uint32_t excluded = excluded_ & ~bit;
+  StringVector with(active_count_ + 1);
+  for (int i = 0, k = 0; i < rig_.string_count(); ++i) {
+    if ((excluded >> i & 1u) == 0) with[k++] = lengths_m[i];
+  }
+  Eigen::Isometry3d X;
+  const FkSummary fk = SolverFor(excluded, -1)->Solve(with, estimate_, &X);
+  const ResidualTest test(active_count_ + 1 - kMinStrings, ReadingSd(),
+                          config_.trust.false_alarm_probability);
+  if (!fk.converged() || !test.Passes(fk.residual_m) || !InIsolationRegion(X)) return false;
+  conversions_ = conversions;
+  excluded_ = excluded;
+  BuildSolvers();
+  // Its earlier readings went through the old conversion: the jump test starts again.
+  last_fitted_.reset();
+  before_last_fitted_.reset();
+  return true;
 }
 
 void PoseEstimator::Rehome(const ChannelConversions& conversions) {

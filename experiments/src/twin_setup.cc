@@ -49,7 +49,11 @@ bool TwinSetup::Valid(std::string* why) const {
 std::vector<estimator::EncoderIndexRecord> IndexRecords(
     const std::vector<sim::EncoderModelParams>& encoders) {
   std::vector<estimator::EncoderIndexRecord> records;
-  for (const auto& e : encoders) records.push_back({e.first_index_m, e.range_m});
+  for (const auto& e : encoders) {
+    records.push_back({.first_index_reading_m = e.first_index_m,
+                       .range_m = e.range_m,
+                       .index_spacing_m = e.index_spacing_counts / e.counts_per_m});
+  }
   return records;
 }
 

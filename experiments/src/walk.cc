@@ -15,6 +15,7 @@
 
 #include "pettwin/common/units.h"
 #include "pettwin/common/valid.h"
+#include "pettwin/control/homing_procedure.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/experiments/seeds.h"
 #include "pettwin/experiments/walk_backends.h"
@@ -97,6 +98,7 @@ class WalkLoop {
   double paced_start_s_ = 0;
   WalkResult result_;
   std::optional<estimator::PoseEstimator> estimator_;
+  std::optional<control::IndexRehoming> rehoming_;  // excluded strings back in at an index
   std::optional<control::CompensationLoop> loop_;
   estimator::StringVector lengths_;
   hw::EncoderFrame frame_;
@@ -110,6 +112,11 @@ class WalkLoop {
     int excluded_id = -1;  // the string excluded, or -1: a fault flag's onset
   };
   std::vector<Detection> detections_;
+  struct Readmission {
+    double time_s = 0;
+    int id = 0;
+  };
+  std::vector<Readmission> readmissions_;
   std::size_t reported_faults_ = 0;
   imaging::ScanMotion scan_;  // what the image score reads, when the config asks for it
   std::optional<ClockSyncPath> clock_sync_;
@@ -133,6 +140,7 @@ void WalkLoop::Open(const common::StopRequest& stop) {
       Home(setup.homing, rig_, records, setup.sample_rate_hz, hardware_.bus, hardware_.twin, stop,
            &now_s_, &result_.homing);
   estimator_.emplace(rig_, conversions, setup.estimator);
+  rehoming_.emplace(rig_, records);
   loop_.emplace(rig_, config_.predictor, config_.safety);
   paced_start_s_ = now_s_;
   if (config_.fusion.enabled) StartFusion();
@@ -239,7 +247,14 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
     trust.flags = solved.flags;
     trust.position_sd_m = solved.position_sd_m;
     trust.newly_excluded = solved.newly_excluded;
-    trust.excluded = solved.excluded;
+    trust.readmitted = rehoming_->Cycle(frame_, solved, &*estimator_);
+    for (int i = 0; i < rig_.string_count(); ++i) {
+      if ((trust.readmitted >> i & 1u) == 0) continue;
+      const int id = rig_.strings[static_cast<std::size_t>(i)].id;
+      result_.readmitted_strings.push_back(id);
+      readmissions_.push_back({sample->time_s, id});
+    }
+    trust.excluded = estimator_->excluded();
     trust.suspects = solved.suspects;
     const bool fault = (solved.flags & estimator::kFlagFault) != 0 || solved.suspects != 0;
     if (solved.newly_excluded >= 0) {
@@ -279,6 +294,7 @@ control::EstimateTrust WalkLoop::Fuse(const control::EstimateTrust& strings, Wal
                                       .eigenvalues()
                                       .maxCoeff());
   trust.newly_excluded = strings.newly_excluded;
+  trust.readmitted = strings.readmitted;
   trust.excluded = strings.excluded;
   trust.suspects = strings.suspects;
   sample->fusion = std::move(fused);
@@ -374,17 +390,28 @@ void WalkLoop::ScoreFaults() {
     const double until =
         f + 1 < faults.size() ? faults[f + 1].start_s : std::numeric_limits<double>::infinity();
     bool detected = false;
+    bool isolated = false;
+    bool out = false;  // the fault's string excluded, and not yet back in
+    std::size_t r = 0;
     for (std::size_t d = 0; d < detections_.size(); ++d) {
-      if (detections_[d].time_s < from || detections_[d].time_s >= until) continue;
+      const Detection& detection = detections_[d];
+      if (detection.time_s < from || detection.time_s >= until) continue;
+      for (; r < readmissions_.size() && readmissions_[r].time_s < detection.time_s; ++r) {
+        if (readmissions_[r].time_s >= from && readmissions_[r].id == faults[f].string) {
+          out = false;
+        }
+      }
+      if (out) continue;  // with its string out, the fault explains nothing
       explained[d] = true;
       if (!detected) {
         detected = true;
         ++score.detected;
-        score.detection_latency_s.push_back(detections_[d].time_s - from);
+        score.detection_latency_s.push_back(detection.time_s - from);
       }
-      if (detections_[d].excluded_id == faults[f].string) {
-        ++score.isolated;
-        break;
+      if (detection.excluded_id == faults[f].string) {
+        out = true;
+        if (!isolated) ++score.isolated;
+        isolated = true;
       }
     }
   }

@@ -122,6 +122,29 @@ TEST(WalkCommand, EightStringsDetectAndExcludeASlippedStringAndTrackOn) {
             std::string::npos);
 }
 
+// String 2 passes an index pulse within the gait cycle, string 1 never does. A slip of string 2
+// is homed again there and it is back in, so that eight strings isolate the next slip; a broken
+// string 2 passes its pulses as it winds in, and stays out.
+TEST(WalkCommand, EightStringsReadmitASlippedStringHomedAgainAtAnIndexPulse) {
+  TempDir slipped_dir, broken_dir;
+  const nlohmann::json slipped = RunStringFaults(slipped_dir, "slip:2:10; slip:3:11");
+  EXPECT_EQ(slipped["faults"]["detected"], 2);
+  EXPECT_EQ(slipped["faults"]["isolated"], 2);
+  EXPECT_EQ(slipped["faults"]["false_alarms"], 0);
+  EXPECT_EQ(slipped["estimate"]["excluded_strings"], nlohmann::json::array({2, 3}));
+  EXPECT_EQ(slipped["estimate"]["readmitted_strings"], nlohmann::json::array({2}));
+  EXPECT_EQ(slipped["estimate"]["lost_s"], 0.0);
+  const std::string events = ReadText(slipped_dir.path() / "events.csv");
+  const std::size_t readmitted = events.find("string_readmitted,2.0000,string,warn");
+  ASSERT_NE(readmitted, std::string::npos) << events;
+  EXPECT_LT(events.find("string_excluded,2.0000"), readmitted);
+  EXPECT_GT(events.find("string_excluded,3.0000"), readmitted);
+
+  const nlohmann::json broken = RunStringFaults(broken_dir, "broken:2:10");
+  EXPECT_EQ(broken["faults"]["isolated"], 1);
+  EXPECT_EQ(broken["estimate"]["readmitted_strings"], nlohmann::json::array());
+}
+
 TEST(WalkCommand, SameSeedSameRun) {
   TempDir a, b;
   RunSynthetic(a, {"--set", "duration_s=2"});

@@ -208,7 +208,7 @@ TEST_F(SafetyMonitorTest, TheAddedStringsOfSevenAndEightStringRigsAreWatched) {
   EXPECT_EQ(Count(Run({Eigen::Isometry3d::Identity()}), SafetyCondition::kStringCrossing), 1);
 }
 
-TEST_F(SafetyMonitorTest, AnExcludedStringsRangeIsNotCheckedAndSuspectsDoNotHold) {
+TEST_F(SafetyMonitorTest, AnExcludedStringsRangeIsNotCheckedAndSuspectsAndReadmissionsDoNotHold) {
   rig_ = testing::EightStringRig();
   SafetyParams params;
   params.action = SafetyAction::kHold;
@@ -232,6 +232,12 @@ TEST_F(SafetyMonitorTest, AnExcludedStringsRangeIsNotCheckedAndSuspectsDoNotHold
   EXPECT_EQ(events_.back().value, 2);
   EXPECT_EQ(events_.back().action, SafetyAction::kWarn);
   EXPECT_EQ(Count(monitor, SafetyCondition::kStringRange), 1);
+  // String 8 homed again and back in: logged with its id, and nothing holds.
+  const EstimateTrust readmitted{.fresh = true, .readmitted = 1u << 7};
+  EXPECT_EQ(monitor.Check(0.004, X, LengthsAt(rig_, X), readmitted, &events_), SafetyAction::kWarn);
+  EXPECT_EQ(events_.back().condition, SafetyCondition::kStringReadmitted);
+  EXPECT_EQ(events_.back().value, 8);
+  EXPECT_EQ(Count(monitor, SafetyCondition::kStringReadmitted), 1);
 }
 
 TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {

@@ -245,6 +245,31 @@ TEST(EstimateTrust, EightStringsExcludeTheStringThatSlippedAndGoOn) {
   EXPECT_TRUE(estimator.Update(CountsAt(rig, Head(0.2)), 0.2).ok());
 }
 
+TEST(EstimateTrust, AnExcludedStringIsReadmittedOnlyWithAConversionThatFitsItsReading) {
+  const RigGeometry rig = RigWith(2);
+  PoseEstimator estimator(rig, Homed(), {});
+  ExpectExcludedAtTheSlipAndTrackedOn(TrackASlip(&estimator, 7), 7);
+  const std::vector<std::int32_t> counts = CountsAt(rig, Head(0.2), 7, 30);
+  ASSERT_TRUE(estimator.Update(counts, 0.2).trusted());
+  ChannelConversion corrected = Homed()[rig.strings[7].channel];
+  EXPECT_FALSE(estimator.Readmit(7, corrected, counts)) << "its counts are still 30 off";
+  EXPECT_EQ(estimator.excluded(), 1u << 7);
+  corrected.homing_offset_m -= 30 / kCountsPerM;
+  EXPECT_FALSE(estimator.Readmit(6, corrected, counts)) << "string 6 is in use";
+  ASSERT_TRUE(estimator.Readmit(7, corrected, counts));
+  EXPECT_EQ(estimator.excluded(), 0u);
+  EXPECT_EQ(estimator.conversions()[rig.strings[7].channel].homing_offset_m,
+            corrected.homing_offset_m);
+  // Back in, with its counts as off as before: eight strings fit, and nothing jumps.
+  for (int k = 201; k < 400; ++k) {
+    const double t = k * kPeriodS;
+    const PoseEstimate e = estimator.Update(CountsAt(rig, Head(t), 7, 30), t);
+    ASSERT_TRUE(e.trusted()) << "sample " << k << ", flags " << e.flags;
+    EXPECT_EQ(e.excluded, 0u);
+    EXPECT_LT(ErrorM(e, Head(t)), 1e-4);
+  }
+}
+
 TEST(EstimateTrust, EightStringsIsolateOnlyWithinTheIsolationRegion) {
   // The slip the test above isolates, with the head 8-10 mm and 4-5 deg off the nominal pose,
   // against regions it lies outside of: the fault is flagged and nothing is excluded.

@@ -51,6 +51,41 @@ TEST(HomeChannel, RejectsBadRecordsAndLeavesTheConversionAlone) {
   EXPECT_EQ(conversion.homing_offset_m, 0.0);
 }
 
+// A counter that slipped by 60 counts latches its pulses 60 counts off. Homing again at the
+// latch of the next pulse puts the reading back in the frame the reference was latched in, which
+// need not be the record's (here a fixture homing's).
+TEST(HomeChannelAtIndexAgain, TakesThePulseNearestTheLatchAndCorrectsTheCount) {
+  const EncoderIndexRecord record;  // pulses 4000 counts apart
+  ChannelConversion conversion{.counts_per_m = 60e3, .homing_offset_m = 0.075, .homed = true};
+  const std::int32_t first = -50;  // a pulse, latched while the counter was right
+  const double reference_m = CountsToReading(first, conversion);
+  const std::int32_t slipped = first + 4000 + 60;
+  ASSERT_EQ(HomeChannelAtIndexAgain(slipped, reference_m, record, &conversion),
+            HomingStatus::kHomed);
+  EXPECT_NEAR(CountsToReading(slipped, conversion), reference_m + 4000 / 60e3, 1e-15);
+  EXPECT_NEAR(CountsToReading(first + 60, conversion), reference_m, 1e-15);
+  // Below the reference pulse too.
+  ASSERT_EQ(HomeChannelAtIndexAgain(first - 4000 + 90, reference_m, record, &conversion),
+            HomingStatus::kHomed);
+  EXPECT_NEAR(CountsToReading(first + 90, conversion), reference_m, 1e-15);
+}
+
+TEST(HomeChannelAtIndexAgain, RefusesALatchAQuarterSpacingFromEveryPulse) {
+  const EncoderIndexRecord record;
+  ChannelConversion conversion{.counts_per_m = 60e3, .homing_offset_m = 0.075, .homed = true};
+  const double reference_m = CountsToReading(0, conversion);
+  EXPECT_EQ(HomeChannelAtIndexAgain(1001, reference_m, record, &conversion),
+            HomingStatus::kFarFromAnyPulse);
+  EXPECT_EQ(HomeChannelAtIndexAgain(-2999, reference_m, record, &conversion),
+            HomingStatus::kFarFromAnyPulse);
+  EXPECT_EQ(conversion.homing_offset_m, 0.075);
+  EXPECT_EQ(HomeChannelAtIndexAgain(999, reference_m, record, &conversion), HomingStatus::kHomed);
+  EncoderIndexRecord no_spacing;
+  no_spacing.index_spacing_m = 0;
+  EXPECT_EQ(HomeChannelAtIndexAgain(0, reference_m, no_spacing, &conversion),
+            HomingStatus::kNonFiniteRecord);
+}
+
 }  // namespace
 }  // namespace pettwin::estimator
 

@@ -8,6 +8,7 @@
 
 #include "pettwin/estimator/encoder_conversion.h"
 #include "pettwin/estimator/homing.h"
+#include "pettwin/estimator/pose_estimator.h"
 #include "pettwin/estimator/rig_geometry.h"
 #include "pettwin/hw/encoder_bus.h"
 
@@ -64,6 +65,34 @@ class IndexHoming {
   estimator::ChannelConversions conversions_;
   std::vector<bool> homed_;
   std::vector<std::int32_t> lowest_latch_;  // by rig index, once homed
+};
+
+// Excluded strings homed again during tracking, at the index pulses they pass (docs/trust.md,
+// "Back in at an index pulse"). A slip or lost counts leave the counter off but the index disc
+// where it was, so the count the board latches at a pulse says how far off the counter is. While
+// a string is in use and the estimate trusted, the reading of its latest latch is kept as its
+// reference. Once it is excluded, at each frame where its index fired (the latch changed, or
+// the count passed the latched count: a pulse latching the same count again) it is homed again
+// from that latch and the reference (estimator::HomeChannelAtIndexAgain) and offered back to the
+// estimator, which takes it only where its reading then passes the residual test with the
+// others (estimator::PoseEstimator::Readmit). A broken or a stretched string never passes; a
+// snag does once it lets go. The same code runs on the twin and the real board.
+class IndexRehoming {
+ public:
+  // `records[i]`: string i's encoder (rig order), as for IndexHoming.
+  IndexRehoming(const estimator::RigGeometry& rig,
+                std::vector<estimator::EncoderIndexRecord> records);
+
+  // After `estimate` = estimator->Update(frame.counts, ...): the strings readmitted (bit i:
+  // string i, rig order).
+  std::uint32_t Cycle(const hw::EncoderFrame& frame, const estimator::PoseEstimate& estimate,
+                      estimator::PoseEstimator* estimator);
+
+ private:
+  const estimator::RigGeometry& rig_;
+  std::vector<estimator::EncoderIndexRecord> records_;
+  std::vector<std::optional<double>> reference_m_;  // by rig index
+  std::optional<hw::EncoderFrame> last_;
 };
 
 // Fixture homing: the helmet held at the nominal pose, where every string's reading is known.

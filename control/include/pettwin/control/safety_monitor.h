@@ -35,21 +35,22 @@ double HelmetClearance(const ClearanceGeometry& geometry, const Eigen::Isometry3
 
 // What the monitor watches for. Each is counted once per onset and logged with its time.
 enum class SafetyCondition {
-  kClearance,        // helmet closer to the bore than the margin
-  kStringCrossing,   // two strings closer than their minimum separation
-  kStringOnBody,     // a string lying along or into the helmet at its attachment
-  kStringRange,      // a measured length outside the encoder's range
-  kAccurateRegion,   // the pose outside the region the estimator is accurate in
-  kImplausibleJump,  // the estimate moved further than a head can (estimator: kFlagStep)
-  kEstimateInvalid,  // no estimate this cycle (no frame, or the solver did not converge)
-  kIllConditioned,   // the estimate's predicted position SD is too large (kFlagIllConditioned)
-  kAmbiguousBranch,  // a second solution fits, or the branch is not yet confirmed again
-                     // (kFlagAmbiguous, kFlagUnconfirmed)
-  kStringFault,      // the readings do not fit one pose and no string could be excluded
-  kStringExcluded,   // fault detection excluded a string: the estimate goes on without it
-  kStringSuspect,    // a fault no one string explains, on a pose every explanation agrees on
+  kClearance,         // helmet closer to the bore than the margin
+  kStringCrossing,    // two strings closer than their minimum separation
+  kStringOnBody,      // a string lying along or into the helmet at its attachment
+  kStringRange,       // a measured length outside the encoder's range
+  kAccurateRegion,    // the pose outside the region the estimator is accurate in
+  kImplausibleJump,   // the estimate moved further than a head can (estimator: kFlagStep)
+  kEstimateInvalid,   // no estimate this cycle (no frame, or the solver did not converge)
+  kIllConditioned,    // the estimate's predicted position SD is too large (kFlagIllConditioned)
+  kAmbiguousBranch,   // a second solution fits, or the branch is not yet confirmed again
+                      // (kFlagAmbiguous, kFlagUnconfirmed)
+  kStringFault,       // the readings do not fit one pose and no string could be excluded
+  kStringExcluded,    // fault detection excluded a string: the estimate goes on without it
+  kStringSuspect,     // a fault no one string explains, on a pose every explanation agrees on
+  kStringReadmitted,  // an excluded string, homed again at an index pulse, is back in
 };
-inline constexpr int kSafetyConditionCount = 12;
+inline constexpr int kSafetyConditionCount = 13;
 
 std::string_view ToString(SafetyCondition condition);
 
@@ -86,14 +87,15 @@ std::string_view SafetyEventUnit(SafetyCondition condition);
 
 // What the estimator said of this cycle (estimator::PoseEstimate).
 struct EstimateTrust {
-  bool fresh = false;         // a frame arrived and solved: X_ring_helmet is this cycle's
-  std::uint32_t flags = 0;    // estimator::PoseEstimate::flags
-  double position_sd_m = 0;   // predicted
-  int newly_excluded = -1;    // the string (rig order) fault detection excluded now, or -1
+  bool fresh = false;        // a frame arrived and solved: X_ring_helmet is this cycle's
+  std::uint32_t flags = 0;   // estimator::PoseEstimate::flags
+  double position_sd_m = 0;  // predicted
+  int newly_excluded = -1;   // the string (rig order) fault detection excluded now, or -1
   // Bit i: fault detection has excluded string i (rig order). Its reading is the fault's, so
   // its range is not checked.
   std::uint32_t excluded = 0;
-  std::uint32_t suspects = 0;  // estimator::PoseEstimate::suspects
+  std::uint32_t suspects = 0;    // estimator::PoseEstimate::suspects
+  std::uint32_t readmitted = 0;  // bit i: string i came back in this cycle (IndexRehoming)
 };
 
 // Checks each cycle's estimate against the limits. It reads only what the estimator gives (the

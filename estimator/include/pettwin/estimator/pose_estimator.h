@@ -133,9 +133,9 @@ struct PoseEstimate {
 // conversions and the string offset to lengths, then forward kinematics started as the policy
 // says, then the trust checks (docs/trust.md): the step a head can make, the
 // conditioning, a second branch, and with seven strings or more a residual test that detects a
-// faulty string; with eight or more the string is found and excluded until the next homing.
+// faulty string; with eight or more the string is found and excluded until it is homed again.
 // Used alike on the twin, the real board and in replay. Never throws on the per-sample path,
-// allocates only when it excludes a string.
+// allocates only when it excludes or readmits a string.
 class PoseEstimator {
  public:
   // `conversions` are those homing set (each string's channel must be homed before Update can
@@ -157,6 +157,14 @@ class PoseEstimator {
   // A new homing: new conversions, and every excluded string back in.
   void Rehome(const ChannelConversions& conversions);
 
+  // One excluded string (rig order) homed again, at an index pulse during tracking: it is back
+  // in where, with `conversion` for its channel, this frame's readings of it and of the strings
+  // in use pass the residual test together at a pose in the isolation region (solved from the
+  // last estimate: call it after Update with the same counts). Otherwise nothing changes and
+  // it stays out. Allocates.
+  bool Readmit(int string, const ChannelConversion& conversion,
+               std::span<const std::int32_t> counts_by_channel);
+
   // A new constant string offset for the frames that follow (offset sweeps and calibration).
   void set_string_offset_m(double offset_m) { config_.string_offset_m = offset_m; }
 
@@ -168,6 +176,10 @@ class PoseEstimator {
  private:
   // The solvers for the strings not excluded, and for each of those left out in turn.
   void BuildSolvers();
+  // A solver for the strings `excluded` leaves, without the `left_out`th of those if >= 0.
+  std::unique_ptr<ForwardKinematics> SolverFor(std::uint32_t excluded, int left_out) const;
+  // Where the residual tests' bound on the string path model holds (TrustConfig).
+  bool InIsolationRegion(const Eigen::Isometry3d& X) const;
   StringVector Active(const StringVector& lengths_m) const;
   double ReadingSd() const;
   std::uint32_t StepFlags(const Eigen::Isometry3d& X, double time_s, double position_sd_m) const;

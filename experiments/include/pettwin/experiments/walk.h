@@ -115,6 +115,8 @@ struct WalkResult {
   // caught.
   int silent_errors = 0;
   std::vector<int> excluded_strings;  // ids, in the order fault detection excluded them
+  // Ids, in the order they came back in, homed again at an index pulse (control::IndexRehoming).
+  std::vector<int> readmitted_strings;
   double max_relative_translation_m = 0;  // the helmet's true offset from the ring centre
   double max_relative_rotation_rad = 0;
   double min_clearance_m = 0;
@@ -132,8 +134,9 @@ struct WalkResult {
   // Fault detection against the injected faults (docs/trust.md): a detection is the onset of
   // the estimator's fault flag or a string's exclusion. A fault is detected by the first one
   // from its start until the next fault's (or the run's end), isolated when its string is the
-  // one excluded then. Detections in that window up to its isolation are the fault's; any other
-  // detection, before every fault or after its isolation, is a false alarm.
+  // one excluded then. Detections in that window are the fault's while its string is in use:
+  // up to its exclusion, and again once it is readmitted. Any other detection, before every
+  // fault or while the fault's string is out, is a false alarm.
   struct FaultScore {
     int detected = 0;
     int isolated = 0;

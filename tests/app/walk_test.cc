@@ -100,20 +100,25 @@ nlohmann::json RunStringFaults(const TempDir& dir, const std::string& faults) {
   return nlohmann::json::parse(ReadText(dir.path() / "summary.json"));
 }
 
+// summary.json's fault score: faults injected, detected, isolated, and false alarms.
+void ExpectFaultScore(const nlohmann::json& summary, int injected, int detected, int isolated,
+                      int false_alarms) {
+  const nlohmann::json& faults = summary["faults"];
+  EXPECT_EQ(faults["injected"], injected);
+  EXPECT_EQ(faults["detected"], detected);
+  EXPECT_EQ(faults["isolated"], isolated);
+  EXPECT_EQ(faults["false_alarms"], false_alarms);
+}
+
 TEST(WalkCommand, EightStringsDetectAndExcludeASlippedStringAndTrackOn) {
   TempDir clean_dir, slipped_dir;
   const nlohmann::json clean = RunStringFaults(clean_dir, "none");
-  EXPECT_EQ(clean["faults"]["injected"], 0);
-  EXPECT_EQ(clean["faults"]["false_alarms"], 0);
+  ExpectFaultScore(clean, 0, 0, 0, 0);
   EXPECT_EQ(clean["estimate"]["lost_s"], 0.0);
   // String 1 slips by 60 counts (1 mm) 10 s into the motion.
   const nlohmann::json slipped = RunStringFaults(slipped_dir, "slip:1:10");
-  const nlohmann::json& faults = slipped["faults"];
-  EXPECT_EQ(faults["injected"], 1);
-  EXPECT_EQ(faults["detected"], 1);
-  EXPECT_EQ(faults["isolated"], 1);
-  EXPECT_EQ(faults["false_alarms"], 0);
-  EXPECT_LE(faults["detection_latency_ms"]["max"].get<double>(), 5);
+  ExpectFaultScore(slipped, 1, 1, 1, 0);
+  EXPECT_LE(slipped["faults"]["detection_latency_ms"]["max"].get<double>(), 5);
   EXPECT_EQ(slipped["estimate"]["excluded_strings"], nlohmann::json::array({1}));
   // Seven strings carry on: the error stays within twice the fault-free run's.
   EXPECT_LT(slipped["error"]["translation_rms_mm"].get<double>(),
@@ -122,15 +127,13 @@ TEST(WalkCommand, EightStringsDetectAndExcludeASlippedStringAndTrackOn) {
             std::string::npos);
 }
 
-// String 2 passes an index pulse within the gait cycle, string 1 never does. A slip of string 2
+// String 2 passes an index pulse within the gait cycle (string 1 never does). A slip of string 2
 // is homed again there and it is back in, so that eight strings isolate the next slip; a broken
 // string 2 passes its pulses as it winds in, and stays out.
 TEST(WalkCommand, EightStringsReadmitASlippedStringHomedAgainAtAnIndexPulse) {
   TempDir slipped_dir, broken_dir;
   const nlohmann::json slipped = RunStringFaults(slipped_dir, "slip:2:10; slip:3:11");
-  EXPECT_EQ(slipped["faults"]["detected"], 2);
-  EXPECT_EQ(slipped["faults"]["isolated"], 2);
-  EXPECT_EQ(slipped["faults"]["false_alarms"], 0);
+  ExpectFaultScore(slipped, 2, 2, 2, 0);
   EXPECT_EQ(slipped["estimate"]["excluded_strings"], nlohmann::json::array({2, 3}));
   EXPECT_EQ(slipped["estimate"]["readmitted_strings"], nlohmann::json::array({2}));
   EXPECT_EQ(slipped["estimate"]["lost_s"], 0.0);
@@ -141,7 +144,7 @@ TEST(WalkCommand, EightStringsReadmitASlippedStringHomedAgainAtAnIndexPulse) {
   EXPECT_GT(events.find("string_excluded,3.0000"), readmitted);
 
   const nlohmann::json broken = RunStringFaults(broken_dir, "broken:2:10");
-  EXPECT_EQ(broken["faults"]["isolated"], 1);
+  ExpectFaultScore(broken, 1, 1, 1, 0);
   EXPECT_EQ(broken["estimate"]["readmitted_strings"], nlohmann::json::array());
 }
 

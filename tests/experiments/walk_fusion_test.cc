@@ -104,8 +104,9 @@ TEST(FusedWalk, AStringBrokenHalfwayLeavesNoGapAndNoMoreErrorThanOpticalAlone) {
 }
 
 // Eight strings: the filter leaves out what fault detection excludes, and keeps the rest. On
-// this uncalibrated fixture and motion, fault detection excludes string 4 with no fault at all
-// (docs/trust.md): the seven others stay in the update. Break string 3 as well and its reading
+// this uncalibrated fixture and motion, fault detection excludes string 4 with no fault at all:
+// the drawing misses the built twin's readings by far more than the noise model allows
+// (docs/trust.md, "What falls short"). The seven others stay in the update. Break string 3 as well and its reading
 // spoils the update, which the gate rejects, and the optical tracker carries the pose.
 TEST(FusedWalk, OnEightStringsTheFilterFollowsFaultDetectionsExclusion) {
   const FusedRun clean = RunFused(FusedConfig(), pettwin::testing::EightStringRig());

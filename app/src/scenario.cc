@@ -3,6 +3,7 @@
 #include <fmt/format.h>
 #include <yaml-cpp/yaml.h>
 
+#include <algorithm>
 #include <cmath>
 #include <string>
 
@@ -44,13 +45,24 @@ void CheckConsistent(const Scenario& s, const std::string& source,
   CheckComponents(s, source, overrides);
 }
 
+// A value is text a person typed: a control character in it (a stray carriage return, a NUL)
+// is a mistake, and the resolved file could not give it back.
+void SetField(const Field& field, Scenario* scenario, const std::string& value,
+              const Origin& origin) {
+  const auto control = [](unsigned char c) { return c < 0x20 || c == 0x7f; };
+  if (std::any_of(value.begin(), value.end(), control)) {
+    FailAt(origin, "the value holds a control character");
+  }
+  field.set(*scenario, value, origin);
+}
+
 void ApplyOverrides(Scenario* scenario, const ScenarioOverrides& overrides,
                     const std::string& source) {
   for (const auto& [key, value] : overrides) {
     const Origin origin{source, key + "=" + value, true};
     const Field* field = FindField(key);
     if (field == nullptr) FailAt(origin, "unknown key " + Quoted(key));
-    field->set(*scenario, value, origin);
+    SetField(*field, scenario, value, origin);
     scenario->keys_given.insert(key);
   }
 }
@@ -103,7 +115,7 @@ Scenario LoadScenario(const std::filesystem::path& path, const ScenarioOverrides
     const Field* field = FindField(key);
     if (field == nullptr) FailAt({source, key}, "unknown key");
     if (!item.second.IsScalar()) FailAt({source, key}, "expected a single value");
-    field->set(scenario, item.second.Scalar(), {source, key});
+    SetField(*field, &scenario, item.second.Scalar(), {source, key});
     scenario.keys_given.insert(key);
   }
   ApplyOverrides(&scenario, overrides, source);

@@ -185,16 +185,27 @@ INSTANTIATE_TEST_SUITE_P(
 
 TEST(HostileInput, AHugeValueIsQuotedShort) {
   testing::TempDir dir;
-  // 50 MB in one block scalar, in lines a reader takes: 51200 lines of 1021 x and a newline.
-  std::string block;
-  for (int k = 0; k < 50 << 10; ++k) block += "  " + std::string(1021, 'x') + "\n";
-  testing::WriteText(dir.path() / "s.yaml", kScenarioHead + "solver: |\n" + block);
+  // A value on one line, just under the line bound.
+  testing::WriteText(dir.path() / "s.yaml",
+                     kScenarioHead + "solver: " + std::string((1 << 20) - 10, 'x') + "\n");
   const testing::CliResult from_file =
       testing::RunPettwin({"validate", (dir.path() / "s.yaml").string()});
   EXPECT_EQ(from_file.exit_code, kExitBadInput);
   EXPECT_NE(from_file.err.find("solver: expected one of"), std::string::npos) << from_file.err;
-  EXPECT_NE(from_file.err.find("... (52326400 characters)"), std::string::npos) << from_file.err;
+  EXPECT_NE(from_file.err.find("... (1048566 characters)"), std::string::npos) << from_file.err;
   EXPECT_LT(from_file.err.size(), 1000u);
+
+  // 50 MB in one block scalar, in lines a reader takes: 51200 lines of 1021 x and a newline.
+  // A value is one line of text: the newlines are refused, and the value is not repeated.
+  std::string block;
+  for (int k = 0; k < 50 << 10; ++k) block += "  " + std::string(1021, 'x') + "\n";
+  testing::WriteText(dir.path() / "s.yaml", kScenarioHead + "solver: |\n" + block);
+  const testing::CliResult block_file =
+      testing::RunPettwin({"validate", (dir.path() / "s.yaml").string()});
+  EXPECT_EQ(block_file.exit_code, kExitBadInput);
+  EXPECT_NE(block_file.err.find("solver: the value holds a control character"), std::string::npos)
+      << block_file.err.substr(0, 1000);
+  EXPECT_LT(block_file.err.size(), 1000u);
 
   const testing::CliResult from_set = testing::RunPettwin(
       {"validate", kSweep, "--set", "step_mm=" + std::string(50 << 20, '1') + "x"});

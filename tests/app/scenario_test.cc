@@ -89,6 +89,13 @@ TEST(LoadScenario, NamesTheKeyOfEveryMistake) {
   EXPECT_NE(ErrorOf("format: [\n").find("line"), std::string::npos);
   EXPECT_EQ(ErrorOf("? [a, b]\n: 1\n" + kHeader),
             "line 1: a key must be a name, not a list or a mapping");
+  // What scenario_fuzz found: a carriage return that ends the file stays in the value.
+  EXPECT_EQ(ErrorOf(kWalk + "motion: walk.csv\r"), "motion: the value holds a control character");
+  EXPECT_EQ(ErrorOf(kWalk, {{"motion", "walk\x01.csv"}}),
+            "--set motion=walk\x01.csv: the value holds a control character");
+  EXPECT_EQ(ErrorOf("format: pettwin-scenario\r\nversion: 1\r\nkind: walk\r\nmotion: w.csv\r\n"),
+            "")
+      << "a file with CRLF line ends";
   EXPECT_EQ(ErrorOf(kStudy + "ur3_scale_error: 0.7\n"),
             "ur3_scale_error: must be finite and within +-0.5 (study.bench.ur3.scale_error)");
   EXPECT_EQ(ErrorOf(kHeader + "sample_rate_hz: 50\n"),

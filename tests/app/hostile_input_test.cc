@@ -213,6 +213,24 @@ TEST(HostileInput, AHugeValueIsQuotedShort) {
   EXPECT_LT(from_set.err.size(), 1000u) << from_set.err.substr(0, 1000);
 }
 
+// An escape sequence in a value or a file name reaches the terminal only as text.
+TEST(HostileInput, AControlCharacterInAMessageIsShownEscaped) {
+  const testing::CliResult value =
+      testing::RunPettwin({"validate", kSweep, "--set", "solver=\x1b[2Jfast"});
+  EXPECT_EQ(value.exit_code, kExitBadInput);
+  EXPECT_NE(value.err.find("--set solver=\\x1b[2Jfast: the value holds a control character"),
+            std::string::npos)
+      << value.err;
+  const testing::CliResult file =
+      testing::RunPettwin({"validate", "/nonexistent/\x1b[31mred\r.yaml"});
+  EXPECT_EQ(file.exit_code, kExitBadInput);
+  EXPECT_NE(file.err.find("/nonexistent/\\x1b[31mred\\x0d.yaml"), std::string::npos) << file.err;
+  for (const std::string& err : {value.err, file.err}) {
+    EXPECT_EQ(err.find('\x1b'), std::string::npos);
+    EXPECT_EQ(err.find('\r'), std::string::npos);
+  }
+}
+
 TEST(HostileInput, ATooBigVideoSizeSaysSo) {
   const testing::CliResult r =
       testing::RunPettwin({"validate", kSweep, "--set", "video_size=100000x100000"});

@@ -5,8 +5,6 @@
 #include <CLI/CLI.hpp>
 #include <map>
 #include <optional>
-#include <string>
-#include <string_view>
 
 #include "pettwin/app/scenario.h"
 #include "pettwin/common/quote.h"
@@ -525,22 +523,6 @@ int DispatchCommand(CliArgs& args, std::ostream& out, std::ostream& err) {
   return DispatchRun(args.run, out, err);
 }
 
-// An error as the terminal gets it: Shortened, and each control character in it but a newline
-// or a tab (an escape sequence in a file name or a value) written as \xNN, so that what it
-// quotes cannot move the cursor or recolour the terminal.
-std::string ForTerminal(std::string_view message) {
-  std::string shown;
-  for (const char c : common::Shortened(message)) {
-    const auto byte = static_cast<unsigned char>(c);
-    if ((byte < 0x20 && c != '\n' && c != '\t') || byte == 0x7f) {
-      shown += fmt::format("\\x{:02x}", byte);
-    } else {
-      shown += c;
-    }
-  }
-  return shown;
-}
-
 }  // namespace
 
 int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream& err) {
@@ -577,7 +559,8 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
       out << HelpOfParsedCommand(cli, parsed);
       return kExitOk;
     }
-    fmt::print(err, "pettwin: {}\nRun 'pettwin --help' for usage.\n", ForTerminal(e.what()));
+    fmt::print(err, "pettwin: {}\nRun 'pettwin --help' for usage.\n",
+               common::ForTerminal(e.what()));
     return kExitBadInput;
   }
 
@@ -589,13 +572,13 @@ int RunCli(const std::vector<std::string>& args, std::ostream& out, std::ostream
                InterruptGuard::signal_number(), e.what());
     return kExitInterrupted;
   } catch (const estimator::RigGeometryError& e) {
-    fmt::print(err, "pettwin: rig geometry: {}\n", ForTerminal(e.what()));
+    fmt::print(err, "pettwin: rig geometry: {}\n", common::ForTerminal(e.what()));
   } catch (const ScenarioError& e) {
-    fmt::print(err, "pettwin: scenario: {}\n", ForTerminal(e.what()));
+    fmt::print(err, "pettwin: scenario: {}\n", common::ForTerminal(e.what()));
   } catch (const std::exception& e) {
     // Whatever a component refused that no check before it caught: still bad input, never an
     // abort.
-    fmt::print(err, "pettwin: {}\n", ForTerminal(e.what()));
+    fmt::print(err, "pettwin: {}\n", common::ForTerminal(e.what()));
   }
   return kExitBadInput;
 }

@@ -19,12 +19,28 @@ inline std::string Cut(std::string_view value) {
 // `value` in single quotes as a message shows it, Cut().
 inline std::string Quoted(std::string_view value) { return "'" + Cut(value) + "'"; }
 
-// A whole message cut to a few quoted values' worth, for the one place every error is printed.
-inline std::string Shortened(std::string_view message) {
+// A whole message as the terminal gets it, for the one place every error is printed: cut to a
+// few quoted values' worth, and each control character but a newline or a tab (an escape
+// sequence in a file name or a value) written as \xNN, so that what it quotes cannot move the
+// cursor or recolour the terminal.
+inline std::string ForTerminal(std::string_view message) {
   constexpr std::size_t kMax = 10 * kMaxQuotedChars;
-  if (message.size() <= kMax) return std::string(message);
-  return std::string(message.substr(0, kMax - kMaxQuotedChars)) + " ... " +
-         std::string(message.substr(message.size() - kMaxQuotedChars / 2));
+  const std::string cut =
+      message.size() <= kMax
+          ? std::string(message)
+          : std::string(message.substr(0, kMax - kMaxQuotedChars)) + " ... " +
+                std::string(message.substr(message.size() - kMaxQuotedChars / 2));
+  constexpr char kHex[] = "0123456789abcdef";
+  std::string shown;
+  for (const char c : cut) {
+    const auto byte = static_cast<unsigned char>(c);
+    if ((byte < 0x20 && c != '\n' && c != '\t') || byte == 0x7f) {
+      shown += {'\\', 'x', kHex[byte >> 4], kHex[byte & 0xf]};
+    } else {
+      shown += c;
+    }
+  }
+  return shown;
 }
 
 }  // namespace pettwin::common

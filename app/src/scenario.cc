@@ -181,4 +181,8 @@ std::filesystem::path TwinRigPath(const Scenario& scenario) {
 
 bool IsSyntheticMotion(const Scenario& scenario) { return scenario.motion == "synthetic"; }
 
+std::uint64_t FaultSeed(const Scenario& scenario) {
+  return scenario.fault_seed.value_or(scenario.seed);
+}
+
 }  // namespace pettwin::app

@@ -26,6 +26,13 @@ double ToNumber(const std::string& text, const Origin& origin) {
   return *value;
 }
 
+std::uint64_t ToSeed(const std::string& text, const Origin& origin) {
+  if (!std::regex_match(text, std::regex("[0-9]{1,19}"))) {
+    FailAt(origin, "expected a non-negative integer, got " + Quoted(text));
+  }
+  return std::stoull(text);
+}
+
 enum class Check { kAny, kPositive, kNonNegative, kFraction };
 
 Field Number(std::string key, double Scenario::*member, Check check) {
@@ -150,13 +157,7 @@ const std::vector<Field>& Fields() {
          s.name = v;
        },
        [](const Scenario& s) { return s.name; }},
-      {"seed",
-       [](Scenario& s, const std::string& v, const Origin& o) {
-         if (!std::regex_match(v, std::regex("[0-9]{1,19}"))) {
-           FailAt(o, "expected a non-negative integer, got " + Quoted(v));
-         }
-         s.seed = std::stoull(v);
-       },
+      {"seed", [](Scenario& s, const std::string& v, const Origin& o) { s.seed = ToSeed(v, o); },
        [](const Scenario& s) { return std::to_string(s.seed); }},
       {"rig", [](Scenario& s, const std::string& v, const Origin&) { s.rig = v; },
        [](const Scenario& s) {
@@ -272,6 +273,8 @@ const std::vector<Field>& Fields() {
              {"walk.safety.geometry.helmet_sphere_m"}),
       Number("clearance_margin_mm", &Scenario::clearance_margin_mm,
              {"walk.safety.clearance_margin_m"}),
+      Number("unprotected_limit_mm", &Scenario::unprotected_limit_mm,
+             {"walk.safety.max_unseen_fault_m"}),
       {"faults",
        [](Scenario& s, const std::string& v, const Origin& o) {
          std::string why;
@@ -288,6 +291,9 @@ const std::vector<Field>& Fields() {
        },
        [](const Scenario& s) { return s.fault_classes; },
        {"string_faults.classes"}},
+      {"fault_seed",
+       [](Scenario& s, const std::string& v, const Origin& o) { s.fault_seed = ToSeed(v, o); },
+       [](const Scenario& s) { return std::to_string(FaultSeed(s)); }},
       [] {
         Field field = Count("fault_count", &Scenario::fault_count);
         field.config_fields = {"string_faults.count"};

@@ -53,6 +53,7 @@ control::SafetyParams SafetyFor(const Scenario& scenario) {
   p.geometry.helmet_width_m = common::MmToM(scenario.helmet_width_mm);
   p.geometry.helmet_sphere_m = common::MmToM(scenario.helmet_sphere_mm);
   p.clearance_margin_m = common::MmToM(scenario.clearance_margin_mm);
+  p.max_unseen_fault_m = common::MmToM(scenario.unprotected_limit_mm);
   p.action = control::ParseSafetyAction(scenario.safety_action);
   return p;
 }
@@ -133,8 +134,11 @@ nlohmann::ordered_json EstimateJson(const WalkResult& r) {
   return {{"lost_s", r.lost_s},
           {"lost_episodes", r.lost_episodes},
           {"flagged_samples", flagged},
-          {"silent_errors", r.scored ? nlohmann::ordered_json(r.silent_errors)
-                                     : nlohmann::ordered_json(nullptr)},
+          {"silent_errors",
+           r.scored ? nlohmann::ordered_json(r.silent_errors) : nlohmann::ordered_json(nullptr)},
+          {"unwarned_errors",
+           r.scored ? nlohmann::ordered_json(r.unwarned_errors) : nlohmann::ordered_json(nullptr)},
+          {"unprotected_s", r.unprotected_s},
           {"excluded_strings", r.excluded_strings},
           {"readmitted_strings", r.readmitted_strings}};
 }
@@ -230,6 +234,8 @@ void PrintTable(std::ostream& out, const Scenario& scenario, const HeadMotion& m
                common::RadToDeg(r.max_relative_rotation_rad));
     fmt::print(out, "estimate lost       {:8.3f} s in {} episode(s), {} silent error(s) over 1 mm\n",
                r.lost_s, r.lost_episodes, r.silent_errors);
+    fmt::print(out, "unprotected         {:8.3f} s, {} silent error(s) outside it\n",
+               r.unprotected_s, r.unwarned_errors);
     fmt::print(out, "clearance           {:8.2f} mm min, {} collision(s)\n",
                common::MToMm(r.min_clearance_m), r.collisions);
   } else {
@@ -334,6 +340,7 @@ experiments::WalkConfig WalkConfigFor(const Scenario& scenario) {
   config.duration_s = scenario.duration_s;
   config.fade_in_s = scenario.motion_fade_in_s;
   config.string_faults = StringFaultsFor(scenario);
+  config.fault_seed = FaultSeed(scenario);
   config.clock_sync = ClockSyncFor(scenario);
   config.fusion = FusionSetupFor(scenario);
   config.caption = {scenario.name, scenario.loop_latency_ms, scenario.predictor};

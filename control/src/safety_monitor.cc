@@ -70,6 +70,8 @@ std::string_view ToString(SafetyCondition condition) {
       return "string_suspect";
     case SafetyCondition::kStringReadmitted:
       return "string_readmitted";
+    case SafetyCondition::kUnprotected:
+      return "unprotected";
   }
   return "unknown";
 }
@@ -133,6 +135,7 @@ bool SafetyParams::Valid(std::string* why) const {
   if (!(accurate_translation_m > 0 && accurate_rotation_rad > 0)) {
     return fail("accurate_translation_m: the accurate region must be positive");
   }
+  if (!(max_unseen_fault_m > 0)) return fail("max_unseen_fault_m: must be positive");
   return true;
 }
 
@@ -211,6 +214,10 @@ bool SafetyMonitor::estimate_trusted() const {
   return true;
 }
 
+bool SafetyMonitor::estimate_protected() const {
+  return !active_[static_cast<std::size_t>(SafetyCondition::kUnprotected)];
+}
+
 int SafetyMonitor::total() const {
   int sum = 0;
   for (int c : counts_) sum += c;
@@ -248,6 +255,11 @@ SafetyAction SafetyMonitor::Check(double time_s, const Eigen::Isometry3d& X,
         time_s, events);
   Raise(SafetyCondition::kStringSuspect, estimate_valid && trust.suspects != 0,
         std::popcount(trust.suspects), time_s, events);
+  // A six-string rig claims no fault detection; the value is infinite with six strings in use.
+  Raise(SafetyCondition::kUnprotected,
+        estimate_valid && trust.flags == 0 && rig_.string_count() > 6 &&
+            trust.unseen_fault_m > params_.max_unseen_fault_m,
+        common::MToMm(trust.unseen_fault_m), time_s, events);
   Raise(SafetyCondition::kStringReadmitted, trust.readmitted != 0,
         trust.readmitted != 0
             ? rig_.strings[static_cast<std::size_t>(std::countr_zero(trust.readmitted))].id

@@ -122,22 +122,35 @@ void ForwardKinematics::Conditioning(const InverseJacobian& jacobian, FkSummary*
   // L^-1 by forward substitution, column by column below the diagonal: a tenth of the cost of
   // Eigen's blocked triangular solve against the identity. Column j of L^-1 is x.
   const Eigen::Matrix<double, 6, 6> L = llt.matrixL();
+  Eigen::Matrix<double, 6, 6> L_inverse = Eigen::Matrix<double, 6, 6>::Zero();
   double inverse_squared = 0;
   double position_squared = 0;
   for (int j = 0; j < 6; ++j) {
-    Vector6d x = Vector6d::Zero();
     for (int i = j; i < 6; ++i) {
       double sum = i == j ? 1.0 : 0.0;
-      for (int k = j; k < i; ++k) sum -= L(i, k) * x[k];
-      x[i] = sum / L(i, i);
-      inverse_squared += x[i] * x[i];
-      if (j < 3) position_squared += x[i] * x[i];
+      for (int k = j; k < i; ++k) sum -= L(i, k) * L_inverse(k, j);
+      L_inverse(i, j) = sum / L(i, i);
+      inverse_squared += L_inverse(i, j) * L_inverse(i, j);
+      if (j < 3) position_squared += L_inverse(i, j) * L_inverse(i, j);
     }
   }
   const double kappa = std::sqrt(JtJ.trace() * inverse_squared);
   const double gain = std::sqrt(position_squared);
   if (std::isfinite(kappa)) summary->condition_number = kappa;
   if (std::isfinite(gain)) summary->position_gain = gain;
+  // A bias b on string i moves the position by the position block of C J_i^T b, C = (J^T J)^-1,
+  // and leaves the residual (I - J C J^T) e_i b, of norm sqrt(S_ii) b with S_ii = 1 - J_i C J_i^T.
+  // Both the same scaled or not.
+  if (scaled.rows() <= 6) return;
+  const Eigen::Matrix<double, 6, 6> C = L_inverse.transpose() * L_inverse;
+  double worst = 0;
+  for (int s = 0; s < scaled.rows(); ++s) {
+    const Vector6d a = scaled.row(s).transpose();
+    const Vector6d v = C * a;
+    const double seen = 1 - a.dot(v);
+    worst = std::max(worst, seen > 0 ? v.head<3>().norm() / std::sqrt(seen) : kInfinity);
+  }
+  summary->unseen_fault_gain = worst;
 }
 
 ProductionFk::ProductionFk(RigGeometry rig, ProductionFkOptions options)

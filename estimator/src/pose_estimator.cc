@@ -374,6 +374,11 @@ PoseEstimate PoseEstimator::Update(std::span<const std::int32_t> counts_by_chann
   }
   out.position_sd_m = out.fk.position_gain * sd;
   if (out.position_sd_m > trust.max_position_sd_m) out.flags |= kFlagIllConditioned;
+  // The fault's share at the test's threshold, and the noise's (as the step bounds allow it).
+  out.unseen_fault_m = redundant
+                           ? out.fk.unseen_fault_gain * residual_test_.threshold_residual_m() +
+                                 trust.noise_sigmas * out.position_sd_m
+                           : std::numeric_limits<double>::infinity();
   if (ambiguous) out.flags |= kFlagAmbiguous;
   if (tracking) {
     // The branch check or the isolation may have moved the estimate.

@@ -205,7 +205,7 @@ void WalkLoop::InjectFaults() {
   for (const auto& s : rig_.strings) ids.push_back(s.id);
   hardware_.twin->bus.InjectFaults(
       config_.string_faults.Schedule(result_.motion_duration_s, ids,
-                                     SeedFor(config_.setup.seed, Stream::kStringFaults)),
+                                     SeedFor(config_.fault_seed, Stream::kStringFaults)),
       now_s_);
 }
 
@@ -246,6 +246,7 @@ control::EstimateTrust WalkLoop::ReadAndEstimate(WalkSample* sample) {
     trust.fresh = solved.ok();
     trust.flags = solved.flags;
     trust.position_sd_m = solved.position_sd_m;
+    trust.unseen_fault_m = solved.unseen_fault_m;
     trust.newly_excluded = solved.newly_excluded;
     trust.readmitted = rehoming_->Cycle(frame_, solved, &*estimator_);
     for (int i = 0; i < rig_.string_count(); ++i) {
@@ -317,10 +318,12 @@ void WalkLoop::Control(const control::EstimateTrust& trust, WalkSample* sample) 
   sample->action = cycle.action;
   sample->predicting = loop_->compensator().predictor().locked();
   sample->trusted = loop_->monitor().estimate_trusted();
+  sample->unprotected = !loop_->monitor().estimate_protected();
   if (!sample->trusted) {
     result_.lost_s += dt_;
     if (trusted_) ++result_.lost_episodes;
   }
+  if (sample->unprotected) result_.unprotected_s += dt_;
   trusted_ = sample->trusted;
 }
 
@@ -342,7 +345,10 @@ void WalkLoop::Score(WalkSample* sample) {
         estimator::ComputePoseError(sample->X_ring_helmet_est, truth);
     result_.translation_error_m.Add(error.dP_norm_m);
     result_.rotation_error_rad.Add(error.rotation_rad);
-    if (error.dP_norm_m > kSilentErrorM) ++result_.silent_errors;
+    if (error.dP_norm_m > kSilentErrorM) {
+      ++result_.silent_errors;
+      if (!sample->unprotected) ++result_.unwarned_errors;
+    }
   }
   if (config_.image) {
     if (sample->trusted) {

@@ -2,9 +2,12 @@
 // built from the same drawing (`rig` and `twin_rig`), and the walk's string faults end to end.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <filesystem>
 #include <nlohmann/json.hpp>
 #include <sstream>
+#include <string>
+#include <vector>
 
 #include "cli_runner.h"
 #include "pettwin/app/cli.h"
@@ -167,6 +170,57 @@ TEST(StringFaultKeys, InjectedFaultsAreLoggedInTheEvents) {
   EXPECT_EQ(ReadText(again / "events.csv"), events);
 }
 
+// The lines of a walk's output file that the faults had not reached yet: before `start_s`.
+std::vector<std::string> LinesBefore(const std::filesystem::path& file, double start_s) {
+  std::istringstream in(ReadText(file));
+  std::vector<std::string> lines;
+  std::string line;
+  std::getline(in, line);
+  while (std::getline(in, line) && std::stod(line) < start_s) lines.push_back(line);
+  return lines;
+}
+
+// fault_seed draws other faults on the same built twin: unset it is the seed, and the samples
+// before its first fault are those of the seed's own draw.
+TEST(StringFaultKeys, FaultSeedDrawsOtherFaultsOnTheSameBuiltTwin) {
+  TempDir dir;
+  const auto run = [&](const std::string& name, const std::vector<std::string>& sets) {
+    std::vector<std::string> args = {"run",   PETTWIN_SCENARIOS_DIR "/synthetic_walk.yaml",
+                                     "--out", (dir.path() / name).string(),
+                                     "--set", "duration_s=3",
+                                     "--set", "fault_classes=broken",
+                                     "--set", "fault_count=2"};
+    for (const auto& s : sets) {
+      args.push_back("--set");
+      args.push_back(s);
+    }
+    const auto result = RunPettwin(args);
+    EXPECT_EQ(result.exit_code, kExitOk) << name << ": " << result.err;
+    return dir.path() / name;
+  };
+  const auto faults_of = [](const std::filesystem::path& out) {
+    std::vector<std::string> lines;
+    std::istringstream in(ReadText(out / "events.csv"));
+    for (std::string line; std::getline(in, line);) {
+      if (line.find(",fault_injected:") != std::string::npos) lines.push_back(line);
+    }
+    return lines;
+  };
+  const auto seed1 = run("seed1", {});
+  const auto fault_seed1 = run("fault_seed1", {"fault_seed=1"});
+  const auto fault_seed2 = run("fault_seed2", {"fault_seed=2"});
+  const auto seed2 = run("seed2", {"seed=2"});
+  ASSERT_EQ(faults_of(seed1).size(), 2u);
+  EXPECT_EQ(ReadText(fault_seed1 / "samples.csv"), ReadText(seed1 / "samples.csv"));
+  EXPECT_NE(faults_of(fault_seed2), faults_of(seed1));
+  EXPECT_EQ(faults_of(fault_seed2), faults_of(seed2));
+  const double first_s = std::min(std::stod(faults_of(seed1)[0]), std::stod(faults_of(seed2)[0]));
+  const std::vector<std::string> before = LinesBefore(seed1 / "samples.csv", first_s);
+  ASSERT_GT(before.size(), 100u);
+  EXPECT_EQ(LinesBefore(fault_seed2 / "samples.csv", first_s), before);
+  EXPECT_NE(LinesBefore(seed2 / "samples.csv", first_s), before);
+}
+
 // Every bad fault key is an error that names it, from validate as from run, and run writes
 // nothing.
 TEST(StringFaultKeys, BadFaultsAreNamedAndStopTheRunBeforeAnythingIsWritten) {
@@ -181,6 +235,7 @@ TEST(StringFaultKeys, BadFaultsAreNamedAndStopTheRunBeforeAnythingIsWritten) {
       {{"faults=slip:3:1:0:0.5"}, "entry 1: magnitude: a slip's jump"},
       {{"fault_classes=snags"}, "fault_classes=snags: unknown class 'snags'"},
       {{"fault_count=2"}, "fault_classes: a draw needs at least one class of fault"},
+      {{"fault_seed=-1"}, "fault_seed=-1: expected a non-negative integer, got '-1'"},
       {{"fault_lost_fraction=2"},
        "fault_lost_fraction=2: must lie in (0, 1] (walk.string_faults.sizes.lost_fraction)"},
   };

@@ -148,6 +148,26 @@ TEST(WalkCommand, EightStringsReadmitASlippedStringHomedAgainAtAnIndexPulse) {
   EXPECT_EQ(broken["estimate"]["readmitted_strings"], nlohmann::json::array());
 }
 
+// After string 3 breaks and is excluded, seven strings hardly see a fault of string 6: a
+// stretch of it goes undetected and moves the estimate more than 1 mm. The monitor warned of it
+// from the exclusion on (`unprotected`), so no such error is unwarned; without faults it never
+// warns.
+TEST(WalkCommand, SevenStringsLeftAreUnprotectedAgainstAFaultTheyCannotSee) {
+  TempDir clean_dir, dir;
+  const nlohmann::json clean = RunStringFaults(clean_dir, "none");
+  EXPECT_EQ(clean["estimate"]["unprotected_s"], 0.0);
+  const nlohmann::json summary = RunStringFaults(dir, "broken:3:9; stretch:6:10:0:0.5");
+  ExpectFaultScore(summary, 2, 1, 1, 0);
+  const nlohmann::json& estimate = summary["estimate"];
+  EXPECT_GT(estimate["silent_errors"].get<int>(), 0);
+  EXPECT_EQ(estimate["unwarned_errors"], 0);
+  EXPECT_NEAR(estimate["unprotected_s"].get<double>(), 3, 0.01);
+  const std::string events = ReadText(dir.path() / "events.csv");
+  const std::size_t unprotected = events.find(",unprotected,");
+  ASSERT_NE(unprotected, std::string::npos) << events;
+  EXPECT_LT(events.find("string_excluded,3.0000"), unprotected);
+}
+
 TEST(WalkCommand, SameSeedSameRun) {
   TempDir a, b;
   RunSynthetic(a, {"--set", "duration_s=2"});

@@ -2,6 +2,8 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
+
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_estimator.h"
@@ -238,6 +240,48 @@ TEST_F(SafetyMonitorTest, AnExcludedStringsRangeIsNotCheckedAndSuspectsAndReadmi
   EXPECT_EQ(events_.back().condition, SafetyCondition::kStringReadmitted);
   EXPECT_EQ(events_.back().value, 8);
   EXPECT_EQ(Count(monitor, SafetyCondition::kStringReadmitted), 1);
+}
+
+// On a redundant rig, while an unseen fault of one string could move an unflagged estimate
+// further than the limit: one warning per stretch, with the bound, and the estimate still
+// trusted; the configured action applies. A six-string rig claims no fault detection.
+TEST_F(SafetyMonitorTest, AnEstimateAnUnseenFaultCouldMoveTooFarIsUnprotected) {
+  const Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
+  const EstimateTrust covered{.fresh = true, .unseen_fault_m = 0.2e-3};
+  const EstimateTrust exposed{.fresh = true, .unseen_fault_m = 4e-3};
+  const EstimateTrust exposed_flagged{
+      .fresh = true, .flags = estimator::kFlagFault, .unseen_fault_m = 4e-3};
+  rig_ = testing::EightStringRig();
+  SafetyParams params;
+  params.action = SafetyAction::kHold;
+  SafetyMonitor monitor(rig_, params);
+  const estimator::StringVector lengths = LengthsAt(rig_, X);
+  EXPECT_EQ(monitor.Check(0, X, lengths, covered, &events_), SafetyAction::kWarn);
+  EXPECT_TRUE(monitor.estimate_protected());
+  EXPECT_EQ(monitor.Check(0.001, X, lengths, exposed, &events_), SafetyAction::kHold);
+  EXPECT_EQ(monitor.Check(0.002, X, lengths, exposed, &events_), SafetyAction::kHold);
+  EXPECT_FALSE(monitor.estimate_protected());
+  EXPECT_TRUE(monitor.estimate_trusted());
+  ASSERT_EQ(events_.size(), 1u);
+  EXPECT_EQ(events_[0].condition, SafetyCondition::kUnprotected);
+  EXPECT_DOUBLE_EQ(events_[0].value, 4);
+  EXPECT_EQ(ToString(SafetyCondition::kUnprotected), "unprotected");
+  // A flagged estimate is distrusted already.
+  monitor.Check(0.003, X, lengths, exposed_flagged, &events_);
+  EXPECT_TRUE(monitor.estimate_protected());
+  params.max_unseen_fault_m = 5e-3;
+  SafetyMonitor looser(rig_, params);
+  looser.Check(0, X, lengths, exposed, &events_);
+  EXPECT_TRUE(looser.estimate_protected());
+  rig_ = testing::NominalRig();
+  SafetyMonitor six(rig_, SafetyParams{});
+  six.Check(0, X, LengthsAt(rig_, X),
+            {.fresh = true, .unseen_fault_m = std::numeric_limits<double>::infinity()}, &events_);
+  EXPECT_TRUE(six.estimate_protected());
+  params.max_unseen_fault_m = 0;
+  std::string why;
+  EXPECT_FALSE(params.Valid(&why));
+  EXPECT_EQ(why, "max_unseen_fault_m: must be positive");
 }
 
 TEST_F(SafetyMonitorTest, TheConfiguredActionIsReturnedWhileAConditionLasts) {

@@ -14,6 +14,7 @@
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_error.h"
+#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::estimator {
@@ -571,6 +572,38 @@ TEST(ForwardKinematics, NominalConditionNumberIsModest) {
   EXPECT_EQ(summary.iterations, 0);
   EXPECT_GT(summary.condition_number, 1.0);
   EXPECT_LT(summary.condition_number, 100.0);
+}
+
+// The unseen-fault gain is what a bias on the worst string moves the position by, per metre of
+// residual it leaves: a bias on any string moves it by no more, and with six strings nothing is
+// left in a residual.
+TEST(ForwardKinematics, UnseenFaultGainIsTheWorstStringsPositionErrorPerResidual) {
+  std::mt19937_64 rng(5);
+  for (const RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
+    const ProductionFk fk(rig);
+    for (int trial = 0; trial < 5; ++trial) {
+      const Eigen::Isometry3d X_true = RandomPose(rng, 0.005, Degrees(5));
+      Eigen::Isometry3d X;
+      const double gain = fk.Solve(LengthsAt(rig, X_true), X_true, &X).unseen_fault_gain;
+      ASSERT_TRUE(std::isfinite(gain));
+      double worst = 0;
+      for (int s = 0; s < rig.string_count(); ++s) {
+        StringVector lengths = LengthsAt(rig, X_true);
+        lengths[s] += 1e-5;
+        const FkSummary summary = fk.Solve(lengths, X_true, &X);
+        ASSERT_TRUE(summary.converged()) << ToString(summary.status);
+        const double ratio = (X.translation() - X_true.translation()).norm() / summary.residual_m;
+        EXPECT_LE(ratio, gain * 1.01) << rig.string_count() << " strings, string " << s;
+        worst = std::max(worst, ratio);
+      }
+      EXPECT_NEAR(worst, gain, 0.01 * gain) << rig.string_count() << " strings";
+    }
+  }
+  Eigen::Isometry3d X;
+  EXPECT_TRUE(std::isinf(ProductionFk(NominalRig())
+                             .Solve(LengthsAt(NominalRig(), ForwardKinematics::NominalPose()),
+                                    ForwardKinematics::NominalPose(), &X)
+                             .unseen_fault_gain));
 }
 
 }  // namespace

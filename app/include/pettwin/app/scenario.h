@@ -3,6 +3,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <map>
+#include <optional>
 #include <set>
 #include <stdexcept>
 #include <string>
@@ -132,12 +133,15 @@ struct Scenario {
   double helmet_width_mm = 215;
   double helmet_sphere_mm = 250;
   double clearance_margin_mm = 3;
+  double unprotected_limit_mm = 1;
 
   // Walk: string and encoder faults the twin injects (sim/string_fault.h): a list, and a draw
-  // from the seed of `fault_count` faults (or at `fault_rate_per_min`) of `fault_classes` on
+  // from `fault_seed` of `fault_count` faults (or at `fault_rate_per_min`) of `fault_classes` on
   // `fault_strings`, of the fault_* sizes.
   std::string faults = "none";         // CLASS:STRING_ID:START_S[:DURATION_S[:SIZE]]; ... | none
   std::string fault_classes = "none";  // comma list of classes | all | none
+  // Unset: `seed`. Apart from it, so one built (and calibrated) rig meets other fault draws.
+  std::optional<std::uint64_t> fault_seed;
   int fault_count = 0;
   double fault_rate_per_min = 0;
   std::string fault_strings = "all";  // comma list of string ids | all
@@ -268,5 +272,8 @@ std::filesystem::path TwinRigPath(const Scenario& scenario);
 
 // True when a walk replays the synthetic gait rather than a recording.
 bool IsSyntheticMotion(const Scenario& scenario);
+
+// The seed of the twin's fault draw: `fault_seed`, or `seed` when it is unset.
+std::uint64_t FaultSeed(const Scenario& scenario);
 
 }  // namespace pettwin::app

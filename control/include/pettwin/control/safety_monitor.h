@@ -49,8 +49,10 @@ enum class SafetyCondition {
   kStringExcluded,    // fault detection excluded a string: the estimate goes on without it
   kStringSuspect,     // a fault no one string explains, on a pose every explanation agrees on
   kStringReadmitted,  // an excluded string, homed again at an index pulse, is back in
+  kUnprotected,       // a rig of more than six strings, and a fault of one string could move
+                      // the estimate unseen by more than the limit (PoseEstimate::unseen_fault_m)
 };
-inline constexpr int kSafetyConditionCount = 13;
+inline constexpr int kSafetyConditionCount = 14;
 
 std::string_view ToString(SafetyCondition condition);
 
@@ -71,6 +73,9 @@ struct SafetyParams {
   double string_range_m = 0.200;
   double accurate_translation_m = 0.010;
   double accurate_rotation_rad = 10 * common::kPi / 180;
+  // The error an unseen fault of one string may cause (kUnprotected): the 1 mm that every error
+  // must be flagged beyond (docs/trust.md, "Protection against an unseen fault").
+  double max_unseen_fault_m = 1e-3;
   SafetyAction action = SafetyAction::kWarn;
 
   bool Valid(std::string* why) const;
@@ -96,6 +101,8 @@ struct EstimateTrust {
   std::uint32_t excluded = 0;
   std::uint32_t suspects = 0;    // estimator::PoseEstimate::suspects
   std::uint32_t readmitted = 0;  // bit i: string i came back in this cycle (IndexRehoming)
+  // estimator::PoseEstimate::unseen_fault_m; 0 where it does not apply (a fused estimate).
+  double unseen_fault_m = 0;
 };
 
 // Checks each cycle's estimate against the limits. It reads only what the estimator gives (the
@@ -113,6 +120,9 @@ class SafetyMonitor {
   // False while a condition says the estimate itself is wrong or in doubt (no estimate, a flag
   // of the estimator's, a string out of range): the ring must not move on it.
   bool estimate_trusted() const;
+  // False while kUnprotected lasts: the estimate is trusted, but an unseen fault could move it
+  // by more than the limit.
+  bool estimate_protected() const;
 
   // Onsets so far, by condition.
   const std::array<int, kSafetyConditionCount>& counts() const { return counts_; }

@@ -1,5 +1,7 @@
 #pragma once
 
+#include <cmath>
+
 namespace pettwin::estimator {
 
 // The chi-square quantile: the x with P(X > x) = upper_tail for X ~ chi^2(dof). dof >= 1,
@@ -20,6 +22,8 @@ class ResidualTest {
   double Statistic(double residual_m) const { return residual_m * residual_m * inverse_variance_; }
   bool Passes(double residual_m) const { return Statistic(residual_m) <= threshold_; }
   double threshold() const { return threshold_; }
+  // The residual norm at the threshold [m].
+  double threshold_residual_m() const { return std::sqrt(threshold_ / inverse_variance_); }
 
  private:
   double inverse_variance_ = 0;

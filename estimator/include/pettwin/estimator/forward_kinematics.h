@@ -1,6 +1,7 @@
 #pragma once
 
 #include <array>
+#include <limits>
 #include <string_view>
 #include <vector>
 
@@ -36,6 +37,12 @@ struct FkSummary {
   // every string errs independently: sqrt(trace of the position block of (J^T J)^-1) [m/m]. The
   // estimate's position SD is this times the readings' SD. Infinite when J lost rank.
   double position_gain = 0;
+  // How far the position moves per metre of residual that a fault of one string leaves, for the
+  // worst string: max over strings i of |K_i| / sqrt(S_ii), with K_i the position block of
+  // column i of (J^T J)^-1 J^T and S_ii the share of a length error on string i the fit leaves in
+  // its residual. A fault the residual test does not see moves the position by at most this
+  // times the test's threshold residual [m/m]. Infinite with six strings: no residual.
+  double unseen_fault_gain = std::numeric_limits<double>::infinity();
 
   bool converged() const { return status == FkStatus::kConverged; }
 };

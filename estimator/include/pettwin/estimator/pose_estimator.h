@@ -116,6 +116,11 @@ struct PoseEstimate {
   StringVector lengths_m;  // the centre-to-centre lengths the counts converted to
   std::uint32_t flags = 0;       // EstimateFlag bits: why an ok estimate is not trusted
   double position_sd_m = 0;      // predicted, from the readings' noise and the geometry
+  // How far a fault of one string could move the position before the residual test sees it:
+  // FkSummary::unseen_fault_gain times the test's threshold residual, plus
+  // TrustConfig::noise_sigmas times position_sd_m. The estimate's protection level; infinite
+  // with six strings in use. Ok estimates only.
+  double unseen_fault_m = 0;
   std::uint32_t excluded = 0;    // bit i: string i (rig order) is excluded as faulty
   int newly_excluded = -1;       // the string excluded at this frame (rig order), or -1
   // Bit i: the residual test failed, leaving out string i (rig order) explains it as well as

@@ -53,8 +53,9 @@ struct WalkConfig {
   double duration_s = 0;  // of the motion replayed; 0: all of it
   double fade_in_s = 5;   // the motion grows from the start pose over this long
   // Faults the twin injects into its strings and encoders, in seconds of motion (never during
-  // homing); the draw's seed is the setup seed's Stream::kStringFaults. Ignored on hardware.
+  // homing); the draw's seed is fault_seed's Stream::kStringFaults. Ignored on hardware.
   sim::StringFaultConfig string_faults;
+  std::uint64_t fault_seed = 1;  // apart from setup.seed: one built rig, other fault draws
   // The sync path to the scanner, emulated on the sample clock; the draws' seeds are the setup
   // seed's Stream::kSyncPulses and kScannerTags.
   ClockSyncSetup clock_sync;
@@ -90,6 +91,7 @@ struct WalkSample {
   estimator::FkSummary fk;
   control::EstimateTrust trust;  // what the estimator said of this cycle's estimate
   bool trusted = false;          // the safety monitor trusted the estimate: it may move the ring
+  bool unprotected = false;      // the monitor warned that an unseen fault could move it too far
   control::SafetyAction action = control::SafetyAction::kWarn;
   bool predicting = false;  // the gait-phase prediction was in use
   // A fused walk: X_ring_helmet_est is the fused estimate, and this its detail and baselines.
@@ -114,6 +116,8 @@ struct WalkResult {
   // Trusted cycles whose estimate was more than kSilentErrorM from the truth: what no flag
   // caught.
   int silent_errors = 0;
+  int unwarned_errors = 0;   // of those, the cycles without the monitor's kUnprotected warning
+  double unprotected_s = 0;  // how long kUnprotected lasted
   std::vector<int> excluded_strings;  // ids, in the order fault detection excluded them
   // Ids, in the order they came back in, homed again at an index pulse (control::IndexRehoming).
   std::vector<int> readmitted_strings;

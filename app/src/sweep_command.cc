@@ -132,7 +132,7 @@ const std::vector<std::string> kHeadlines = {
     "per_axis.z.rms_mm", "per_axis.roll.rms_mm", "per_axis.pitch.rms_mm", "per_axis.yaw.rms_mm",
     "combined.rms_mm",   "combined.max_mm",      "tracking.rms_mm",       "faults.injected",
     "faults.detected",   "faults.isolated",      "faults.false_alarms",   "estimate.silent_errors",
-    "wall_time_s"};
+    "estimate.unwarned_errors", "wall_time_s"};
 
 const nlohmann::json* At(const nlohmann::json& summary, const std::string& path) {
   const nlohmann::json* node = &summary;

@@ -62,7 +62,7 @@ TEST(Sweep, AGridOfStringFaultsListsEachWalksFaultScore) {
   ASSERT_EQ(r.exit_code, kExitOk) << r.err;
   const std::string index = ReadText(dir.path() / "runs.csv");
   EXPECT_NE(index.find("faults.injected,faults.detected,faults.isolated,faults.false_alarms,"
-                       "estimate.silent_errors"),
+                       "estimate.silent_errors,estimate.unwarned_errors"),
             std::string::npos)
       << index;
   EXPECT_NE(index.find("\npoint-0000,slip:1:4,complete,"), std::string::npos) << index;

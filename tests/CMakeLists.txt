@@ -28,6 +28,7 @@ pettwin_add_test(estimator_tests unit
     estimator/clock_sync_test.cc
     estimator/encoder_conversion_test.cc
     estimator/estimate_trust_test.cc
+    estimator/fk_conditioning_test.cc
     estimator/forward_kinematics_test.cc
     estimator/fusion_filter_test.cc
     estimator/homing_test.cc

@@ -6,6 +6,7 @@
 #include <string>
 
 #include "pettwin/common/units.h"
+#include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/rig_geometry.h"
 
@@ -21,6 +22,14 @@ inline estimator::RigGeometry NominalRigWithChannels() {
   estimator::RigGeometry rig = NominalRig();
   rig.channels = estimator::GuideChannels{};
   return rig;
+}
+
+// The centre-to-centre string lengths at pose X.
+inline estimator::StringVector LengthsAt(const estimator::RigGeometry& rig,
+                                         const Eigen::Isometry3d& X) {
+  estimator::StringVector lengths;
+  estimator::StringLengths(rig, X, &lengths);
+  return lengths;
 }
 
 // A measured value for the test report (RecordProperty), in full.

@@ -49,8 +49,7 @@ void CheckConsistent(const Scenario& s, const std::string& source,
 // is a mistake, and the resolved file could not give it back.
 void SetField(const Field& field, Scenario* scenario, const std::string& value,
               const Origin& origin) {
-  const auto control = [](unsigned char c) { return c < 0x20 || c == 0x7f; };
-  if (std::any_of(value.begin(), value.end(), control)) {
+  if (std::any_of(value.begin(), value.end(), common::IsControl)) {
     FailAt(origin, "the value holds a control character");
   }
   field.set(*scenario, value, origin);

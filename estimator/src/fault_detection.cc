@@ -33,6 +33,7 @@ double ChiSquareUpperQuantile(int dof, double upper_tail) {
 
 ResidualTest::ResidualTest(int dof, double reading_sd_m, double false_alarm_probability)
     : inverse_variance_(1 / (reading_sd_m * reading_sd_m)),
-      threshold_(ChiSquareUpperQuantile(dof, false_alarm_probability)) {}
+      threshold_(ChiSquareUpperQuantile(dof, false_alarm_probability)),
+      threshold_residual_m_(std::sqrt(threshold_ / inverse_variance_)) {}
 
 }  // namespace pettwin::estimator

@@ -4,7 +4,6 @@
 
 #include <limits>
 
-#include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_estimator.h"
 #include "redundant_rig.h"
@@ -14,17 +13,12 @@ namespace pettwin::control {
 namespace {
 
 using testing::Degrees;
+using testing::LengthsAt;
 
 Eigen::Isometry3d Translated(double x, double y, double z) {
   Eigen::Isometry3d X = Eigen::Isometry3d::Identity();
   X.translation() = Eigen::Vector3d(x, y, z);
   return X;
-}
-
-estimator::StringVector LengthsAt(const estimator::RigGeometry& rig, const Eigen::Isometry3d& X) {
-  estimator::StringVector lengths;
-  estimator::StringLengths(rig, X, &lengths);
-  return lengths;
 }
 
 TEST(HelmetClearance, EllipseInTheBoreMatchesTheGeometry) {

@@ -2,8 +2,6 @@
 
 #include <gtest/gtest.h>
 
-#include <Eigen/SVD>
-
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -14,13 +12,13 @@
 #include "pettwin/estimator/inverse_kinematics.h"
 #include "pettwin/estimator/pose.h"
 #include "pettwin/estimator/pose_error.h"
-#include "redundant_rig.h"
 #include "test_rig.h"
 
 namespace pettwin::estimator {
 namespace {
 
 using testing::Degrees;
+using testing::LengthsAt;
 using testing::NominalRig;
 using testing::RandomPose;
 
@@ -33,12 +31,6 @@ constexpr double kPoseTolRad = 1e-6;
 // combined box; beyond it some lengths fit a second pose in the box (docs/kinematics.md).
 constexpr double kColdRangeM = 0.010;
 const double kColdRangeRad = Degrees(5);
-
-StringVector LengthsAt(const RigGeometry& rig, const Eigen::Isometry3d& X) {
-  StringVector lengths;
-  StringLengths(rig, X, &lengths);
-  return lengths;
-}
 
 void ExpectRecovers(const ForwardKinematics& fk, const Eigen::Isometry3d& X_true,
                     const Eigen::Isometry3d& initial, double tol_m, double tol_rad) {
@@ -223,17 +215,6 @@ TEST(ForwardKinematics, BothSolversAgree) {
     EXPECT_LT(between.dP_norm_m, 5e-5);
     EXPECT_GT(b.condition_number, 1.0);
   }
-}
-
-TEST(ForwardKinematics, BothSolversReportTheSameConditionAtNominal) {
-  // At the nominal pose Euler rates are the angular velocity, so both Jacobians are the same
-  // matrix up to column order.
-  const RigGeometry rig = NominalRig();
-  const StringVector lengths = LengthsAt(rig, ForwardKinematics::NominalPose());
-  Eigen::Isometry3d X;
-  const FkSummary a = ProductionFk(rig).Solve(lengths, ForwardKinematics::NominalPose(), &X);
-  const FkSummary b = PublishedFk(rig).Solve(lengths, ForwardKinematics::NominalPose(), &X);
-  EXPECT_NEAR(a.condition_number, b.condition_number, 1e-6 * a.condition_number);
 }
 
 TEST(ProductionFk, WarmStartFromThePreviousSampleNeedsFewerIterations) {
@@ -534,76 +515,6 @@ TEST(ProductionFk, ReportsASingularRig) {
                                      ForwardKinematics::NominalPose(), &X);
   EXPECT_EQ(summary.status, FkStatus::kSingular);
   EXPECT_FALSE(summary.condition_number < 1e12);
-}
-
-TEST(ForwardKinematics, ConditionNumberIsTheFrobeniusOneOfTheScaledJacobian) {
-  // kappa_F = sqrt(sum sigma_i^2 * sum 1/sigma_i^2), checked against an SVD; it bounds the
-  // spectral condition number from above and stays within a factor of six of it.
-  const ProductionFk fk(NominalRig());
-  const double radius = [&] {
-    double sum = 0;
-    for (const auto& s : fk.rig().strings) sum += s.p_helmet_H.norm();
-    return sum / fk.rig().string_count();
-  }();
-  std::mt19937_64 rng(14);
-  for (int k = 0; k < 500; ++k) {
-    const Eigen::Isometry3d X = RandomPose(rng, 0.015, Degrees(15));
-    StringVector lengths;
-    InverseJacobian J;
-    StringLengthsAndJacobian(fk.rig(), X, &lengths, &J);
-    J.rightCols<3>() /= radius;
-    const Eigen::JacobiSVD<InverseJacobian> svd(J);
-    const auto& sigma = svd.singularValues();
-    const double kappa_F = std::sqrt(sigma.squaredNorm() * sigma.cwiseInverse().squaredNorm());
-    const double kappa_2 = sigma[0] / sigma[5];
-    const double reported = ConditionAt(fk, X);
-    EXPECT_NEAR(reported, kappa_F, 1e-6 * kappa_F);
-    EXPECT_GE(reported, kappa_2 * (1 - 1e-9));
-    EXPECT_LE(reported, 6 * kappa_2);
-  }
-}
-
-TEST(ForwardKinematics, NominalConditionNumberIsModest) {
-  const ProductionFk fk(NominalRig());
-  Eigen::Isometry3d X;
-  const FkSummary summary = fk.Solve(LengthsAt(fk.rig(), ForwardKinematics::NominalPose()),
-                                     ForwardKinematics::NominalPose(), &X);
-  ASSERT_TRUE(summary.converged());
-  EXPECT_EQ(summary.iterations, 0);
-  EXPECT_GT(summary.condition_number, 1.0);
-  EXPECT_LT(summary.condition_number, 100.0);
-}
-
-// The unseen-fault gain is what a bias on the worst string moves the position by, per metre of
-// residual it leaves: a bias on any string moves it by no more, and with six strings nothing is
-// left in a residual.
-TEST(ForwardKinematics, UnseenFaultGainIsTheWorstStringsPositionErrorPerResidual) {
-  std::mt19937_64 rng(5);
-  for (const RigGeometry& rig : {testing::SevenStringRig(), testing::EightStringRig()}) {
-    const ProductionFk fk(rig);
-    for (int trial = 0; trial < 5; ++trial) {
-      const Eigen::Isometry3d X_true = RandomPose(rng, 0.005, Degrees(5));
-      Eigen::Isometry3d X;
-      const double gain = fk.Solve(LengthsAt(rig, X_true), X_true, &X).unseen_fault_gain;
-      ASSERT_TRUE(std::isfinite(gain));
-      double worst = 0;
-      for (int s = 0; s < rig.string_count(); ++s) {
-        StringVector lengths = LengthsAt(rig, X_true);
-        lengths[s] += 1e-5;
-        const FkSummary summary = fk.Solve(lengths, X_true, &X);
-        ASSERT_TRUE(summary.converged()) << ToString(summary.status);
-        const double ratio = (X.translation() - X_true.translation()).norm() / summary.residual_m;
-        EXPECT_LE(ratio, gain * 1.01) << rig.string_count() << " strings, string " << s;
-        worst = std::max(worst, ratio);
-      }
-      EXPECT_NEAR(worst, gain, 0.01 * gain) << rig.string_count() << " strings";
-    }
-  }
-  Eigen::Isometry3d X;
-  EXPECT_TRUE(std::isinf(ProductionFk(NominalRig())
-                             .Solve(LengthsAt(NominalRig(), ForwardKinematics::NominalPose()),
-                                    ForwardKinematics::NominalPose(), &X)
-                             .unseen_fault_gain));
 }
 
 }  // namespace

@@ -19,6 +19,12 @@ inline std::string Cut(std::string_view value) {
 // `value` in single quotes as a message shows it, Cut().
 inline std::string Quoted(std::string_view value) { return "'" + Cut(value) + "'"; }
 
+// A C0 control character or DEL: never in text a person typed, and a terminal acts on it.
+inline bool IsControl(char c) {
+  const auto byte = static_cast<unsigned char>(c);
+  return byte < 0x20 || byte == 0x7f;
+}
+
 // A whole message as the terminal gets it, for the one place every error is printed: cut to a
 // few quoted values' worth, and each control character but a newline or a tab (an escape
 // sequence in a file name or a value) written as \xNN, so that what it quotes cannot move the
@@ -33,8 +39,8 @@ inline std::string ForTerminal(std::string_view message) {
   constexpr char kHex[] = "0123456789abcdef";
   std::string shown;
   for (const char c : cut) {
-    const auto byte = static_cast<unsigned char>(c);
-    if ((byte < 0x20 && c != '\n' && c != '\t') || byte == 0x7f) {
+    if (IsControl(c) && c != '\n' && c != '\t') {
+      const auto byte = static_cast<unsigned char>(c);
       shown += {'\\', 'x', kHex[byte >> 4], kHex[byte & 0xf]};
     } else {
       shown += c;

@@ -1,7 +1,5 @@
 #pragma once
 
-#include <cmath>
-
 namespace pettwin::estimator {
 
 // The chi-square quantile: the x with P(X > x) = upper_tail for X ~ chi^2(dof). dof >= 1,
@@ -22,12 +20,12 @@ class ResidualTest {
   double Statistic(double residual_m) const { return residual_m * residual_m * inverse_variance_; }
   bool Passes(double residual_m) const { return Statistic(residual_m) <= threshold_; }
   double threshold() const { return threshold_; }
-  // The residual norm at the threshold [m].
-  double threshold_residual_m() const { return std::sqrt(threshold_ / inverse_variance_); }
+  double threshold_residual_m() const { return threshold_residual_m_; }  // |r| at the threshold
 
  private:
   double inverse_variance_ = 0;
   double threshold_ = 0;
+  double threshold_residual_m_ = 0;
 };
 
 }  // namespace pettwin::estimator
